@@ -1,0 +1,55 @@
+"""The one interface every agent implements, shaped like Stable-Baselines3's ``predict``.
+
+The benchmark, the tests and the scripts treat all agents alike::
+
+    agent.reset(env)                      # at each episode start
+    action, state = agent.predict(observation, state, episode_start, deterministic=True)
+
+``action`` is the env's normalized action (float32, shape (3,), in [-1, 1]). An agent that reads
+simulator state beyond the observation sets ``privileged = True``; the benchmark labels it so.
+Such an agent gets the env in :meth:`Agent.reset` and reads ``env.unwrapped`` (``data``, the
+target) from there.
+"""
+
+from __future__ import annotations
+
+import abc
+import importlib
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Agent", "load_agent"]
+
+
+class Agent(abc.ABC):
+    """Base class of Floating3R agents.
+
+    Attributes:
+        name: short label used in tables and figures.
+        privileged: True if the agent reads simulator state beyond the observation.
+    """
+
+    name: str = "agent"
+    privileged: bool = False
+
+    def reset(self, env: Any = None) -> None:
+        """Called at the start of each episode, after ``env.reset``; ``env`` may be None for
+        agents that need only the observation."""
+
+    @abc.abstractmethod
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The action for ``observation`` and the agent's next recurrent state (None if none)."""
+
+
+def load_agent(spec: str, **kwargs: Any) -> Agent:
+    """An agent from an import path ``"package.module:ClassOrFactory"``, called with ``kwargs``."""
+    module_name, sep, attribute = spec.partition(":")
+    if not sep or not module_name or not attribute:
+        raise ValueError(f"agent must be given as 'module:ClassOrFactory', got {spec!r}")
+    factory = getattr(importlib.import_module(module_name), attribute)
+    agent = factory(**kwargs)
+    if not callable(getattr(agent, "predict", None)):
+        raise TypeError(f"{spec} did not produce an agent with a predict() method")
+    return agent

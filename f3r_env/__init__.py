@@ -1,0 +1,28 @@
+"""Floating3R: a MuJoCo free-floating base with a 3R camera arm, as a Gymnasium environment.
+
+``import f3r_env`` registers ``Floating3R-v0``; ``gymnasium.make("f3r_env:Floating3R-v0")``
+imports and registers it in one go. This package never imports torch.
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from f3r_env import geometry
+from f3r_env.params import SCENARIOS, InitialState, Params, Scenario, scenario, scenario_names
+
+__all__ = ["Params", "InitialState", "Scenario", "SCENARIOS", "scenario", "scenario_names", "geometry",
+           "ENV_ID", "MAX_EPISODE_STEPS", "make_env"]
+__version__ = "0.1.0"
+
+ENV_ID = "Floating3R-v0"
+MAX_EPISODE_STEPS = 500
+"""Registered time limit: 500 steps of ctrl_dt = 0.02 s, i.e. 10 s of simulated time."""
+
+if ENV_ID not in registry:
+    register(id=ENV_ID, entry_point="f3r_env.env:Floating3REnv", max_episode_steps=MAX_EPISODE_STEPS)
+
+
+def make_env(**kwargs):
+    """``gymnasium.make(ENV_ID, **kwargs)``."""
+    import gymnasium
+
+    return gymnasium.make(ENV_ID, **kwargs)
