@@ -91,7 +91,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     ## Rewards
 
-    ``reward = reward_pointing + reward_ctrl``, each term in ``info``:
+    ``reward = reward_pointing + reward_ctrl + reward_precision``, each term in ``info``:
 
     - ``reward_pointing = -pointing_weight * 2 (1 - cos(angle))``, with ``angle`` the pointing
       angle between the optical axis and the line of sight. Near the target it equals
@@ -99,6 +99,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
       the tangents it stays bounded in [-4 pointing_weight, 0] everywhere, including 90 degrees
       off axis and behind the camera, where it keeps growing toward the worst case.
     - ``reward_ctrl = -ctrl_cost_weight * sum(action^2)`` (clipped action).
+    - ``reward_precision = precision_weight * (exp(-(angle / precision_scale)^2) - 1)``, in
+      [-precision_weight, 0]; off by default. Near the target it too is proportional to
+      ``angle^2`` to leading order, with a curvature ``1/precision_scale^2`` that rewards fine
+      pointing more sharply (a shaping term for learning agents).
 
     ## Starting State
 
@@ -144,6 +148,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     | ctrl_dt | float | 0.02 | control period [s], a multiple of ``sim_dt`` |
     | pointing_weight | float | 1.0 | weight of the pointing cost 2 (1 - cos(angle)) |
     | ctrl_cost_weight | float | 0.01 | weight of sum(action^2) |
+    | precision_weight | float | 0.0 | weight of the precision term |
+    | precision_scale_deg | float | 1.0 | angular scale of the precision term [deg] |
     | target_motion | str | 'static' | 'static', 'linear' or 'circular' |
     | target_angular_speed | float | 0.1 | apparent angular speed of a moving target [rad/s] |
     | target_circle_angle | float | 0.1 | circle radius over target distance [rad] |
@@ -172,6 +178,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         ctrl_dt: float = 0.02,
         pointing_weight: float = 1.0,
         ctrl_cost_weight: float = 0.01,
+        precision_weight: float = 0.0,
+        precision_scale_deg: float = 1.0,
         target_motion: str = "static",
         target_angular_speed: float = 0.1,
         target_circle_angle: float = 0.1,
@@ -187,7 +195,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         camera_name: str = EYE_CAMERA,
     ):
         utils.EzPickle.__init__(
-            self, params, sim_dt, ctrl_dt, pointing_weight, ctrl_cost_weight, target_motion,
+            self, params, sim_dt, ctrl_dt, pointing_weight, ctrl_cost_weight, precision_weight,
+            precision_scale_deg, target_motion,
             target_angular_speed, target_circle_angle, target_distance_range,
             max_initial_pointing_error_deg, joint_angle_range, joint_rate_std,
             base_angular_velocity_std, marker_distance, render_mode, width, height, camera_name,
@@ -206,6 +215,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             raise ValueError(f"ctrl_dt must be a whole multiple of sim_dt = {self.sim_dt}, got {self.ctrl_dt}")
         self.pointing_weight = _scalar("pointing_weight", pointing_weight, low=0.0)
         self.ctrl_cost_weight = _scalar("ctrl_cost_weight", ctrl_cost_weight, low=0.0)
+        self.precision_weight = _scalar("precision_weight", precision_weight, low=0.0)
+        self.precision_scale_deg = _scalar("precision_scale_deg", precision_scale_deg, low=0.0,
+                                           low_inclusive=False, high=180.0)
+        self._precision_scale = math.radians(self.precision_scale_deg)
         if target_motion not in TARGET_MOTIONS:
             raise ValueError(f"target_motion must be one of {TARGET_MOTIONS}, got {target_motion!r}")
         self.target_motion = target_motion
@@ -238,10 +251,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
         # Ids and constants cached once; nothing on the step path looks a name up.
         model = self.model
-        self._site = model.site(CAMERA_SITE).id
+        self.camera_site_id = model.site(CAMERA_SITE).id
         self._marker = model.body(TARGET_MARKER).mocapid[0]
         self._qpos_joints = np.array([model.joint(j).qposadr[0] for j in JOINTS])
-        self._worst_reward = -4.0 * self.pointing_weight - 3.0 * self.ctrl_cost_weight
+        self._worst_reward = -4.0 * self.pointing_weight - 3.0 * self.ctrl_cost_weight - self.precision_weight
         self._velocity = np.zeros(6)  # mj_objectVelocity output: (angular, linear) in {4}
         self._target = np.zeros(3)
         self._target_start = np.zeros(3)
@@ -295,14 +308,14 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     def target_in_camera(self) -> np.ndarray:
         """The seed's e: the target in the camera frame {4} [m], for the current state."""
         data = self.data
-        return geometry.target_in_camera(data.site_xpos[self._site], data.site_xmat[self._site], self._target)
+        return geometry.target_in_camera(data.site_xpos[self.camera_site_id], data.site_xmat[self.camera_site_id], self._target)
 
     def _measure(self) -> tuple[np.ndarray, np.ndarray]:
         """e and its time derivative in the camera frame, both [m] and [m/s]."""
         data = self.data
-        rotation = data.site_xmat[self._site].reshape(3, 3)
-        e = geometry.target_in_camera(data.site_xpos[self._site], rotation, self._target)
-        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, self._site, self._velocity, 1)
+        rotation = data.site_xmat[self.camera_site_id].reshape(3, 3)
+        e = geometry.target_in_camera(data.site_xpos[self.camera_site_id], rotation, self._target)
+        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, self.camera_site_id, self._velocity, 1)
         e_dot = rotation.T @ self.target_velocity() - self._velocity[3:] - np.cross(self._velocity[:3], e)
         return e, e_dot
 
@@ -317,10 +330,16 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     def _get_obs(self) -> np.ndarray:
         return self._get_obs_from(*self._measure())
 
-    def _get_rew(self, los_z: float, action: np.ndarray) -> tuple[float, dict[str, float]]:
+    def _get_rew(self, e: np.ndarray, los_z: float, action: np.ndarray) -> tuple[float, dict[str, float]]:
         reward_pointing = -self.pointing_weight * geometry.pointing_cost(los_z)
         reward_ctrl = -self.ctrl_cost_weight * float(action @ action)
-        return reward_pointing + reward_ctrl, {"reward_pointing": reward_pointing, "reward_ctrl": reward_ctrl}
+        reward_precision = 0.0
+        if self.precision_weight:
+            ratio = geometry.pointing_angle(e) / self._precision_scale
+            reward_precision = self.precision_weight * (math.exp(-ratio * ratio) - 1.0)
+        reward = reward_pointing + reward_ctrl + reward_precision
+        return reward, {"reward_pointing": reward_pointing, "reward_ctrl": reward_ctrl,
+                        "reward_precision": reward_precision}
 
     def _info(self, e: np.ndarray) -> dict[str, Any]:
         error1, error2 = geometry.pointing_errors(e)
@@ -373,7 +392,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         e, e_dot = self._measure()
         observation = self._get_obs_from(e, e_dot)
         self._last_obs = observation
-        reward, reward_info = self._get_rew(float(observation[2]), action)
+        reward, reward_info = self._get_rew(e, float(observation[2]), action)
         info = self._info(e)
         info.update(reward_info)
         if self.render_mode == "human":
@@ -382,7 +401,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     def _diverged_result(self):
         info = {"diverged": True, "divergence": self._diverged,
-                "reward_pointing": -4.0 * self.pointing_weight, "reward_ctrl": -3.0 * self.ctrl_cost_weight}
+                "reward_pointing": -4.0 * self.pointing_weight, "reward_ctrl": -3.0 * self.ctrl_cost_weight,
+                "reward_precision": -self.precision_weight}
         return self._last_obs.copy(), self._worst_reward, True, False, info
 
     # -- reset --------------------------------------------------------------------------------
@@ -448,8 +468,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         sin_angle = math.sqrt(max(0.0, 1.0 - cos_angle * cos_angle))
         direction = np.array([sin_angle * math.cos(azimuth), sin_angle * math.sin(azimuth), cos_angle])
         data = self.data
-        rotation = data.site_xmat[self._site].reshape(3, 3)
-        return data.site_xpos[self._site] + distance * (rotation @ direction)
+        rotation = data.site_xmat[self.camera_site_id].reshape(3, 3)
+        return data.site_xpos[self.camera_site_id] + distance * (rotation @ direction)
 
     def _setup_motion(self, rng: np.random.Generator, velocity: Any) -> None:
         self._motion = self.target_motion
@@ -459,7 +479,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             return
         if self._motion == "static":
             return
-        sight = self._target_start - self.data.site_xpos[self._site]
+        sight = self._target_start - self.data.site_xpos[self.camera_site_id]
         distance = float(np.linalg.norm(sight))
         if distance == 0.0:
             self._motion = "static"
@@ -485,11 +505,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     def _place_marker(self) -> None:
         """Put the visual marker on the true line of sight, ``marker_distance`` from the camera."""
         data = self.data
-        sight = self._target - data.site_xpos[self._site]
+        sight = self._target - data.site_xpos[self.camera_site_id]
         norm = float(np.linalg.norm(sight))
         if norm == 0.0:
-            sight, norm = data.site_xmat[self._site].reshape(3, 3)[:, 2].copy(), 1.0
-        data.mocap_pos[self._marker] = data.site_xpos[self._site] + self.marker_distance * sight / norm
+            sight, norm = data.site_xmat[self.camera_site_id].reshape(3, 3)[:, 2].copy(), 1.0
+        data.mocap_pos[self._marker] = data.site_xpos[self.camera_site_id] + self.marker_distance * sight / norm
 
     def render(self):
         self._place_marker()
