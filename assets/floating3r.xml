@@ -19,7 +19,7 @@
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
 
   <!-- Integrator and timestep: chosen by measurement (README "Integrator and timestep";
-       `python -m f3r_env.conservation`). RK4 keeps the momentum of this free-floating,
+       `python -m f3r_env.validate`). RK4 keeps the momentum of this free-floating,
        gravity-free system within 1e-6 of its scale over 10 s of aggressive motion. -->
   <option timestep="0.005" integrator="RK4" gravity="0 0 0"/>
 
