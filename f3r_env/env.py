@@ -330,8 +330,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     def _get_obs(self) -> np.ndarray:
         return self._get_obs_from(*self._measure())
 
-    def _get_rew(self, e: np.ndarray, los_z: float, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        reward_pointing = -self.pointing_weight * geometry.pointing_cost(los_z)
+    def _get_rew(self, e: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        reward_pointing = -self.pointing_weight * geometry.pointing_cost(geometry.line_of_sight(e))
         reward_ctrl = -self.ctrl_cost_weight * float(action @ action)
         reward_precision = 0.0
         if self.precision_weight:
@@ -371,7 +371,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         data = self.data
         if data.warning.number.any():
             names = [name for name, value in mujoco.mjtWarning.__members__.items()
-                     if value < len(data.warning) and data.warning[int(value)].number]
+                     if int(value) < len(data.warning) and data.warning[int(value)].number]
             return "MuJoCo warning: " + ", ".join(names)
         scale = abs(data.qvel).max() + abs(data.qpos).max()
         if not math.isfinite(scale) or scale > _DIVERGENCE_LIMIT:
@@ -392,7 +392,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         e, e_dot = self._measure()
         observation = self._get_obs_from(e, e_dot)
         self._last_obs = observation
-        reward, reward_info = self._get_rew(e, float(observation[2]), action)
+        reward, reward_info = self._get_rew(e, action)
         info = self._info(e)
         info.update(reward_info)
         if self.render_mode == "human":

@@ -170,10 +170,15 @@ def pointing_angle(e) -> float:
     return math.atan2(math.hypot(e[0], e[1]), e[2])
 
 
-def pointing_cost(u3: float) -> float:
-    """Bounded pointing cost ``2 (1 - cos(angle)) = 2 (1 - u3)`` in [0, 4], from the line of
-    sight's z component ``u3``. It equals ``error1^2 + error2^2 = tan(angle)^2`` to leading order
-    near the target (both are ``angle^2 + O(angle^4)``) and grows monotonically to 4 behind."""
+def pointing_cost(u) -> float:
+    """Bounded pointing cost ``2 (1 - cos(angle)) = abs(u - z4)^2`` in [0, 4], from the unit line of
+    sight ``u`` in the camera frame. It equals ``error1^2 + error2^2 = tan(angle)^2`` to leading
+    order near the target (both are ``angle^2 + O(angle^4)``) and grows monotonically to 4 behind.
+    In front of the camera it is evaluated as ``2 (u1^2 + u2^2) / (1 + u3)``, which keeps full
+    relative precision at tiny angles, where ``1 - u3`` would cancel."""
+    u1, u2, u3 = float(u[0]), float(u[1]), float(u[2])
+    if u3 > 0.0:
+        return 2.0 * (u1 * u1 + u2 * u2) / (1.0 + u3)
     return 2.0 * (1.0 - u3)
 
 

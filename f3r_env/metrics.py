@@ -1,0 +1,188 @@
+"""Episode metrics of the benchmark, as pure numpy functions of recorded trajectories.
+
+Every function takes plain arrays (no env, no MuJoCo), so each can be checked on synthetic
+trajectories with known answers. Conventions:
+
+* ``time``: sample times [s], increasing; ``angle``: the pointing angle at those times
+  (:func:`f3r_env.geometry.pointing_angle`) in whatever unit the threshold is given in;
+* ``torque``: the joint torques applied over each control interval [N m], shape (n, 3), held
+  constant over an interval of length ``dt`` (zero-order hold, as the env applies them);
+* a trajectory's last sample is the end of the episode.
+
+The definitions (also in the README's benchmark section):
+
+* **success**: the pointing angle is below ``threshold`` (0.5 deg) at every sample of the final
+  ``hold`` seconds (1 s) -- "reached and held";
+* **settling time**: the earliest sample time from which the angle stays below ``threshold`` up to
+  the end; ``inf`` if the final sample is not below it;
+* **RMS tracking error**: the root mean square of the angle over the samples of the final
+  ``window`` seconds (5 s: the first half of an episode is left for acquisition);
+* **control effort**: ``integral |tau|^2 dt = sum_k |tau_k|^2 dt`` [N^2 m^2 s];
+* **peak torque**: ``max_k max_i |tau_k,i|`` [N m];
+* **induced base rate**: ``max_t |omega(t) - omega(0)|``, the largest change of the base's angular
+  velocity (earth frame) from its initial value [rad/s, or the unit given].
+
+This module imports only numpy.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = [
+    "SUCCESS_THRESHOLD_DEG",
+    "HOLD_S",
+    "TRACKING_WINDOW_S",
+    "final_value",
+    "success",
+    "settling_time",
+    "rms_over_window",
+    "control_effort",
+    "peak_torque",
+    "induced_base_rate",
+    "bootstrap_ci",
+    "percentile95",
+    "summarize",
+]
+
+SUCCESS_THRESHOLD_DEG = 0.5
+"""Pointing angle [deg] below which the target counts as centred."""
+HOLD_S = 1.0
+"""How long [s] the angle must stay below the threshold at the end of an episode."""
+TRACKING_WINDOW_S = 5.0
+"""Final window [s] over which the RMS tracking error is taken."""
+
+# Sample times are multiples of ctrl_dt computed by repeated addition: compare with a tolerance.
+_TIME_TOL = 1e-9
+
+
+def _as_1d(name: str, values) -> np.ndarray:
+    array = np.asarray(values, dtype=float)
+    if array.ndim != 1 or array.size == 0:
+        raise ValueError(f"{name} must be a non-empty 1-D array, got shape {array.shape}")
+    return array
+
+
+def _time_and_angle(time, angle) -> tuple[np.ndarray, np.ndarray]:
+    time, angle = _as_1d("time", time), _as_1d("angle", angle)
+    if time.shape != angle.shape:
+        raise ValueError(f"time and angle must have the same shape, got {time.shape} and {angle.shape}")
+    if time.size > 1 and np.any(np.diff(time) <= 0):
+        raise ValueError("time must be strictly increasing")
+    return time, angle
+
+
+def final_value(angle) -> float:
+    """The last sample (the final pointing error)."""
+    return float(_as_1d("angle", angle)[-1])
+
+
+def success(time, angle, threshold: float = SUCCESS_THRESHOLD_DEG, hold: float = HOLD_S) -> bool:
+    """True if ``angle < threshold`` at every sample with ``time >= time[-1] - hold``.
+
+    An episode shorter than ``hold`` cannot succeed (the hold was not observed)."""
+    time, angle = _time_and_angle(time, angle)
+    if time[-1] - time[0] < hold - _TIME_TOL:
+        return False
+    window = time >= time[-1] - hold - _TIME_TOL
+    return bool(np.all(angle[window] < threshold))
+
+
+def settling_time(time, angle, threshold: float = SUCCESS_THRESHOLD_DEG) -> float:
+    """Earliest ``time[k]`` such that ``angle[j] < threshold`` for every ``j >= k``, measured from
+    ``time[0]``; ``inf`` if the last sample is not below the threshold."""
+    time, angle = _time_and_angle(time, angle)
+    outside = np.flatnonzero(~(angle < threshold))  # NaN counts as outside
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    if last == angle.size - 1:
+        return math.inf
+    return float(time[last + 1] - time[0])
+
+
+def rms_over_window(time, angle, window: float = TRACKING_WINDOW_S) -> float:
+    """Root mean square of ``angle`` over the samples with ``time > time[-1] - window``
+    (with ``window`` = 5 s and 0.02 s steps: the final 250 samples)."""
+    time, angle = _time_and_angle(time, angle)
+    chosen = angle[time > time[-1] - window + _TIME_TOL]
+    return float(np.sqrt(np.mean(chosen * chosen)))
+
+
+def _torques(torque) -> np.ndarray:
+    torque = np.asarray(torque, dtype=float)
+    if torque.ndim == 1:
+        torque = torque[:, None]
+    if torque.ndim != 2 or torque.shape[0] == 0:
+        raise ValueError(f"torque must have shape (n, joints) with n > 0, got {torque.shape}")
+    return torque
+
+
+def control_effort(torque, dt: float) -> float:
+    """``integral |tau|^2 dt`` of a zero-order-hold torque sequence: ``sum_k |tau_k|^2 dt``."""
+    if not dt > 0:
+        raise ValueError(f"dt must be > 0, got {dt}")
+    torque = _torques(torque)
+    return float(np.sum(torque * torque) * dt)
+
+
+def peak_torque(torque) -> float:
+    """Largest absolute joint torque over the episode."""
+    return float(np.max(np.abs(_torques(torque))))
+
+
+def induced_base_rate(omega) -> float:
+    """``max_t |omega(t) - omega(0)|`` for angular velocities ``omega`` of shape (n, 3)."""
+    omega = np.asarray(omega, dtype=float)
+    if omega.ndim != 2 or omega.shape[0] == 0:
+        raise ValueError(f"omega must have shape (n, 3) with n > 0, got {omega.shape}")
+    return float(np.max(np.linalg.norm(omega - omega[0], axis=1)))
+
+
+def bootstrap_ci(values, statistic: Callable[[np.ndarray], float] = np.median, confidence: float = 0.95,
+                 n_resamples: int = 2000, seed: int = 0) -> tuple[float, float]:
+    """Percentile-bootstrap confidence interval of ``statistic`` over ``values`` (episodes).
+
+    ``n_resamples`` resamples of the episodes with replacement, drawn from
+    ``numpy.random.default_rng(seed)`` (so the interval is reproducible); the interval is the
+    ``(1 - confidence)/2`` and ``(1 + confidence)/2`` quantiles of the resampled statistic.
+    ``statistic`` must accept an ``axis`` keyword (numpy reductions do) and may return ``inf``
+    (e.g. a median settling time when most episodes never settle). One value gives a zero-width
+    interval; no values give ``(nan, nan)``.
+    """
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    values = np.asarray(values, dtype=float).ravel()
+    if values.size == 0:
+        return math.nan, math.nan
+    if values.size == 1:
+        value = float(statistic(values))
+        return value, value
+    rng = np.random.default_rng(seed)
+    samples = values[rng.integers(0, values.size, size=(n_resamples, values.size))]
+    with np.errstate(invalid="ignore"):  # inf - inf in interpolation between two infinite samples
+        stats = np.asarray(statistic(samples, axis=1), dtype=float)
+        stats = np.sort(stats)
+        alpha = (1.0 - confidence) / 2.0
+        # 'lower'/'higher' quantiles (no interpolation): exact with infinite statistics too.
+        low = np.quantile(stats, alpha, method="lower")
+        high = np.quantile(stats, 1.0 - alpha, method="higher")
+    return float(low), float(high)
+
+
+def summarize(values, statistic: Callable[..., float] = np.median, confidence: float = 0.95,
+              n_resamples: int = 2000, seed: int = 0) -> dict[str, float]:
+    """``{"value", "ci_low", "ci_high", "n"}``: the statistic over episodes and its bootstrap CI."""
+    values = np.asarray(values, dtype=float).ravel()
+    if values.size == 0:
+        return {"value": math.nan, "ci_low": math.nan, "ci_high": math.nan, "n": 0}
+    low, high = bootstrap_ci(values, statistic, confidence, n_resamples, seed)
+    return {"value": float(statistic(values)), "ci_low": low, "ci_high": high, "n": int(values.size)}
+
+
+def percentile95(values, axis=None):
+    """95th percentile (numpy's linear interpolation), usable as a bootstrap statistic."""
+    return np.percentile(values, 95, axis=axis)

@@ -1,0 +1,73 @@
+"""Gymnasium wrappers for Floating3R used by the benchmark's scenarios."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from f3r_env.model import BASE_BODY
+
+__all__ = ["BaseImpulse"]
+
+
+class BaseImpulse(gymnasium.Wrapper):
+    """An angular impulse on the base during one control step: a disturbance (a docking bump,
+    a thruster misfire) that the arm must recover from.
+
+    During the control step that starts at ``time`` (the first step whose start time is
+    ``>= time``), a constant external torque ``impulse / ctrl_dt`` acts on the base body
+    (``MjData.xfrc_applied``, earth frame), so the base receives exactly the angular impulse
+    ``impulse`` [N m s] through the dynamics (the arm feels its reaction as MuJoCo computes it).
+    The torque is removed before the next step.
+
+    Args:
+        env: a Floating3R env (wrapped or not).
+        time: when the impulse starts [s of episode time].
+        impulse: (3,) angular impulse in the earth frame [N m s], or None to draw one per
+            episode: ``magnitude`` in a direction uniform on the sphere, from the env's
+            ``np_random`` after reset (so it follows the episode's seed).
+        magnitude: the drawn impulse's magnitude [N m s] when ``impulse`` is None.
+
+    ``info["impulse"]`` (N m s, earth frame) is set on the step that applied it.
+    """
+
+    def __init__(self, env: gymnasium.Env, time: float = 4.0, impulse=None, magnitude: float = 0.3):
+        super().__init__(env)
+        if not np.isfinite(time) or time < 0:
+            raise ValueError(f"time must be finite and >= 0, got {time}")
+        if not np.isfinite(magnitude) or magnitude < 0:
+            raise ValueError(f"magnitude must be finite and >= 0, got {magnitude}")
+        self.time = float(time)
+        self.magnitude = float(magnitude)
+        self.fixed_impulse = None if impulse is None else np.array(impulse, dtype=float).reshape(3)
+        self._base = self.env.unwrapped.model.body(BASE_BODY).id
+        self.impulse = np.zeros(3)
+        self._applied = False
+
+    def reset(self, **kwargs: Any):
+        observation, info = self.env.reset(**kwargs)
+        if self.fixed_impulse is not None:
+            self.impulse = self.fixed_impulse.copy()
+        else:
+            direction = self.env.unwrapped.np_random.normal(size=3)
+            self.impulse = self.magnitude * direction / np.linalg.norm(direction)
+        self._applied = False
+        return observation, info
+
+    def step(self, action):
+        base = self.env.unwrapped
+        data = base.data
+        apply = not self._applied and data.time >= self.time - 1e-9
+        if apply:
+            data.xfrc_applied[self._base, 3:6] = self.impulse / base.ctrl_dt
+            self._applied = True
+        try:
+            observation, reward, terminated, truncated, info = self.env.step(action)
+        finally:
+            if apply:
+                data.xfrc_applied[self._base, 3:6] = 0.0
+        if apply:
+            info = dict(info, impulse=self.impulse.copy())
+        return observation, reward, terminated, truncated, info

@@ -1,0 +1,390 @@
+"""Floating3R-v0: API conformance, reward, reset, scenarios, actions, moving targets, docs."""
+
+import inspect
+import math
+import re
+import subprocess
+import sys
+import warnings
+
+import gymnasium
+import mujoco
+import numpy as np
+import pytest
+
+import f3r_env
+from f3r_env import Params, geometry
+from f3r_env.env import OBSERVATION_NAMES, Floating3REnv
+
+
+def make(**kwargs):
+    return gymnasium.make("Floating3R-v0", **kwargs)
+
+
+def test_make_reset_step_with_the_registered_time_limit():
+    env = make()
+    obs, info = env.reset(seed=0)
+    assert env.spec.max_episode_steps == 500
+    assert env.unwrapped.dt == pytest.approx(0.02)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    assert obs.shape == (18,) and obs.dtype == np.float32
+    assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
+    for _ in range(499):
+        *_, terminated, truncated, info = env.step(env.action_space.sample())
+    assert truncated and not terminated and info["time"] == pytest.approx(10.0)
+
+
+def test_module_prefixed_id_works_without_importing_the_package():
+    code = ("import gymnasium, sys; env = gymnasium.make('f3r_env:Floating3R-v0'); env.reset(seed=0); "
+            "env.step(env.action_space.sample()); print('ok')")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd="/")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "ok"
+
+
+def test_gymnasium_check_env_with_an_explicit_allow_list():
+    from gymnasium.utils.env_checker import check_env
+
+    allowed = [r".*Box observation space (minimum|maximum) value is -?infinity.*"]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(make().unwrapped, skip_render_check=True)
+    unexpected = [str(w.message) for w in caught if not any(re.match(p, str(w.message), re.S) for p in allowed)]
+    assert unexpected == []
+
+
+def test_sb3_check_env():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(make().unwrapped, warn=True)
+
+
+def test_reward_is_the_sum_of_its_info_terms():
+    env = make(precision_weight=0.5, ctrl_cost_weight=0.1)
+    env.reset(seed=3)
+    terms = set()
+    for _ in range(50):
+        _, reward, _, _, info = env.step(env.action_space.sample())
+        parts = {k: v for k, v in info.items() if k.startswith("reward_")}
+        terms |= set(parts)
+        assert reward == pytest.approx(sum(parts.values()), abs=1e-12)
+    assert terms == {"reward_pointing", "reward_ctrl", "reward_precision"}
+
+
+def _full_state(env):
+    model, data = env.unwrapped.model, env.unwrapped.data
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state, spec)
+    return state
+
+
+def test_seeded_reset_reproduces_the_full_state_and_trajectory():
+    a, b = make(), make()
+    obs_a, _ = a.reset(seed=42)
+    b.reset(seed=7)
+    b.step(b.action_space.sample())
+    obs_b, _ = b.reset(seed=42)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    np.testing.assert_array_equal(_full_state(a), _full_state(b))
+    np.testing.assert_array_equal(a.unwrapped.target_position, b.unwrapped.target_position)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        action = rng.uniform(-1, 1, 3).astype(np.float32)
+        np.testing.assert_array_equal(a.step(action)[0], b.step(action)[0])
+    c = make()
+    obs_c, _ = c.reset(seed=43)
+    assert not np.array_equal(obs_a, obs_c)
+
+
+def test_observation_is_fresh_float32_and_no_element_is_constant():
+    env = make()
+    samples = []
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        samples.append(obs)
+        for _ in range(5):
+            obs, *_ = env.step(env.action_space.sample())
+            samples.append(obs)
+            assert obs.dtype == np.float32 and env.observation_space.contains(obs)
+    assert (np.ptp(np.array(samples), axis=0) > 1e-3).all()
+    data = env.unwrapped.data
+    assert not np.shares_memory(obs, data.qpos) and not np.shares_memory(obs, data.qvel)
+    before = obs.copy()
+    obs[:] = 99.0
+    env.step(np.zeros(3))
+    assert not np.array_equal(env.unwrapped._last_obs, obs) and before.shape == obs.shape
+
+
+def test_observation_matches_its_definition():
+    env = make()
+    obs, info = env.reset(seed=5)
+    for _ in range(10):
+        obs, _, _, _, info = env.step(env.action_space.sample())
+    e = info["target_in_camera"]
+    np.testing.assert_allclose(obs[:3], e / np.linalg.norm(e), atol=1e-6)
+    qpos, qvel = env.unwrapped.data.qpos, env.unwrapped.data.qvel
+    np.testing.assert_allclose(obs[6:9], np.sin(qpos[7:]), atol=1e-6)
+    np.testing.assert_allclose(obs[9:12], np.cos(qpos[7:]), atol=1e-6)
+    np.testing.assert_allclose(obs[12:15], qvel[6:], rtol=1e-6)
+    np.testing.assert_allclose(obs[15:18], qvel[3:6], rtol=1e-6, atol=1e-7)
+    gyro = env.unwrapped.data.sensor("base_gyro").data
+    mujoco.mj_forward(env.unwrapped.model, env.unwrapped.data)
+    np.testing.assert_allclose(obs[15:18], gyro, rtol=1e-5, atol=1e-7)
+
+
+def test_line_of_sight_rate_matches_finite_differences():
+    env = make(target_motion="circular", target_angular_speed=0.3)
+    env.reset(seed=11)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        env.step(rng.uniform(-1, 1, 3))
+    unwrapped = env.unwrapped
+    # Hold the action for one more step and difference the line of sight with the predicted rate.
+    action = np.array([0.5, -0.5, 0.2])
+    obs0, *_ = env.step(action)
+    obs1, *_ = env.step(action)
+    obs2, *_ = env.step(action)
+    fd = (obs2[:3] - obs0[:3]) / (2 * unwrapped.dt)
+    np.testing.assert_allclose(obs1[3:6], fd, atol=2e-3 * (1 + np.abs(fd).max()))
+
+
+@pytest.mark.parametrize("name, error1, error2", [
+    ("seed-example-1", 0.33324, -0.44469),
+    ("seed-example-2", 0.60617, -0.80890),
+])
+def test_seed_examples_give_the_worked_errors_constant_over_5_s(name, error1, error2):
+    env = make()
+    _, info = env.reset(options={"scenario": name})
+    assert info["error1"] == pytest.approx(error1, abs=1e-4)
+    assert info["error2"] == pytest.approx(error2, abs=1e-4)
+    for _ in range(250):
+        _, _, _, _, info = env.step(np.zeros(3))
+    assert info["time"] == pytest.approx(5.0)
+    assert info["error1"] == pytest.approx(error1, abs=1e-4)
+    assert info["error2"] == pytest.approx(error2, abs=1e-4)
+
+
+def test_one_episode_of_random_control_raises_no_mujoco_warning():
+    env = make()
+    env.reset(seed=1)
+    env.action_space.seed(1)
+    truncated = False
+    while not truncated:
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert not terminated and not info["diverged"] and math.isfinite(reward)
+    assert not env.unwrapped.data.warning.number.any()
+
+
+def test_reset_options():
+    env = make()
+    target = np.array([1.0, 2.0, 3.0])
+    state = np.zeros(18)
+    state[6:9] = [0.1, 0.2, 0.3]
+    _, info = env.reset(seed=0, options={"initial_state": state, "target": target})
+    np.testing.assert_array_equal(info["target_position"], target)
+    np.testing.assert_allclose(env.unwrapped.data.qpos[7:], [0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match="valid options"):
+        env.reset(options={"targt": target})
+    with pytest.raises(ValueError, match="valid scenarios"):
+        env.reset(options={"scenario": "nope"})
+    with pytest.raises(ValueError, match=r"target must have shape \(3,\)"):
+        env.reset(options={"target": [1.0, 2.0]})
+
+
+def test_default_start_distribution_follows_its_keywords():
+    env = make(max_initial_pointing_error_deg=10.0, target_distance_range=(5.0, 6.0),
+               base_angular_velocity_std=0.0, joint_angle_range=0.5)
+    for seed in range(30):
+        _, info = env.reset(seed=seed)
+        assert info["pointing_angle"] <= math.radians(10.0) + 1e-9
+        assert 5.0 - 1e-9 <= np.linalg.norm(info["target_in_camera"]) <= 6.0 + 1e-9
+        assert np.array_equal(info["base_angular_velocity"], np.zeros(3))
+        assert np.abs(env.unwrapped.data.qpos[7:]).max() <= 0.5
+    angles = [make().reset(seed=s)[1]["pointing_angle"] for s in range(200)]
+    assert max(angles) > math.radians(150)  # by default targets lie behind the camera too
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"sim_dt": 0.0}, r"sim_dt must be in \(0.0, 1.0\]"),
+    ({"ctrl_dt": 0.013}, "ctrl_dt must be a whole multiple of sim_dt"),
+    ({"pointing_weight": -1.0}, r"pointing_weight must be in \[0.0, inf\]"),
+    ({"target_motion": "spiral"}, "target_motion must be one of"),
+    ({"target_distance_range": (5.0, 1.0)}, "low <= high"),
+    ({"max_initial_pointing_error_deg": 200.0}, r"max_initial_pointing_error_deg must be in \[0.0, 180.0\]"),
+    ({"camera_name": "top"}, "camera_name must be"),
+    ({"render_mode": "ascii"}, "render_mode must be"),
+    ({"params": {"base_mass": -3.0}}, "base_mass must be in"),
+    ({"params": 5}, "params must be an f3r_env.Params"),
+])
+def test_bad_keywords_raise_clear_errors(bad, message):
+    with pytest.raises(ValueError, match=message):
+        Floating3REnv(**bad)
+
+
+def test_unknown_params_key_is_a_type_error():
+    with pytest.raises(TypeError):
+        make(params={"base_mas": 20.0})
+
+
+def test_params_keyword_reaches_the_model():
+    env = make(params=Params(base_mass=7.0, torque_limits=(2.0, 2.0, 0.2)))
+    model = env.unwrapped.model
+    assert model.body("base").mass[0] == 7.0
+    np.testing.assert_array_equal(model.actuator_gear[:, 0], [2.0, 2.0, 0.2])
+
+
+def test_actions_out_of_range_are_clipped_and_nan_is_refused_untouched():
+    a, b = make(), make()
+    a.reset(seed=0)
+    b.reset(seed=0)
+    obs_a, reward_a, *_ = a.step(np.array([5.0, -np.inf, 1e30]))
+    obs_b, reward_b, *_ = b.step(np.array([1.0, -1.0, 1.0], dtype=np.float32))
+    np.testing.assert_array_equal(obs_a, obs_b)
+    assert reward_a == reward_b
+    state = _full_state(a)
+    for bad in (np.array([np.nan, 0.0, 0.0]), np.zeros(4), np.zeros((3, 1)), "up", [0.1, None, 0.3]):
+        with pytest.raises(ValueError, match="action"):
+            a.step(bad)
+    np.testing.assert_array_equal(_full_state(a), state)
+    obs_list, *_ = a.step([0.1, 0.2, 0.3])  # a list is accepted
+    obs_int, *_ = b.step(np.array([0, 0, 0], dtype=np.int64))
+    assert obs_list.dtype == obs_int.dtype == np.float32
+
+
+def test_reward_is_bounded_everywhere_and_agrees_with_the_seed_errors_near_the_target():
+    env = make(ctrl_cost_weight=0.0).unwrapped
+    env.reset(seed=0, options={"scenario": "seed-example-1"})
+    site = env.camera_site_id
+    p, r = env.data.site_xpos[site].copy(), env.data.site_xmat[site].reshape(3, 3).copy()
+    for e, bound in [((0.0, 0.0, -5.0), -4.0), ((5.0, 0.0, 0.0), -2.0), ((0.0, 5.0, 1e-14), -2.0)]:
+        env.reset(options={"scenario": "seed-example-1", "target": p + r @ np.array(e)})
+        _, reward, _, _, info = env.step(np.zeros(3))
+        assert math.isfinite(reward) and -4.0 <= reward <= 0.0
+        assert reward == pytest.approx(bound, abs=1e-3)
+        assert all(math.isfinite(info[k]) for k in ("error1", "error2", "pointing_angle"))
+    for angle in (1e-3, 1e-2):
+        env.reset(options={"scenario": "seed-example-1", "target": p + r @ np.array([math.tan(angle), 0, 1.0]) * 100})
+        _, reward, _, _, info = env.step(np.zeros(3))
+        seed_cost = info["error1"] ** 2 + info["error2"] ** 2
+        assert -reward == pytest.approx(seed_cost, rel=angle ** 2)
+
+
+def test_info_errors_follow_the_seed_definition():
+    env = make()
+    env.reset(seed=9)
+    _, _, _, _, info = env.step(env.action_space.sample())
+    e = info["target_in_camera"]
+    assert info["error1"] == pytest.approx(e[0] / e[2], rel=1e-12)
+    assert info["error2"] == pytest.approx(e[1] / e[2], rel=1e-12)
+    assert info["pointing_angle"] == pytest.approx(math.acos(e[2] / np.linalg.norm(e)), abs=1e-9)
+    site = env.unwrapped.camera_site_id
+    data = env.unwrapped.data
+    expected = data.site_xmat[site].reshape(3, 3).T @ (info["target_position"] - data.site_xpos[site])
+    np.testing.assert_allclose(e, expected, rtol=1e-12)
+
+
+def test_linear_target_moves_at_the_specified_constant_velocity():
+    env = make(target_motion="linear", target_angular_speed=0.2)
+    _, info = env.reset(seed=4)
+    start = info["target_position"]
+    camera = env.unwrapped.data.site_xpos[env.unwrapped.camera_site_id].copy()
+    distance = np.linalg.norm(start - camera)
+    positions = []
+    for _ in range(100):
+        *_, info = env.step(np.zeros(3))
+        positions.append(info["target_position"])
+    velocity = (positions[-1] - positions[0]) / (99 * 0.02)
+    np.testing.assert_allclose(positions[-1], start + velocity * 2.0, rtol=1e-9, atol=1e-9)
+    assert np.linalg.norm(velocity) == pytest.approx(0.2 * distance, rel=1e-9)
+    assert abs(velocity @ (start - camera)) < 1e-9 * distance ** 2  # across the line of sight
+    np.testing.assert_allclose(env.unwrapped.target_velocity(), velocity, rtol=1e-9)
+
+
+def test_circular_target_moves_on_its_circle():
+    speed = 0.2 * math.pi  # with an angle of 0.2, the period is exactly 2 s = 100 steps
+    env = make(target_motion="circular", target_angular_speed=speed, target_circle_angle=0.2)
+    _, info = env.reset(seed=6)
+    start = info["target_position"]
+    camera = env.unwrapped.data.site_xpos[env.unwrapped.camera_site_id].copy()
+    distance = np.linalg.norm(start - camera)
+    radius, period = 0.2 * distance, 2 * math.pi * 0.2 / speed
+    positions = [start]
+    for _ in range(int(round(period / 0.02))):
+        *_, info = env.step(np.zeros(3))
+        positions.append(info["target_position"])
+    positions = np.array(positions)
+    centre = positions[:-1].mean(axis=0)  # one full period, each point once
+    np.testing.assert_allclose(np.linalg.norm(positions - centre, axis=1), radius, rtol=1e-3)
+    np.testing.assert_allclose(positions[-1], start, atol=1e-6 * distance)  # one full period
+    normal = (start - camera) / distance
+    assert np.abs((positions - start) @ normal).max() < 1e-9 * distance  # in the plane across the sight line
+    speeds = np.linalg.norm(np.diff(positions, axis=0), axis=1) / 0.02
+    np.testing.assert_allclose(speeds, speed * distance, rtol=1e-3)
+
+
+def test_target_velocity_option_overrides_the_motion():
+    env = make()
+    _, info = env.reset(seed=0, options={"target_velocity": [1.0, 0.0, 0.0]})
+    start = info["target_position"]
+    for _ in range(50):
+        *_, info = env.step(np.zeros(3))
+    np.testing.assert_allclose(info["target_position"], start + [1.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_divergence_ends_the_episode_with_a_flag_and_reset_recovers():
+    params = Params(torque_limits=(1e9, 1e9, 1e9), link_inertias=((1e-9,) * 3,) * 3, link_masses=(1e-6,) * 3)
+    env = make(params=params)
+    env.reset(seed=0)
+    for _ in range(500):
+        obs, reward, terminated, truncated, info = env.step(np.ones(3))
+        assert np.isfinite(obs).all() and math.isfinite(reward)
+        if terminated:
+            break
+    assert terminated and info["diverged"] and info["divergence"]
+    obs2, reward2, terminated2, *_ = env.step(np.ones(3))
+    assert terminated2 and np.array_equal(obs, obs2)
+    obs, info = env.reset(seed=1)
+    assert np.isfinite(obs).all() and not info["diverged"]
+
+
+def _table(doc, heading):
+    section = re.split(r"\n\s*## ", doc.split(f"## {heading}", 1)[1], maxsplit=1)[0]
+    rows = [line.strip() for line in section.splitlines() if line.strip().startswith("|")]
+    return [[cell.strip() for cell in row.strip("|").split("|")] for row in rows[2:]]
+
+
+def test_docstring_argument_table_matches_the_signature():
+    rows = {row[0]: row for row in _table(Floating3REnv.__doc__, "Arguments")}
+    parameters = inspect.signature(Floating3REnv.__init__).parameters
+    documented = set(rows)
+    assert documented == set(parameters) - {"self"}
+    for name, parameter in parameters.items():
+        if name != "self":
+            assert eval(rows[name][2]) == parameter.default, name
+
+
+def test_docstring_observation_and_action_tables_match_the_spaces():
+    env = make()
+    rows = _table(Floating3REnv.__doc__, "Observation Space")
+    assert [int(r[0]) for r in rows] == list(range(env.observation_space.shape[0])) == list(range(len(OBSERVATION_NAMES)))
+    assert [float(r[2]) for r in rows] == env.observation_space.low.tolist()
+    assert [float(r[3]) for r in rows] == env.observation_space.high.tolist()
+    actions = _table(Floating3REnv.__doc__, "Action Space")
+    assert [float(r[2]) for r in actions] == env.action_space.low.tolist()
+    assert [float(r[3]) for r in actions] == env.action_space.high.tolist()
+    assert [r[4] for r in actions] == [env.unwrapped.model.actuator(i).name for i in range(3)]
+    assert f"{f3r_env.MAX_EPISODE_STEPS} steps of {env.unwrapped.dt:g} s" in Floating3REnv.__doc__
+
+
+def test_geometry_is_finite_at_the_degenerate_points():
+    for e in [(0, 0, 0), (1, 0, 0), (0, 0, -1), (1e-300, 0, 0), (1e6, -1e6, 1e-9)]:
+        e = np.array(e, dtype=float)
+        assert all(math.isfinite(x) for x in geometry.pointing_errors(e))
+        assert 0.0 <= geometry.pointing_angle(e) <= math.pi
+        assert np.isfinite(geometry.line_of_sight(e)).all()
+    assert geometry.pointing_errors(np.array([0.0, 0.0, -2.0])) == (0.0, 0.0)  # behind: seed formula
+    assert geometry.pointing_angle(np.array([0.0, 0.0, -2.0])) == pytest.approx(math.pi)
