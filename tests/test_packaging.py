@@ -1,0 +1,71 @@
+"""Packaging: a wheel built from the repo works in a fresh virtual environment, outside the repo,
+and the packages stay free of torch."""
+
+import shutil
+import subprocess
+import sys
+import sysconfig
+import textwrap
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory):
+    source = tmp_path_factory.mktemp("source")
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, source / name)
+    for name in ("f3r_env", "agents", "assets"):
+        shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__"))
+    dist = tmp_path_factory.mktemp("dist")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
+                    str(dist), str(source)], check=True, capture_output=True)
+    (path,) = dist.glob("floating3r-*.whl")
+    return path
+
+
+def test_wheel_contains_the_model_xml(wheel):
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "f3r_env/assets/floating3r.xml" in names
+    assert "f3r_env/env.py" in names and "agents/base.py" in names
+
+
+def test_wheel_in_a_fresh_venv_makes_and_steps_the_env_from_outside_the_repo(wheel, tmp_path):
+    env_dir = tmp_path / "venv"
+    venv.EnvBuilder(with_pip=False).create(env_dir)
+    python = env_dir / "bin" / "python"
+    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               check=True, capture_output=True, text=True).stdout.strip())
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
+                   check=True, capture_output=True)
+    # The dependencies (mujoco, gymnasium, ...) come from this interpreter's site-packages, appended
+    # after the fresh venv's own: a .pth line is not itself a site dir, so an editable install of
+    # the repo there is not picked up; the assertion on __file__ below checks it.
+    (site / "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    code = textwrap.dedent(f"""
+        import gymnasium, f3r_env, agents, sys
+        assert f3r_env.__file__.startswith({str(site)!r}), f3r_env.__file__
+        from f3r_env.model import XML_PATH
+        assert str(XML_PATH).startswith({str(site)!r}), XML_PATH
+        env = gymnasium.make("Floating3R-v0", render_mode="rgb_array", width=64, height=64)
+        obs, info = env.reset(seed=0)
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert env.render().shape == (64, 64, 3)
+        assert "torch" not in sys.modules
+        print("ok", obs.shape)
+    """)
+    result = subprocess.run([str(python), "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                            env={"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin"})
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["ok", "(18,)"]
+
+
+def test_importing_the_packages_does_not_import_torch():
+    code = "import sys, f3r_env, f3r_env.env, agents; assert 'torch' not in sys.modules, 'torch imported'"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
