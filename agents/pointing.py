@@ -1,0 +1,231 @@
+"""A model-based pointing controller for Floating3R (privileged: it reads the simulator state).
+
+The law, in two loops, recomputed every control step (``ctrl_dt`` = 0.02 s) from the current
+MuJoCo state:
+
+**Outer loop: the camera's angular velocity (task space, earth frame).**
+
+* Pointing error on the sphere, valid everywhere: with ``z`` the optical axis and ``s`` the unit
+  line of sight to the target (both in {E}; ``s`` is :func:`f3r_env.geometry.line_of_sight` of
+  the seed's ``e``, rotated to {E}), the rotation vector that turns ``z`` onto ``s`` is
+  ``phi = angle * (z x s) / |z x s|`` with ``angle`` = :func:`f3r_env.geometry.pointing_angle`
+  in [0, pi]. Unlike the seed's tangents it does not flip sign behind the camera. Straight
+  behind (``z x s`` = 0, ``angle`` = pi) the axis is taken as joint 2's axis, which is always
+  perpendicular to the optical axis.
+* Desired camera angular velocity ``w_des = sat(k_p phi) + w_los``: ``w_los = r x (v_t - v_c)
+  / |r|^2`` is the line of sight's own angular velocity (``r`` camera-to-target, ``v_t`` the
+  target's velocity, ``v_c`` the camera's), a feed-forward that lets the camera follow a moving
+  target (and the camera's own translation) without a steady lag. ``sat`` caps the commanded
+  slew rate at ``max_rate`` rad/s so that a target behind the camera is approached along the
+  great circle without overshoot.
+
+**Generalized Jacobian (free-floating base, Umetani & Yoshida).** With ``M`` the 9x9 joint-space
+inertia (``mj_fullM``), split into base (b, 6) and arm (m, 3) blocks, the base's generalized
+momentum ``p_b = (M qvel)_b`` changes only through the (zero) external forces on the base over a
+step, so the base velocity is ``qvel_b = M_bb^-1 (p_b - M_bm dtheta)``. The camera's angular
+velocity, from ``mj_jacSite``'s rotational Jacobian ``J = [J_b, J_m]``, is then
+
+    w_c = J* dtheta + w_0,    J* = J_m - J_b M_bb^-1 M_bm,    w_0 = J_b M_bb^-1 p_b
+
+``J*`` is the generalized Jacobian (the arm's motion with the base's reaction), ``w_0`` the drift
+of a tumbling base. Only the two components of ``w_c`` across the optical axis aim the camera
+(roll about it is free), so the joint-rate command solves ``P (J* dtheta + w_0) = P w_des`` with
+``P = [x4; y4]`` (2x3) by damped least squares (minimum joint speed; damping switched on
+smoothly when the smallest singular value of ``P J*`` falls below ``sigma_min``).
+
+**Singular arm (sin theta2 = 0).** At theta2 = 0 or pi joint 1's axis lies on the optical axis
+and ``P J*`` loses rank (the base's reaction leaves a little authority, no more): a target
+off axis in the lost direction cannot be reached to first order, and a damped least-squares
+step makes no progress toward it. The part of the command the damped solution cannot achieve,
+``|b - A dtheta_des|``, is therefore added to joint 2's rate, with the sign that moves theta2
+away from the singularity (toward ``|sin theta2| = 1``) and a weight that fades from 1 at
+``sin theta2 = 0`` to 0 at ``|sin theta2| = escape_sin``. Away from the singularity, or when the
+target lies in the achievable direction, the residual is zero and the escape does nothing, so it
+never disturbs holding or tracking.
+
+**Inner loop: computed torque with the base's reaction.** The joint accelerations
+``a = k_v (dtheta_des - dtheta)`` are realised with the free-floating (Schur-complement) inertia
+and bias: ``tau = H* a + c*``, ``H* = M_mm - M_mb M_bb^-1 M_bm``, ``c* = c_m - M_mb M_bb^-1 c_b``
+(``c`` = ``qfrc_bias - qfrc_passive``), then each torque is clipped to its limit and divided by
+it (the env's normalized action).
+
+The controller keeps its own ``MjData`` (the env's state is copied in and ``mj_forward`` run on
+the copy), so the env's data is never written. It reads ``env.unwrapped``'s ``model``,
+``data``, ``camera_site_id``, ``target_position`` and ``target_velocity()``: it is
+**privileged** (``privileged = True``); the observation passed to :meth:`predict` is not used.
+
+**Tuning** (``python -m agents.pointing --tune``): seeds 10_000-10_199 only (this module's
+range; the benchmark uses seeds >= 1_000_000 and the PPO work other ranges). Procedure: a coarse
+grid over ``k_p`` in {2, 4, 6}, ``k_v`` in {10, 15, 20} and ``max_rate`` in {1.5, 2.5, 4}
+on 40 default episodes (seeds 10_000-10_039), scored by the fraction of episodes below 0.5
+degrees over the last 1 s, ties broken by the mean time to first reach 0.5 degrees; the winner
+was then checked on seeds 10_000-10_199 and on moving targets (seeds 10_500-10_519). The
+defaults below are the result (see README, "Classical agents").
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from agents.base import Agent
+from f3r_env import geometry
+
+__all__ = ["PointingController", "TUNING_SEEDS"]
+
+TUNING_SEEDS = range(10_000, 11_000)
+"""Seeds this module's tuning and tests use; never the benchmark's (>= 1_000_000)."""
+
+
+class PointingController(Agent):
+    """Model-based pointing: sphere error, LOS-rate feed-forward, generalized Jacobian, computed
+    torque with the free base's reaction, saturation. See the module docstring.
+
+    Args:
+        k_p: outer-loop gain [1/s] on the pointing rotation vector.
+        k_v: inner-loop joint-rate gain [1/s].
+        max_rate: cap on the feedback part of the commanded camera rate [rad/s].
+        sigma_min: singular value of ``P J*`` below which damping is added.
+        damping: damped-least-squares factor at a singular ``P J*``.
+        escape_sin: ``|sin theta2|`` below which the singularity escape acts.
+        escape_gain: joint-2 rate per unit unachievable command at ``sin theta2 = 0``.
+        feedforward: include the line-of-sight rate feed-forward ``w_los``.
+    """
+
+    name = "pointing"
+    privileged = True
+
+    def __init__(self, k_p: float = 4.0, k_v: float = 15.0, max_rate: float = 2.5,
+                 sigma_min: float = 0.2, damping: float = 0.1, escape_sin: float = 0.2,
+                 escape_gain: float = 1.0,
+                 feedforward: bool = True, accel_feedforward: bool = True, max_accel_ff: float = 2.0):
+        self.k_p = float(k_p)
+        self.k_v = float(k_v)
+        self.max_rate = float(max_rate)
+        self.sigma_min = float(sigma_min)
+        self.damping = float(damping)
+        self.escape_sin = float(escape_sin)
+        self.escape_gain = float(escape_gain)
+        self.feedforward = bool(feedforward)
+        self.accel_feedforward = bool(accel_feedforward)
+        self.max_accel_ff = float(max_accel_ff)
+        self._env = None
+        self._model = None
+        self._data = None
+
+    # -- interface ----------------------------------------------------------------------------
+
+    def reset(self, env: Any = None) -> None:
+        """Bind to ``env`` (required: this agent reads the simulator state)."""
+        if env is None:
+            raise ValueError("PointingController is privileged: reset(env) needs the env")
+        base = env.unwrapped
+        if base.model is not self._model:
+            self._model = base.model
+            self._data = mujoco.MjData(base.model)
+            nv = base.model.nv
+            self._M = np.zeros((nv, nv))
+            self._jacp = np.zeros((3, nv))
+            self._jacr = np.zeros((3, nv))
+            self._limits = np.array(base.model.actuator_gear[:, 0])
+            self._joint2_body = base.model.body("link2").id
+        self._env = base
+        self._ctrl_dt = float(getattr(base, "ctrl_dt", 0.02))
+        self._last_dtheta_des = None
+        self._site = base.camera_site_id
+
+    def predict(self, observation: np.ndarray = None, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        if self._env is None:
+            raise RuntimeError("call reset(env) before predict()")
+        env = self._env
+        return self.action(env.data.qpos, env.data.qvel, env.target_position, env.target_velocity()), state
+
+    # -- the law ------------------------------------------------------------------------------
+
+    def action(self, qpos: np.ndarray, qvel: np.ndarray, target: np.ndarray,
+               target_velocity: np.ndarray) -> np.ndarray:
+        """The normalized action (float32, in [-1, 1]) for a full state and the target."""
+        model, data = self._model, self._data
+        data.qpos[:] = qpos
+        data.qvel[:] = qvel
+        data.ctrl[:] = 0.0
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, self._M)
+        mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self._site)
+        M, jacr = self._M, self._jacr
+        qv = np.asarray(qvel, dtype=float)
+        dtheta = qv[6:9]
+
+        rotation = data.site_xmat[self._site].reshape(3, 3)
+        cam = data.site_xpos[self._site]
+        r = np.asarray(target, dtype=float) - cam
+        e = rotation.T @ r  # the seed's e (geometry.target_in_camera)
+        angle = geometry.pointing_angle(e)
+        sight = rotation @ geometry.line_of_sight(e)
+        z = rotation[:, 2]
+        axis2 = data.xmat[self._joint2_body].reshape(3, 3)[:, 2]  # joint 2's axis, always _|_ z
+
+        # Pointing error on the sphere (rotation vector turning z onto the line of sight).
+        cross = np.cross(z, sight)
+        norm = math.sqrt(cross @ cross)
+        if norm > 1e-9:
+            phi = (angle / norm) * cross
+        elif angle > 1.0:  # straight behind: turn about joint 2's axis
+            phi = angle * axis2
+        else:
+            phi = np.zeros(3)
+
+        w_fb = self.k_p * phi
+        rate = math.sqrt(w_fb @ w_fb)
+        if rate > self.max_rate:
+            w_fb *= self.max_rate / rate
+        w_des = w_fb
+        if self.feedforward:
+            dist2 = float(r @ r)
+            if dist2 > 1e-12:
+                v_cam = self._jacp @ qv
+                w_des = w_des + np.cross(r, np.asarray(target_velocity, dtype=float) - v_cam) / dist2
+
+        # Generalized Jacobian from momentum conservation.
+        Mbb, Mbm, Mmm = M[:6, :6], M[:6, 6:], M[6:, 6:]
+        bias = data.qfrc_bias - data.qfrc_passive
+        p_b = M[:6] @ qv
+        solved = np.linalg.solve(Mbb, np.column_stack([Mbm, p_b, bias[:6]]))
+        X, base_momentum_vel, base_bias = solved[:, :3], solved[:, 3], solved[:, 4]
+        J_star = jacr[:, 6:] - jacr[:, :6] @ X
+        w_0 = jacr[:, :6] @ base_momentum_vel
+
+        P = rotation[:, :2].T  # rows: x4, y4 in {E}
+        A = P @ J_star
+        b = P @ (w_des - w_0)
+        sigma = np.linalg.svd(A, compute_uv=False)[-1]
+        lam2 = 0.0
+        if sigma < self.sigma_min:
+            lam2 = (self.damping ** 2) * (1.0 - (sigma / self.sigma_min) ** 2)
+        dtheta_des = A.T @ np.linalg.solve(A @ A.T + lam2 * np.eye(2), b)
+
+        # Singularity escape: the part of the pointing command the damped solution cannot
+        # achieve drives joint 2 away from sin(theta2) = 0 (toward |sin theta2| = 1).
+        theta2 = float(qpos[8])
+        s2 = abs(math.sin(theta2))
+        if s2 < self.escape_sin:
+            residual = b - A @ dtheta_des
+            sign = 1.0 if math.sin(2.0 * theta2) >= 0.0 else -1.0
+            dtheta_des[1] += sign * self.escape_gain * (1.0 - s2 / self.escape_sin) * math.sqrt(residual @ residual)
+
+        # Computed torque with the free base's reaction.
+        H = Mmm - Mbm.T @ X
+        c = bias[6:] - Mbm.T @ base_bias
+        accel = self.k_v * (dtheta_des - dtheta)
+        if self.accel_feedforward and self._last_dtheta_des is not None:
+            accel += np.clip((dtheta_des - self._last_dtheta_des) / self._ctrl_dt, -self.max_accel_ff, self.max_accel_ff)
+        self._last_dtheta_des = dtheta_des
+        tau = H @ accel + c
+        action = tau / self._limits
+        if not np.all(np.isfinite(action)):
+            action = np.zeros(3)
+        return np.clip(action, -1.0, 1.0).astype(np.float32)
