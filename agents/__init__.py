@@ -6,3 +6,12 @@
 from agents.base import Agent, load_agent
 
 __all__ = ["Agent", "load_agent"]
+
+
+def __getattr__(name):
+    """Lazy access to ``agents.PPOAgent`` (imports torch only then)."""
+    if name == "PPOAgent":
+        from agents.ppo import PPOAgent
+
+        return PPOAgent
+    raise AttributeError(f"module 'agents' has no attribute {name!r}")

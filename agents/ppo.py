@@ -1,0 +1,267 @@
+"""The PPO agent: a policy trained by ``train.py`` acting through :class:`agents.base.Agent`.
+
+Torch and Stable-Baselines3 are imported only when a :class:`PPOAgent` is created (``import agents``
+stays light). The evaluation helpers here (:func:`rollout`, :func:`evaluate_agent`,
+:func:`summarize`) need neither, and are what ``train.py``'s periodic evaluation, the tests and
+``python -m agents.ppo --evaluate`` all use, so "success" has one definition:
+
+- **final error**: the pointing angle after the last step of the 500-step episode [deg];
+- **success**: the pointing angle stays below ``SUCCESS_ANGLE_DEG`` = 0.5 deg during the whole
+  final ``HOLD_STEPS`` = 50 steps (1 s) of the episode ("reached and held");
+- **steady error** (moving targets): the RMS pointing angle over the final ``STEADY_STEPS`` =
+  250 steps (5 s), the first 5 s being left for acquisition.
+
+Seeds: training draws start from seeds below 500_000, the periodic evaluation in training uses
+``EVAL_SEED_START`` = 500_000 onward, the held-out evaluation here ``HELD_OUT_SEED_START`` =
+1_000_000 onward (the benchmark's range); the classical controller is tuned on 10_000-19_999.
+
+Usage::
+
+    python -m agents.ppo --evaluate                      # 100 held-out episodes, default task
+    python -m agents.ppo --evaluate --target-motion linear
+    python -m agents.ppo --evaluate --compare agents.pointing:PointingAgent
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import pickle
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.base import Agent
+
+__all__ = ["PPOAgent", "DEFAULT_POLICY", "rollout", "evaluate_agent", "summarize", "EvalSummary",
+           "SUCCESS_ANGLE_DEG", "HOLD_STEPS", "STEADY_STEPS", "EVAL_SEED_START", "HELD_OUT_SEED_START"]
+
+POLICY_DIR = Path(__file__).resolve().parent / "policies"
+DEFAULT_POLICY = POLICY_DIR / "ppo_floating3r.zip"
+"""The shipped policy; its normalization statistics are ``ppo_floating3r_vecnormalize.pkl``."""
+
+SUCCESS_ANGLE_DEG = 0.5
+HOLD_STEPS = 50
+STEADY_STEPS = 250
+EVAL_SEED_START = 500_000
+HELD_OUT_SEED_START = 1_000_000
+
+
+def vecnormalize_path(model_path: str | Path) -> Path:
+    """Where the VecNormalize statistics of the model saved at ``model_path`` live."""
+    model_path = Path(model_path)
+    stem = model_path.name[:-4] if model_path.name.endswith(".zip") else model_path.name
+    return model_path.with_name(stem + "_vecnormalize.pkl")
+
+
+class PPOAgent(Agent):
+    """A trained SB3 PPO policy plus its observation normalization.
+
+    Args:
+        path: the model's ``.zip`` (default: the shipped policy). Its VecNormalize statistics
+            are read from ``<stem>_vecnormalize.pkl`` beside it when present.
+        device: torch device for the policy ("cpu").
+    """
+
+    name = "PPO"
+    privileged = False
+
+    def __init__(self, path: str | Path = DEFAULT_POLICY, device: str = "cpu"):
+        from stable_baselines3 import PPO  # torch comes in here, not at ``import agents``
+
+        self.path = Path(path)
+        self.model = PPO.load(self.path, device=device)
+        norm_path = vecnormalize_path(self.path)
+        self.obs_normalizer = None
+        if norm_path.exists():
+            with open(norm_path, "rb") as f:
+                self.obs_normalizer = pickle.load(f)  # a VecNormalize without its venv: stats only
+            self.obs_normalizer.training = False
+
+    def normalize(self, observation: np.ndarray) -> np.ndarray:
+        """The observation as the policy saw it in training (normalized and clipped)."""
+        observation = np.asarray(observation, dtype=np.float32)
+        if self.obs_normalizer is None or not self.obs_normalizer.norm_obs:
+            return observation
+        return self.obs_normalizer.normalize_obs(observation).astype(np.float32)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        """Action(s) for one observation (18,) or a batch (n, 18); stateless (state is None)."""
+        action, _ = self.model.policy.predict(self.normalize(observation), deterministic=deterministic)
+        return np.asarray(action, dtype=np.float32), None
+
+
+# -- evaluation (torch-free) ----------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class EvalSummary:
+    """Per-episode results of an evaluation and their summary statistics (angles in degrees)."""
+
+    seeds: list[int]
+    final_error_deg: np.ndarray
+    held: np.ndarray
+    steady_error_deg: np.ndarray
+    returns: np.ndarray
+    diverged: np.ndarray
+
+    @property
+    def success_rate(self) -> float:
+        return float(np.mean(self.held))
+
+    @property
+    def median_final_error_deg(self) -> float:
+        return float(np.median(self.final_error_deg))
+
+    @property
+    def median_steady_error_deg(self) -> float:
+        return float(np.median(self.steady_error_deg))
+
+    @property
+    def mean_return(self) -> float:
+        return float(np.mean(self.returns))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "episodes": len(self.seeds), "seed_first": int(self.seeds[0]), "seed_last": int(self.seeds[-1]),
+            "success_rate": self.success_rate,
+            "median_final_error_deg": self.median_final_error_deg,
+            "p90_final_error_deg": float(np.percentile(self.final_error_deg, 90)),
+            "mean_final_error_deg": float(np.mean(self.final_error_deg)),
+            "median_steady_error_deg": self.median_steady_error_deg,
+            "mean_return": self.mean_return,
+            "diverged": int(np.sum(self.diverged)),
+        }
+
+
+def summarize(seeds: Sequence[int], angles: Sequence[Sequence[float]], returns: Sequence[float],
+              diverged: Sequence[bool]) -> EvalSummary:
+    """Metrics from each episode's per-step pointing angles [rad] (see the module docstring)."""
+    final, held, steady = [], [], []
+    for trace, bad in zip(angles, diverged):
+        trace = np.degrees(np.asarray(trace, dtype=float))
+        if bad or len(trace) == 0:
+            final.append(180.0), held.append(False), steady.append(180.0)
+            continue
+        final.append(float(trace[-1]))
+        held.append(bool(len(trace) >= HOLD_STEPS and trace[-HOLD_STEPS:].max() < SUCCESS_ANGLE_DEG))
+        steady.append(float(np.sqrt(np.mean(trace[-STEADY_STEPS:] ** 2))))
+    return EvalSummary(list(seeds), np.array(final), np.array(held), np.array(steady),
+                       np.array(returns, dtype=float), np.array(diverged, dtype=bool))
+
+
+def _make_env(env_id: str, env_kwargs: dict[str, Any] | None):
+    import gymnasium
+
+    import f3r_env  # noqa: F401  (registers the env)
+
+    return gymnasium.make(env_id, **(env_kwargs or {}))
+
+
+def rollout(policy: Callable[[np.ndarray], np.ndarray], seeds: Sequence[int], env_id: str = "Floating3R-v0",
+            env_kwargs: dict[str, Any] | None = None, envs: list | None = None) -> EvalSummary:
+    """Run one episode per seed, all in lockstep, with ``policy`` mapping a batch of observations
+    (n, 18) to a batch of actions (n, 3) (one policy call per step for all episodes). For
+    stateless agents (PPO); ``envs`` may pass ready-made envs to reuse (one per seed)."""
+    seeds = [int(s) for s in seeds]
+    envs = envs if envs is not None else [_make_env(env_id, env_kwargs) for _ in seeds]
+    observations = np.stack([env.reset(seed=s)[0] for env, s in zip(envs, seeds)])
+    n = len(seeds)
+    angles: list[list[float]] = [[] for _ in range(n)]
+    returns = np.zeros(n)
+    diverged = np.zeros(n, dtype=bool)
+    active = np.ones(n, dtype=bool)
+    while active.any():
+        actions = np.asarray(policy(observations[active]))
+        for k, i in enumerate(np.flatnonzero(active)):
+            obs, reward, terminated, truncated, info = envs[i].step(actions[k])
+            observations[i] = obs
+            returns[i] += reward
+            if info.get("diverged"):
+                diverged[i] = True
+            else:
+                angles[i].append(info["pointing_angle"])
+            if terminated or truncated:
+                active[i] = False
+    return summarize(seeds, angles, returns, diverged)
+
+
+def evaluate_agent(agent: Agent, seeds: Sequence[int], env_id: str = "Floating3R-v0",
+                   env_kwargs: dict[str, Any] | None = None) -> EvalSummary:
+    """One episode per seed through the common Agent interface (any agent, privileged ones too)."""
+    env = _make_env(env_id, env_kwargs)
+    angles, returns, diverged = [], [], []
+    for seed in seeds:
+        obs, _ = env.reset(seed=int(seed))
+        agent.reset(env)
+        state, start, trace, total, bad = None, True, [], 0.0, False
+        while True:
+            action, state = agent.predict(obs, state, start, deterministic=True)
+            start = False
+            obs, reward, terminated, truncated, info = env.step(action)
+            total += reward
+            if info.get("diverged"):
+                bad = True
+            else:
+                trace.append(info["pointing_angle"])
+            if terminated or truncated:
+                break
+        angles.append(trace), returns.append(total), diverged.append(bad)
+    env.close()
+    return summarize(seeds, angles, returns, diverged)
+
+
+def _report(label: str, summary: EvalSummary) -> str:
+    d = summary.as_dict()
+    return (f"{label:>10}: success {100 * d['success_rate']:5.1f} %  median final {d['median_final_error_deg']:.4f} deg"
+            f"  p90 final {d['p90_final_error_deg']:.4f} deg  median steady {d['median_steady_error_deg']:.4f} deg"
+            f"  mean return {d['mean_return']:.2f}  diverged {d['diverged']}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m agents.ppo", description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--evaluate", action="store_true", help="evaluate the policy on held-out seeds")
+    parser.add_argument("--policy", default=str(DEFAULT_POLICY), help="model .zip to evaluate")
+    parser.add_argument("--episodes", type=int, default=100, help="number of episodes")
+    parser.add_argument("--seed-start", type=int, default=HELD_OUT_SEED_START, help="first episode seed")
+    parser.add_argument("--target-motion", default="static", choices=("static", "linear", "circular"),
+                        help="env target_motion (the default task is static)")
+    parser.add_argument("--compare", default=None,
+                        help="also evaluate this agent ('module:Class', e.g. agents.pointing:PointingAgent)")
+    parser.add_argument("--json", default=None, help="write the summaries to this JSON file")
+    args = parser.parse_args(argv)
+    if not args.evaluate:
+        parser.print_help()
+        return 0
+    seeds = list(range(args.seed_start, args.seed_start + args.episodes))
+    env_kwargs = {} if args.target_motion == "static" else {"target_motion": args.target_motion}
+    results = {"seeds": [seeds[0], seeds[-1]], "env_kwargs": env_kwargs}
+    agent = PPOAgent(args.policy)
+    start = time.perf_counter()
+    summary = rollout(lambda obs: agent.predict(obs)[0], seeds, env_kwargs=env_kwargs)
+    print(_report("PPO", summary) + f"  ({time.perf_counter() - start:.1f} s)")
+    results["ppo"] = summary.as_dict()
+    if args.compare:
+        from agents.base import load_agent
+
+        other = load_agent(args.compare)
+        start = time.perf_counter()
+        other_summary = evaluate_agent(other, seeds, env_kwargs=env_kwargs)
+        label = getattr(other, "name", args.compare)
+        print(_report(label[:10], other_summary) + f"  ({time.perf_counter() - start:.1f} s)")
+        results["compare"] = {"agent": args.compare, **other_summary.as_dict()}
+        ratio = summary.median_final_error_deg / max(other_summary.median_final_error_deg, 1e-12)
+        print(f"median final error PPO / {label}: {ratio:.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

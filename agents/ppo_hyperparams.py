@@ -1,0 +1,59 @@
+"""PPO hyperparameters for ``train.py``, keyed by env id (as rl-baselines3-zoo keeps its ``ppo.yml``).
+
+Each entry is what ``python train.py --env-id <id>`` uses; a command-line option overrides the
+entry's value of the same name. Every value carries its provenance: ``zoo`` = rl-baselines3-zoo's
+``hyperparams/ppo.yml`` MuJoCo entries (HalfCheetah/Ant/Reacher-v4), ``sb3`` = Stable-Baselines3's
+default, ``measured`` = chosen here by a measurement named in the comment (README, "PPO agent").
+
+This module imports nothing heavy (no torch), so tools may read it freely.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["HYPERPARAMS", "hyperparams_for"]
+
+HYPERPARAMS: dict[str, dict[str, Any]] = {
+    "Floating3R-v0": {
+        # -- budget and parallelism ---------------------------------------------------------
+        "total_timesteps": 1_500_000,   # measured: fits the 15-minute limit at ~2k steps/s on 2 cores
+        "n_envs": 8,                    # measured (scripts/ppo_throughput.py): 8 DummyVecEnv envs
+        "vec_env": "dummy",             # measured: DummyVecEnv faster than SubprocVecEnv on 2 cores
+        "torch_threads": 1,             # measured: 1 thread faster than 2 for this small MLP
+        # -- PPO (SB3 names) ----------------------------------------------------------------
+        "n_steps": 256,                 # measured: rollout of 8 x 256 = 2048 steps (sb3: 2048 total)
+        "batch_size": 256,              # measured: bigger minibatches = fewer optimizer calls per step
+        "n_epochs": 10,                 # sb3 default / zoo MuJoCo
+        "learning_rate": 3e-4,          # sb3 default (zoo MuJoCo: 3e-4 .. 1e-4)
+        "lr_schedule": "linear",        # zoo (lin_3e-4 on HalfCheetah/Ant): decay to 0 helps fine pointing
+        "gamma": 0.99,                  # sb3 default; horizon ~100 steps = 2 s, the acquisition time
+        "gae_lambda": 0.95,             # sb3 default / zoo MuJoCo
+        "clip_range": 0.2,              # sb3 default / zoo MuJoCo
+        "ent_coef": 0.0,                # sb3 default / zoo MuJoCo
+        "vf_coef": 0.5,                 # sb3 default
+        "max_grad_norm": 0.5,           # sb3 default / zoo MuJoCo
+        "net_arch": [128, 128],         # measured: [64, 64] (sb3) too coarse for 0.5 deg; [128, 128] ~ 0.5 MB zip
+        "activation": "tanh",           # sb3 default for PPO MlpPolicy
+        "log_std_init": -1.0,           # measured: less initial torque noise than sb3's 0.0
+        "ortho_init": True,             # sb3 default
+        # -- normalization ------------------------------------------------------------------
+        "normalize_obs": True,          # zoo MuJoCo (normalize: true); rates and angles differ in scale
+        "normalize_reward": True,       # zoo MuJoCo (normalize: true)
+        "clip_obs": 10.0,               # sb3 VecNormalize default
+        # -- reward shaping: env keywords for training only (evaluation uses the default task) --
+        "env_kwargs": {
+            "precision_weight": 1.0,     # measured: the 0.5 deg target needs a sharp term near 0
+            "precision_scale_deg": 1.0,  # measured: exp(-(angle/1 deg)^2): gradient peaks at ~0.7 deg
+        },
+    },
+}
+
+
+def hyperparams_for(env_id: str) -> dict[str, Any]:
+    """A deep copy of the entry for ``env_id``; ``KeyError`` naming the known ids if none."""
+    import copy
+
+    if env_id not in HYPERPARAMS:
+        raise KeyError(f"no PPO hyperparameters for {env_id!r}; known: {sorted(HYPERPARAMS)}")
+    return copy.deepcopy(HYPERPARAMS[env_id])

@@ -1,0 +1,389 @@
+#!/usr/bin/env python
+"""Train a PPO pointing policy on Floating3R (Stable-Baselines3, MlpPolicy).
+
+``python train.py`` trains with the hyperparameters of ``agents/ppo_hyperparams.py`` for the env id
+(rl-baselines3-zoo style); every option below overrides its entry. A run writes to
+``runs/<env>__<exp>__<seed>__<time>/``::
+
+    final_model.zip, final_model_vecnormalize.pkl   the policy and its observation statistics
+    checkpoints/ppo_<steps>_steps.zip (+ _vecnormalize.pkl)   periodic, written atomically
+    best_model.zip (+ _vecnormalize.pkl)            best periodic evaluation (success, then error)
+    evaluations.npz, progress.csv, tb/              evaluation log, SB3 logger, TensorBoard
+    config.json, run_info.json                      the resolved config; command, versions, times
+
+Seeds: training env i starts from reset seed ``seed + i`` (SB3's convention; keep seed + n_envs
+below 500_000) and then continues its own random stream; the periodic evaluation uses the fixed
+seeds ``500_000 ..`` on the default task (no shaping). Ctrl-C or SIGTERM saves
+``interrupted_model.zip`` (+ statistics) before exiting; ``--resume <checkpoint.zip>`` continues a
+run with its step count, normalization statistics and optimizer state.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as _dt
+import json
+import os
+import platform
+import signal
+import sys
+import time
+import typing
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from agents.ppo import EVAL_SEED_START, rollout, vecnormalize_path  # noqa: E402  (torch-free)
+from agents.ppo_hyperparams import hyperparams_for  # noqa: E402
+
+
+@dataclasses.dataclass
+class Config:
+    """Every option of ``train.py``; None means "the value from agents/ppo_hyperparams.py"."""
+
+    env_id: str = dataclasses.field(default="Floating3R-v0", metadata={"help": "Gymnasium env id (key into the hyperparameter file)"})
+    exp_name: str = dataclasses.field(default="ppo", metadata={"help": "experiment name, part of the run directory's name"})
+    seed: int = dataclasses.field(default=1, metadata={"help": "the one seed of the run (torch, numpy, random, env resets seed + i, PPO); < 400_000"})
+    total_timesteps: Optional[int] = dataclasses.field(default=None, metadata={"help": "env steps to train for, in total (a resumed run counts its earlier steps)"})
+    n_envs: Optional[int] = dataclasses.field(default=None, metadata={"help": "parallel training envs"})
+    vec_env: Optional[str] = dataclasses.field(default=None, metadata={"help": "'dummy' (DummyVecEnv, one process) or 'subproc' (SubprocVecEnv)"})
+    torch_threads: Optional[int] = dataclasses.field(default=None, metadata={"help": "torch.set_num_threads for the optimizer and policy"})
+    n_steps: Optional[int] = dataclasses.field(default=None, metadata={"help": "rollout steps per env per update (PPO n_steps)"})
+    batch_size: Optional[int] = dataclasses.field(default=None, metadata={"help": "minibatch size"})
+    n_epochs: Optional[int] = dataclasses.field(default=None, metadata={"help": "passes over each rollout"})
+    learning_rate: Optional[float] = dataclasses.field(default=None, metadata={"help": "Adam learning rate (initial value if the schedule is linear)"})
+    lr_schedule: Optional[str] = dataclasses.field(default=None, metadata={"help": "'constant' or 'linear' (decays to 0 at total_timesteps)"})
+    gamma: Optional[float] = dataclasses.field(default=None, metadata={"help": "discount factor"})
+    gae_lambda: Optional[float] = dataclasses.field(default=None, metadata={"help": "GAE lambda"})
+    clip_range: Optional[float] = dataclasses.field(default=None, metadata={"help": "PPO clip range"})
+    ent_coef: Optional[float] = dataclasses.field(default=None, metadata={"help": "entropy bonus coefficient"})
+    vf_coef: Optional[float] = dataclasses.field(default=None, metadata={"help": "value loss coefficient"})
+    max_grad_norm: Optional[float] = dataclasses.field(default=None, metadata={"help": "gradient clipping norm"})
+    net_arch: Optional[str] = dataclasses.field(default=None, metadata={"help": "hidden layer sizes of both the policy and value MLPs, e.g. '128,128'"})
+    activation: Optional[str] = dataclasses.field(default=None, metadata={"help": "'tanh' or 'relu'"})
+    log_std_init: Optional[float] = dataclasses.field(default=None, metadata={"help": "initial log std of the Gaussian policy"})
+    normalize_obs: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the observations"})
+    normalize_reward: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the rewards (by the return's std)"})
+    env_kwargs: Optional[str] = dataclasses.field(default=None, metadata={"help": "JSON dict of training env keywords (reward shaping), e.g. '{\"precision_weight\": 1.0}'"})
+    eval_freq: int = dataclasses.field(default=100_000, metadata={"help": "evaluate every this many env steps (0: never)"})
+    n_eval_episodes: int = dataclasses.field(default=20, metadata={"help": "episodes per evaluation, seeds 500_000 .. 500_000 + n - 1, default task"})
+    checkpoint_freq: int = dataclasses.field(default=250_000, metadata={"help": "checkpoint every this many env steps (0: never)"})
+    runs_dir: str = dataclasses.field(default="runs", metadata={"help": "parent folder of the run directories"})
+    run_dir: Optional[str] = dataclasses.field(default=None, metadata={"help": "exact run directory (default: runs_dir/<env>__<exp>__<seed>__<time>)"})
+    resume: Optional[str] = dataclasses.field(default=None, metadata={"help": "checkpoint .zip to continue from (its _vecnormalize.pkl beside it)"})
+    progress_bar: bool = dataclasses.field(default=True, metadata={"help": "show a progress bar (tqdm + rich)"})
+    tensorboard: bool = dataclasses.field(default=True, metadata={"help": "write TensorBoard logs to <run>/tb"})
+    export: Optional[str] = dataclasses.field(default=None, metadata={"help": "also copy the final model (+ statistics, run_info) to this .zip path"})
+    verbose: int = dataclasses.field(default=0, metadata={"help": "SB3 verbosity (0, 1, 2)"})
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """argparse options made from the fields of :class:`Config`, with their help lines."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    hints = typing.get_type_hints(Config)
+    for field in dataclasses.fields(Config):
+        kind = hints[field.name]
+        inner = [t for t in typing.get_args(kind) if t is not type(None)]
+        base = inner[0] if inner else kind
+        option = "--" + field.name.replace("_", "-")
+        default = field.default
+        help_text = f"{field.metadata['help']} (default: {'from the hyperparameter file' if default is None else default})"
+        if base is bool:
+            parser.add_argument(option, dest=field.name, action=argparse.BooleanOptionalAction, default=default,
+                                help=help_text)
+        else:
+            parser.add_argument(option, dest=field.name, type=base, default=default, help=help_text,
+                                metavar=base.__name__.upper())
+    return parser
+
+
+def resolve(config: Config) -> dict[str, Any]:
+    """The hyperparameter file's entry for the env, overridden by every option given."""
+    params = hyperparams_for(config.env_id)
+    for key in list(params):
+        value = getattr(config, key, None)
+        if value is None:
+            continue
+        if key == "net_arch":
+            value = [int(x) for x in str(value).split(",") if x.strip()]
+        elif key == "env_kwargs":
+            value = json.loads(value)
+        params[key] = value
+    if params["vec_env"] not in ("dummy", "subproc"):
+        raise SystemExit(f"--vec-env must be 'dummy' or 'subproc', got {params['vec_env']!r}")
+    if params["lr_schedule"] not in ("constant", "linear"):
+        raise SystemExit(f"--lr-schedule must be 'constant' or 'linear', got {params['lr_schedule']!r}")
+    return params
+
+
+def _save_atomic(model, path: Path) -> None:
+    """``model`` to ``path`` (.zip) and its VecNormalize statistics beside it; each written to a
+    temporary file first and moved into place with os.replace (never a half-written file)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.zip")
+    model.save(tmp)
+    os.replace(tmp, path)
+    venv = model.get_vec_normalize_env()
+    if venv is not None:
+        norm = vecnormalize_path(path)
+        tmp = norm.with_name(norm.name + ".tmp")
+        venv.save(tmp)
+        os.replace(tmp, norm)
+
+
+def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+    class CheckpointCallback(BaseCallback):
+        """Model + statistics every ``freq`` env steps, atomically, as ``ppo_<steps>_steps.zip``."""
+
+        def __init__(self, freq: int):
+            super().__init__()
+            self.freq, self.last = freq, None
+
+        def _init_callback(self) -> None:
+            self.last = self.model.num_timesteps  # a resumed run starts counting at its steps
+
+        def _on_step(self) -> bool:
+            if self.freq and self.num_timesteps - self.last >= self.freq:
+                self.last = self.num_timesteps
+                _save_atomic(self.model, run_dir / "checkpoints" / f"ppo_{self.num_timesteps}_steps.zip")
+            return True
+
+    class FirstActionsCallback(BaseCallback):
+        """Records the first rollout step's actions (the reproducibility test compares them)."""
+
+        def _on_step(self) -> bool:
+            if not (run_dir / "first_actions.npy").exists():
+                np.save(run_dir / "first_actions.npy", np.asarray(self.locals["actions"]))
+            return True
+
+    class PointingEvalCallback(EvalCallback):
+        """EvalCallback on fixed seeds that logs the pointing error and success rate, not only the
+        return. Episodes run in lockstep on plain envs of the default task (no reward shaping),
+        the policy seeing observations through the training VecNormalize statistics."""
+
+        def __init__(self, eval_freq: int, seeds: list[int]):
+            from stable_baselines3.common.env_util import make_vec_env
+
+            import f3r_env  # noqa: F401
+
+            # The parent needs an eval env; the episodes themselves run on self.envs.
+            super().__init__(make_vec_env(config.env_id, n_envs=1), eval_freq=eval_freq, verbose=0,
+                             n_eval_episodes=len(seeds), best_model_save_path=None, log_path=None)
+            from agents.ppo import _make_env
+
+            self.seeds = seeds
+            self.envs = [_make_env(config.env_id, None) for _ in seeds]
+            self.history: dict[str, list] = {"timesteps": [], "success_rate": [], "median_error_deg": [],
+                                             "mean_error_deg": [], "mean_return": [], "errors_deg": [],
+                                             "returns": []}
+            self.best_key = None
+            self.last = None
+
+        def _init_callback(self) -> None:
+            self.last = self.model.num_timesteps  # a resumed run starts counting at its steps
+            path = run_dir / "evaluations.npz"
+            if path.exists():  # resumed into the same run directory
+                data = np.load(path)
+                self.history = {k: list(data[k]) for k in self.history}
+
+        def evaluate(self):
+            venv = self.model.get_vec_normalize_env()
+            policy = self.model.policy
+
+            def act(obs):
+                if venv is not None:
+                    obs = venv.normalize_obs(obs)
+                return policy.predict(obs, deterministic=True)[0]
+
+            return rollout(act, self.seeds, env_id=config.env_id, envs=self.envs)
+
+        def _on_step(self) -> bool:
+            if not self.eval_freq or self.num_timesteps - self.last < self.eval_freq:
+                return True
+            self.last = self.num_timesteps
+            summary = self.evaluate()
+            h = self.history
+            h["timesteps"].append(self.num_timesteps)
+            h["success_rate"].append(summary.success_rate)
+            h["median_error_deg"].append(summary.median_final_error_deg)
+            h["mean_error_deg"].append(float(np.mean(summary.final_error_deg)))
+            h["mean_return"].append(summary.mean_return)
+            h["errors_deg"].append(summary.final_error_deg)
+            h["returns"].append(summary.returns)
+            tmp = run_dir / "evaluations.tmp.npz"
+            np.savez(tmp, **{k: np.array(v) for k, v in h.items()})
+            os.replace(tmp, run_dir / "evaluations.npz")
+            self.logger.record("eval/success_rate", summary.success_rate)
+            self.logger.record("eval/median_pointing_error_deg", summary.median_final_error_deg)
+            self.logger.record("eval/mean_pointing_error_deg", float(np.mean(summary.final_error_deg)))
+            self.logger.record("eval/mean_reward", summary.mean_return)
+            self.last_mean_reward = summary.mean_return
+            key = (summary.success_rate, -summary.median_final_error_deg)
+            if self.best_key is None or key > self.best_key:
+                self.best_key = key
+                _save_atomic(self.model, run_dir / "best_model.zip")
+            self.logger.dump(self.num_timesteps)
+            return True
+
+    callbacks = [CheckpointCallback(config.checkpoint_freq), FirstActionsCallback()]
+    if config.eval_freq and config.n_eval_episodes:
+        seeds = list(range(EVAL_SEED_START, EVAL_SEED_START + config.n_eval_episodes))
+        callbacks.append(PointingEvalCallback(config.eval_freq, seeds))
+    return callbacks
+
+
+def _versions() -> dict[str, str]:
+    import gymnasium
+    import mujoco
+    import stable_baselines3
+    import torch
+
+    return {"python": platform.python_version(), "mujoco": mujoco.__version__, "gymnasium": gymnasium.__version__,
+            "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__, "numpy": np.__version__}
+
+
+def _machine() -> dict[str, Any]:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "platform": platform.platform()}
+
+
+def train(config: Config) -> Path:
+    """Run one training; returns the run directory."""
+    params = resolve(config)
+    started = time.time()
+
+    # -- the one seeding block ------------------------------------------------------------------
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+
+    torch.set_num_threads(int(params["torch_threads"]))
+    set_random_seed(config.seed)  # random, numpy, torch
+    torch.use_deterministic_algorithms(True, warn_only=True)
+
+    import f3r_env  # noqa: F401
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    run_dir = Path(config.run_dir) if config.run_dir else Path(config.runs_dir) / f"{config.env_id}__{config.exp_name}__{config.seed}__{stamp}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "config.json").write_text(json.dumps({"config": dataclasses.asdict(config), "resolved": params}, indent=2) + "\n")
+
+    vec_cls = SubprocVecEnv if params["vec_env"] == "subproc" else DummyVecEnv
+    venv = make_vec_env(config.env_id, n_envs=int(params["n_envs"]), seed=config.seed,
+                        vec_env_cls=vec_cls, env_kwargs=params["env_kwargs"])
+    if config.resume:
+        norm = vecnormalize_path(config.resume)
+        venv = VecNormalize.load(str(norm), venv) if norm.exists() else venv
+        if isinstance(venv, VecNormalize):
+            venv.training = True
+    elif params["normalize_obs"] or params["normalize_reward"]:
+        venv = VecNormalize(venv, norm_obs=params["normalize_obs"], norm_reward=params["normalize_reward"],
+                            clip_obs=params["clip_obs"], gamma=params["gamma"])
+
+    total = int(params["total_timesteps"])
+    lr = float(params["learning_rate"])
+    learning_rate = (lambda progress: progress * lr) if params["lr_schedule"] == "linear" else lr
+    activation = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[params["activation"]]
+    policy_kwargs = {"net_arch": {"pi": list(params["net_arch"]), "vf": list(params["net_arch"])},
+                     "activation_fn": activation, "log_std_init": float(params["log_std_init"]),
+                     "ortho_init": bool(params["ortho_init"])}
+    if config.resume:
+        model = PPO.load(config.resume, env=venv, device="cpu")
+        model.learning_rate = learning_rate
+        model._setup_lr_schedule()
+    else:
+        model = PPO("MlpPolicy", venv, n_steps=int(params["n_steps"]), batch_size=int(params["batch_size"]),
+                    n_epochs=int(params["n_epochs"]), learning_rate=learning_rate, gamma=float(params["gamma"]),
+                    gae_lambda=float(params["gae_lambda"]), clip_range=float(params["clip_range"]),
+                    ent_coef=float(params["ent_coef"]), vf_coef=float(params["vf_coef"]),
+                    max_grad_norm=float(params["max_grad_norm"]), policy_kwargs=policy_kwargs,
+                    seed=config.seed, device="cpu", verbose=config.verbose)
+    if config.resume:
+        model.set_random_seed(config.seed)
+    formats = ["csv"] + (["tensorboard"] if config.tensorboard else []) + (["stdout"] if config.verbose else [])
+    model.set_logger(_logger(run_dir, formats))
+    start_steps = model.num_timesteps
+    remaining = max(total - start_steps, 0)
+
+    def on_sigterm(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    interrupted = False
+    learn_start = time.time()
+    try:
+        model.learn(total_timesteps=remaining, callback=_make_callbacks(config, params, run_dir),
+                    reset_num_timesteps=False, progress_bar=config.progress_bar)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    learn_seconds = time.time() - learn_start
+    model.logger.dump(model.num_timesteps)  # the last update's losses (SB3 dumps at the next rollout)
+    name = "interrupted_model.zip" if interrupted else "final_model.zip"
+    _save_atomic(model, run_dir / name)
+    steps_done = model.num_timesteps - start_steps
+    info = {
+        "command": " ".join(["python"] + [Path(sys.argv[0]).name] + sys.argv[1:]) if sys.argv else "train()",
+        "seed": config.seed, "env_id": config.env_id, "resumed_from": config.resume,
+        "start_timesteps": start_steps, "num_timesteps": model.num_timesteps, "interrupted": interrupted,
+        "wall_time_s": round(time.time() - started, 1), "learn_time_s": round(learn_seconds, 1),
+        "steps_per_s": round(steps_done / learn_seconds, 1) if learn_seconds > 0 else None,
+        "date": _dt.datetime.now().isoformat(timespec="seconds"), "versions": _versions(), "machine": _machine(),
+        "hyperparameters": params, "model": name,
+    }
+    evals = run_dir / "evaluations.npz"
+    if evals.exists():
+        data = np.load(evals)
+        info["last_eval"] = {"timesteps": int(data["timesteps"][-1]), "success_rate": float(data["success_rate"][-1]),
+                             "median_error_deg": float(data["median_error_deg"][-1])}
+    (run_dir / "run_info.json").write_text(json.dumps(info, indent=2) + "\n")
+    if config.export and not interrupted:
+        import shutil
+
+        export = Path(config.export)
+        export.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(run_dir / name, export)
+        if vecnormalize_path(run_dir / name).exists():
+            shutil.copyfile(vecnormalize_path(run_dir / name), vecnormalize_path(export))
+        shutil.copyfile(run_dir / "run_info.json", export.with_suffix(".json"))
+    print(f"{'interrupted' if interrupted else 'finished'}: {model.num_timesteps} steps, "
+          f"{info['steps_per_s']} steps/s, {info['wall_time_s']} s; run directory {run_dir}")
+    if interrupted:
+        raise SystemExit(130)
+    return run_dir
+
+
+def _logger(run_dir: Path, formats: list[str]):
+    """SB3 Logger with CSV (+stdout) in the run directory and TensorBoard in run_dir/tb."""
+    from stable_baselines3.common.logger import Logger, make_output_format
+
+    outputs = [make_output_format(f, str(run_dir)) for f in formats if f != "tensorboard"]
+    outputs.append(make_output_format("tensorboard", str(run_dir / "tb")))
+    return Logger(folder=str(run_dir), output_formats=outputs)
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = build_parser().parse_args(argv)
+    train(Config(**vars(args)))
+
+
+if __name__ == "__main__":
+    main()
