@@ -1,0 +1,192 @@
+"""The seed's decoupled PD law: tau1 from error1, tau2 from error2, tau3 holds the camera roll.
+
+**Law** (observation only; not privileged)::
+
+    tau1 = -sigma1 (kp1 error1 + kd1 d(error1)/dt)
+    tau2 =        -(kp2 error2 + kd2 d(error2)/dt)
+    tau3 = -kp3 wrap(theta3 - theta3_ref) - kd3 dtheta3
+
+then each torque is clipped to its limit (the action is ``tau / tau_max`` in [-1, 1]).
+``error1, error2`` come from :func:`f3r_env.geometry.pointing_errors` applied to the
+observed line of sight (the ratio ``e1/e3`` does not depend on ``|e|``); their rates from the
+observed line-of-sight rate, ``d(u1/u3)/dt = (du1 u3 - u1 du3) / u3^2``.
+
+**Signs, from the geometry.** A camera rotation ``w`` (camera frame) moves the image point
+``(x, y) = (error1, error2)`` of a static target as ``d(x, y)/dt = L w`` with the point
+feature's rotational interaction matrix ``L = [[x y, -(1 + x^2), y], [1 + y^2, -x y, -x]]``. In the
+camera frame {4} joint 2's axis is ``a2 = (sin theta3, cos theta3, 0)`` and joint 1's is
+``a1 = (sin theta2 cos theta3, -sin theta2 sin theta3, -cos theta2)`` (rows of the seed's
+``0T4``). The seed pairs tau1 with error1 and tau2 with error2; that pairing is right only when
+joint 2 turns the camera about x4 and joint 1 about y4, i.e. at ``theta3 = +-pi/2``. At the seed's
+start, theta3 = 0, it is the other way round (joint 2 turns about y4 and moves error1), and a
+decoupled PD there stalls at error1 = 0 with error2 left (measured: 27 degrees left in example
+1). So tau3 *holds* the roll at ``theta3_ref = pi/2``; there ``a2 = (1, 0, 0)``, so
+``d error2 / d theta2 = 1 + y^2 > 0`` (sign +, hence the minus in tau2), and
+``a1 = (0, -sin theta2, -cos theta2)``, so ``d error1 / d theta1 = sin theta2 (1 + x^2) - cos theta2 y``,
+whose sign near the target is that of ``sin theta2``: ``sigma1 = sign(sin theta2)`` (+1 at 0).
+
+**The singular start (theta2 = 0).** There joint 1's axis is the optical axis and tau1 can only
+roll the image (``d error1 / d theta1 = -y``): tau1 has no first-order authority over error1.
+The law handles this by its structure: error2 (nonzero in both seed examples) drives joint 2,
+which moves theta2 off 0 within a fraction of a second and gives tau1 its authority
+(``sin theta2``) back; the base's reaction (momentum conservation) only scales the gains.
+Outside the seed's examples it has a genuine blind spot, which is why the model-based
+controller (:mod:`agents.pointing`) exists: at theta2 = 0 with error2 = 0 and error1 != 0 it
+does not move toward the target, and behind the camera (e3 < 0) the seed's tangent errors flip
+sign so it is driven the wrong way. It never returns a non-finite action (errors are floored at
+e3 = 0 by ``pointing_errors`` and the torques clipped).
+
+**Closed-loop examples** (``python -m agents.pd``, figures in ``results/classical/``): with the
+default gains (kp = 3, kd = 1.5, chosen from a small grid on the two examples, all tried
+values listed in the README) both seed examples reach ``|error1|, |error2| < 1e-3`` and stay
+there from ``SETTLING_TIME`` = 5 s on (measured: example 1 from 3.22 s, example 2 from 2.88 s),
+with every torque within its limit (the law clips them; tau1, tau2 saturate at 1 N m early on).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.base import Agent
+from f3r_env import geometry
+
+__all__ = ["SeedPD", "SETTLING_TIME", "run_seed_example", "settle_time"]
+
+SETTLING_TIME = 5.0
+"""Time [s] after which both seed examples stay below |error| < 1e-3 (checked by the tests)."""
+
+
+class SeedPD(Agent):
+    """The seed's decoupled PD pointing law (see the module docstring for the signs).
+
+    Args:
+        kp: (kp1, kp2) proportional gains [N m per unit error].
+        kd: (kd1, kd2) derivative gains on the error rates [N m s per unit error].
+        kp3: roll-hold stiffness of joint 3 [N m/rad].
+        kd3: roll damping of joint 3 [N m s/rad].
+        theta3_ref: roll set-point of joint 3 [rad] (pi/2 makes the seed's pairing right).
+        torque_limits: tau_max per joint [N m] (the env's ``params.torque_limits``).
+    """
+
+    name = "seed-pd"
+    privileged = False
+
+    def __init__(self, kp=(3.0, 3.0), kd=(1.5, 1.5), kp3: float = 0.05, kd3: float = 0.01,
+                 theta3_ref: float = math.pi / 2, torque_limits=(1.0, 1.0, 0.1)):
+        self.kp = np.asarray(kp, dtype=float).reshape(2)
+        self.kd = np.asarray(kd, dtype=float).reshape(2)
+        self.kp3 = float(kp3)
+        self.kd3 = float(kd3)
+        self.theta3_ref = float(theta3_ref)
+        self.torque_limits = np.asarray(torque_limits, dtype=float).reshape(3)
+
+    def reset(self, env: Any = None) -> None:
+        """Takes the torque limits from ``env`` if given (nothing else is read)."""
+        if env is not None:
+            self.torque_limits = np.asarray(env.unwrapped.params.torque_limits, dtype=float)
+
+    def torques(self, observation: np.ndarray) -> np.ndarray:
+        """The clipped joint torques [N m] for an observation."""
+        obs = np.asarray(observation, dtype=float)
+        u, du = obs[0:3], obs[3:6]
+        sin_t, cos_t, dtheta = obs[6:9], obs[9:12], obs[12:15]
+        error1, error2 = geometry.pointing_errors(u)
+        u3 = u[2] if abs(u[2]) > geometry.E3_FLOOR else math.copysign(geometry.E3_FLOOR, u[2])
+        rate1 = (du[0] * u3 - u[0] * du[2]) / (u3 * u3)
+        rate2 = (du[1] * u3 - u[1] * du[2]) / (u3 * u3)
+        sigma1 = 1.0 if sin_t[1] >= 0.0 else -1.0
+        theta3 = math.atan2(sin_t[2], cos_t[2])
+        tau = np.array([
+            -sigma1 * (self.kp[0] * error1 + self.kd[0] * rate1),
+            -(self.kp[1] * error2 + self.kd[1] * rate2),
+            -self.kp3 * math.remainder(theta3 - self.theta3_ref, 2.0 * math.pi) - self.kd3 * dtheta[2],
+        ])
+        tau[~np.isfinite(tau)] = 0.0
+        return np.clip(tau, -self.torque_limits, self.torque_limits)
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        action = self.torques(observation) / self.torque_limits
+        return np.clip(action, -1.0, 1.0).astype(np.float32), state
+
+
+def run_seed_example(name: str, agent: SeedPD | None = None, duration: float = 10.0) -> dict[str, np.ndarray]:
+    """Run the PD law on a seed scenario; returns time [s], error1, error2, pointing angle [rad]
+    and applied torques [N m] (rows: steps after each action)."""
+    from f3r_env.env import Floating3REnv
+
+    env = Floating3REnv()
+    agent = SeedPD() if agent is None else agent
+    observation, info = env.reset(options={"scenario": name})
+    agent.reset(env)
+    limits = np.asarray(env.params.torque_limits)
+    rows = {"time": [0.0], "error1": [info["error1"]], "error2": [info["error2"]],
+            "pointing_angle": [info["pointing_angle"]], "torque": [np.zeros(3)]}
+    for _ in range(int(round(duration / env.ctrl_dt))):
+        action, _ = agent.predict(observation)
+        observation, _, terminated, _, info = env.step(action)
+        rows["time"].append(info["time"])
+        rows["error1"].append(info["error1"])
+        rows["error2"].append(info["error2"])
+        rows["pointing_angle"].append(info["pointing_angle"])
+        rows["torque"].append(np.asarray(action, dtype=float) * limits)
+        if terminated:
+            break
+    env.close()
+    out = {key: np.asarray(value) for key, value in rows.items()}
+    out["torque"] = out["torque"][1:]  # torque k is applied from time[k] to time[k + 1]
+    return out
+
+
+def settle_time(run: dict[str, np.ndarray], tol: float = 1e-3) -> float:
+    """First time from which |error1| and |error2| stay below ``tol`` (inf if never)."""
+    bad = np.flatnonzero(np.maximum(np.abs(run["error1"]), np.abs(run["error2"])) >= tol)
+    if len(bad) == 0:
+        return float(run["time"][0])
+    if bad[-1] + 1 >= len(run["time"]):
+        return math.inf
+    return float(run["time"][bad[-1] + 1])
+
+
+def main(out_dir: str = "results/classical") -> None:
+    """Write the seed's closed-loop figures (errors and torques vs time) and print settling times."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for number in (1, 2):
+        name = f"seed-example-{number}"
+        run = run_seed_example(name)
+        t = run["time"]
+        fig, (ax_e, ax_t) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        ax_e.plot(t, run["error1"], label="error1 = e1/e3")
+        ax_e.plot(t, run["error2"], label="error2 = e2/e3")
+        ax_e.axhline(0.0, color="k", lw=0.5)
+        ax_e.set_ylabel("error (tan of angle)")
+        ax_e.set_title(f"Seed PD law, closed loop, {name}")
+        ax_e.legend()
+        ax_e.grid(alpha=0.3)
+        for j in range(3):
+            ax_t.step(t[:-1], run["torque"][:, j], where="post", label=f"tau{j + 1}")
+        ax_t.set_ylabel("torque [N m]")
+        ax_t.set_xlabel("time [s]")
+        ax_t.legend()
+        ax_t.grid(alpha=0.3)
+        fig.tight_layout()
+        path = out / f"seed_closed_loop_example{number}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        print(f"{name}: |error1|,|error2| < 1e-3 from t = {settle_time(run):.2f} s; "
+              f"final error1 = {run['error1'][-1]:.2e}, error2 = {run['error2'][-1]:.2e}; "
+              f"max |tau| = {np.abs(run['torque']).max(axis=0).round(4).tolist()} N m; figure {path}")
+
+
+if __name__ == "__main__":
+    main()
