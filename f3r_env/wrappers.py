@@ -9,7 +9,7 @@ import numpy as np
 
 from f3r_env.model import BASE_BODY
 
-__all__ = ["BaseImpulse"]
+__all__ = ["BaseImpulse", "NominalModelView"]
 
 
 class BaseImpulse(gymnasium.Wrapper):
@@ -71,3 +71,34 @@ class BaseImpulse(gymnasium.Wrapper):
         if apply:
             info = dict(info, impulse=self.impulse.copy())
         return observation, reward, terminated, truncated, info
+
+
+class NominalModelView:
+    """What an agent is shown of an env whose physics differ from the nominal model: the true
+    state and target, but the nominal ``model`` and ``params``.
+
+    The benchmark's model-mismatch scenario simulates perturbed masses, inertias and lengths,
+    while the agents must act with what they were tuned or trained on. An agent that reads the
+    simulator (a privileged one) gets this view in ``agent.reset(view)``: ``view.unwrapped`` is
+    the view itself, ``model`` is the nominal ``MjModel`` (``build_model(params)``) and
+    ``params`` the nominal ``Params``; every other attribute (``data``, ``target_position``,
+    ``target_velocity()``, ``camera_site_id``, ...) is the real env's. The true ``data`` belongs
+    to the perturbed model; both models have the same structure (sizes and ids), so an agent that
+    copies the state into its own ``MjData`` of ``model`` computes with the nominal dynamics.
+    """
+
+    def __init__(self, env: gymnasium.Env, params=None, model=None):
+        from f3r_env.model import build_model
+        from f3r_env.params import Params
+
+        self._env = env
+        self._base = env.unwrapped
+        self.params = Params() if params is None else params
+        self.model = model if model is not None else build_model(self.params, sim_dt=self._base.sim_dt)
+
+    @property
+    def unwrapped(self) -> NominalModelView:
+        return self
+
+    def __getattr__(self, name: str):
+        return getattr(self._base, name)

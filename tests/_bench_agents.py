@@ -1,0 +1,86 @@
+"""Small agents for the benchmark's tests (importable as ``_bench_agents:...`` by worker processes)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.base import Agent
+
+
+class ZeroAgent(Agent):
+    """No torque at all."""
+
+    name = "zero"
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros(3, dtype=np.float32), state
+
+
+class RandomAgent(Agent):
+    """Uniform random torques, seeded from the episode (deterministic given the env's seed)."""
+
+    name = "random"
+
+    def reset(self, env=None):
+        seed = int(env.unwrapped.np_random.integers(2**31)) if env is not None else 0
+        self.rng = np.random.default_rng(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.rng.uniform(-1, 1, 3).astype(np.float32), state
+
+
+class LOSAgent(Agent):
+    """A crude observation-only pointing law (line-of-sight feedback with rate damping)."""
+
+    name = "los"
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        los, rate = observation[0:3], observation[3:6]
+        action = np.array([2.0 * los[0] + 1.0 * rate[0], 2.0 * los[1] + 1.0 * rate[1], 0.0])
+        return np.clip(action, -1, 1).astype(np.float32), state
+
+
+class RaisingAgent(Agent):
+    """Raises on the 10th step of each episode."""
+
+    name = "raises"
+
+    def reset(self, env=None):
+        self.steps = 0
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.steps += 1
+        if self.steps >= 10:
+            raise RuntimeError("agent exploded on purpose")
+        return np.zeros(3, dtype=np.float32), state
+
+
+class NaNAgent(Agent):
+    """Returns a NaN action (the env refuses it with ValueError)."""
+
+    name = "nan"
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.full(3, np.nan, dtype=np.float32), state
+
+
+class PrivilegedZero(Agent):
+    """Zero torque, but declared privileged, and checks that it sees the nominal model."""
+
+    name = "privileged-zero"
+    privileged = True
+
+    def reset(self, env=None):
+        from f3r_env import Params
+
+        self.nominal = env.unwrapped.params == Params()
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        if not self.nominal:
+            raise RuntimeError("privileged agent was shown the perturbed model")
+        return np.zeros(3, dtype=np.float32), state
+
+
+def broken_factory():
+    """A factory that fails while building the agent."""
+    raise ImportError("no such policy file")
