@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -28,7 +29,10 @@ OBSERVATION_NAMES = (
     "theta1_rate", "theta2_rate", "theta3_rate",
     "base_omega_x", "base_omega_y", "base_omega_z",
 )
-_DIVERGENCE_LIMIT = 1e6  # |qvel| beyond this (rad/s or m/s) counts as numerical divergence
+_SITE = mujoco.mjtObj.mjOBJ_SITE
+_ZERO3 = (0.0, 0.0, 0.0)
+_EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
+                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_obs")
 
 
 class Floating3REnv(MujocoEnv, utils.EzPickle):
@@ -249,22 +253,45 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
 
-        # Ids and constants cached once; nothing on the step path looks a name up.
+        # Ids, constants and views into MjData cached once; nothing on the step path looks a
+        # name up or allocates more than the returned observation and info.
         model = self.model
         self.camera_site_id = model.site(CAMERA_SITE).id
         self._marker = model.body(TARGET_MARKER).mocapid[0]
-        self._qpos_joints = np.array([model.joint(j).qposadr[0] for j in JOINTS])
+        if [model.joint(j).qposadr[0] for j in JOINTS] != [7, 8, 9]:
+            raise RuntimeError("floating3r.xml: expected the joints at qpos 7..9 after the free joint")
         self._worst_reward = -4.0 * self.pointing_weight - 3.0 * self.ctrl_cost_weight - self.precision_weight
+        # MuJoCo resets MjData (time included) when it meets a bad state, so a step that ends
+        # earlier than this after its start has diverged.
+        self._step_time_floor = self.ctrl_dt - 0.5 * self.sim_dt
         self._velocity = np.zeros(6)  # mj_objectVelocity output: (angular, linear) in {4}
-        self._target = np.zeros(3)
-        self._target_start = np.zeros(3)
-        self._target_velocity = np.zeros(3)
-        self._circle_axes = np.zeros((2, 3))
+        self._target = [0.0, 0.0, 0.0]
+        self._target_start = (0.0, 0.0, 0.0)
+        self._target_velocity = (0.0, 0.0, 0.0)
+        self._circle_axes = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         self._circle_radius = 0.0
         self._circle_rate = 0.0
         self._motion = "static"
         self._diverged: str | None = None
         self._last_obs = np.zeros(18, dtype=np.float32)
+        self._base_omega = _ZERO3
+        self._bind_data()
+
+    def _bind_data(self) -> None:
+        data = self.data
+        self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
+        self._camera_pos = data.site_xpos[self.camera_site_id]
+        self._camera_rot = data.site_xmat[self.camera_site_id]
+
+    def __deepcopy__(self, memo):
+        """An independent env: rebuilt from the constructor arguments, then the simulation state
+        (``mj_copyData``), the random generator and the episode's target state are copied."""
+        new = type(self)(*self._ezpickle_args, **self._ezpickle_kwargs)
+        memo[id(self)] = new
+        mujoco.mj_copyData(new.data, new.model, self.data)
+        for name in _EPISODE_STATE:
+            setattr(new, name, copy.deepcopy(getattr(self, name), memo))
+        return new
 
     # -- simulation ---------------------------------------------------------------------------
 
@@ -274,65 +301,77 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
 
-    def _forward_kinematics(self) -> None:
-        """Positions and velocities of every frame for the current state (after mj_step the
-        kinematic quantities in MjData belong to the last substep's start, not the new state)."""
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_comPos(self.model, self.data)
-        mujoco.mj_comVel(self.model, self.data)
-
-    def _target_at(self, time: float) -> None:
+    def _target_motion_at(self, time: float) -> tuple[float, float, float]:
+        """Move the target to its position at ``time`` [s]; return its velocity [m/s] (earth frame)."""
         if self._motion == "linear":
-            np.multiply(self._target_velocity, time, out=self._target)
-            self._target += self._target_start
-        elif self._motion == "circular":
+            s0, s1, s2 = self._target_start
+            v0, v1, v2 = self._target_velocity
+            self._target = [s0 + v0 * time, s1 + v1 * time, s2 + v2 * time]
+            return self._target_velocity
+        if self._motion == "circular":
             phase = self._circle_rate * time
-            self._target[:] = self._target_start + self._circle_radius * (
-                (math.cos(phase) - 1.0) * self._circle_axes[0] + math.sin(phase) * self._circle_axes[1])
+            c, s = math.cos(phase) - 1.0, math.sin(phase)
+            (a0, a1, a2), (b0, b1, b2) = self._circle_axes
+            radius, (s0, s1, s2) = self._circle_radius, self._target_start
+            self._target = [s0 + radius * (c * a0 + s * b0), s1 + radius * (c * a1 + s * b1),
+                            s2 + radius * (c * a2 + s * b2)]
+            speed, c, s = radius * self._circle_rate, -s, c + 1.0  # d/dt of (cos - 1, sin)
+            return speed * (c * a0 + s * b0), speed * (c * a1 + s * b1), speed * (c * a2 + s * b2)
+        return _ZERO3
 
     def target_velocity(self) -> np.ndarray:
         """The target's velocity in the earth frame [m/s] at the current time."""
-        if self._motion == "linear":
-            return self._target_velocity.copy()
-        if self._motion == "circular":
-            phase = self._circle_rate * self.data.time
-            return self._circle_radius * self._circle_rate * (
-                -math.sin(phase) * self._circle_axes[0] + math.cos(phase) * self._circle_axes[1])
-        return np.zeros(3)
+        current = list(self._target)
+        velocity = self._target_motion_at(self.data.time)
+        self._target = current
+        return np.array(velocity)
 
     @property
     def target_position(self) -> np.ndarray:
         """The target's position in the earth frame [m] (a copy)."""
-        return self._target.copy()
+        return np.array(self._target)
 
     def target_in_camera(self) -> np.ndarray:
         """The seed's e: the target in the camera frame {4} [m], for the current state."""
-        data = self.data
-        return geometry.target_in_camera(data.site_xpos[self.camera_site_id], data.site_xmat[self.camera_site_id], self._target)
+        return geometry.target_in_camera(self._camera_pos, self._camera_rot, self._target)
 
-    def _measure(self) -> tuple[np.ndarray, np.ndarray]:
-        """e and its time derivative in the camera frame, both [m] and [m/s]."""
-        data = self.data
-        rotation = data.site_xmat[self.camera_site_id].reshape(3, 3)
-        e = geometry.target_in_camera(data.site_xpos[self.camera_site_id], rotation, self._target)
-        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, self.camera_site_id, self._velocity, 1)
-        e_dot = rotation.T @ self.target_velocity() - self._velocity[3:] - np.cross(self._velocity[:3], e)
-        return e, e_dot
-
-    def _get_obs_from(self, e: np.ndarray, e_dot: np.ndarray) -> np.ndarray:
-        data = self.data
-        theta = data.qpos[self._qpos_joints]
-        return np.concatenate([
-            geometry.line_of_sight(e), geometry.line_of_sight_rate(e, e_dot),
-            np.sin(theta), np.cos(theta), data.qvel[6:9], data.qvel[3:6],
-        ]).astype(np.float32)
+    def _observe(self) -> tuple[np.ndarray, tuple[float, float, float], tuple[float, float, float], bool]:
+        """Kinematics of the current state, then the observation, e [m], the line of sight and
+        whether the state is finite (any NaN or inf in qpos or qvel reaches e or its rate)."""
+        model, data = self.model, self.data
+        # After mj_step, MjData's frames belong to the start of the last substep: recompute
+        # positions and velocities (not accelerations) for the new state.
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_comVel(model, data)
+        mujoco.mj_objectVelocity(model, data, _SITE, self.camera_site_id, self._velocity, 1)
+        w0, w1, w2, v0, v1, v2 = self._velocity.tolist()  # camera's (angular, linear) velocity in {4}
+        rotation = self._camera_rot.tolist()
+        target_velocity = self._target_motion_at(data.time)
+        e1, e2, e3 = geometry.camera_vector(self._camera_pos.tolist(), rotation, self._target)
+        if target_velocity is _ZERO3:
+            t0 = t1 = t2 = 0.0
+        else:
+            t0, t1, t2 = geometry.camera_vector(_ZERO3, rotation, target_velocity)
+        # d/dt of R^T (d - p) = R^T d_dot - R^T p_dot - omega x e, all in {4}.
+        u1, u2, u3, norm = geometry.sight(e1, e2, e3)
+        r1, r2, r3 = geometry.sight_rate(u1, u2, u3, norm, t0 - v0 - (w1 * e3 - w2 * e2),
+                                         t1 - v1 - (w2 * e1 - w0 * e3), t2 - v2 - (w0 * e2 - w1 * e1))
+        q, qv = self._qpos.tolist(), self._qvel.tolist()
+        q1, q2, q3 = q[7], q[8], q[9]
+        self._base_omega = w = (qv[3], qv[4], qv[5])
+        observation = np.array((u1, u2, u3, r1, r2, r3, math.sin(q1), math.sin(q2), math.sin(q3),
+                                math.cos(q1), math.cos(q2), math.cos(q3), qv[6], qv[7], qv[8],
+                                w[0], w[1], w[2]), dtype=np.float32)
+        finite = math.isfinite(e1 + e2 + e3 + r1 + r2 + r3)
+        return observation, (e1, e2, e3), (u1, u2, u3), finite
 
     def _get_obs(self) -> np.ndarray:
-        return self._get_obs_from(*self._measure())
+        return self._observe()[0]
 
-    def _get_rew(self, e: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        reward_pointing = -self.pointing_weight * geometry.pointing_cost(geometry.line_of_sight(e))
-        reward_ctrl = -self.ctrl_cost_weight * float(action @ action)
+    def _get_rew(self, e, u, action_squared: float) -> tuple[float, dict[str, float]]:
+        reward_pointing = -self.pointing_weight * geometry.pointing_cost(u)
+        reward_ctrl = -self.ctrl_cost_weight * action_squared
         reward_precision = 0.0
         if self.precision_weight:
             ratio = geometry.pointing_angle(e) / self._precision_scale
@@ -341,63 +380,69 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         return reward, {"reward_pointing": reward_pointing, "reward_ctrl": reward_ctrl,
                         "reward_precision": reward_precision}
 
-    def _info(self, e: np.ndarray) -> dict[str, Any]:
+    def _info(self, e) -> dict[str, Any]:
         error1, error2 = geometry.pointing_errors(e)
         return {
             "error1": error1,
             "error2": error2,
             "pointing_angle": geometry.pointing_angle(e),
-            "target_in_camera": e,
-            "target_position": self._target.copy(),
-            "base_angular_velocity": self.data.qvel[3:6].copy(),
+            "target_in_camera": np.array(e),
+            "target_position": np.array(self._target),
+            "base_angular_velocity": np.array(self._base_omega),
             "time": self.data.time,
-            "diverged": self._diverged is not None,
+            "diverged": False,
         }
 
-    def _check_action(self, action: Any) -> np.ndarray:
+    def _check_action(self, action: Any) -> list[float]:
+        """The action as 3 floats in [-1, 1] (clipped), or ``ValueError`` if it has no meaning."""
         try:
-            action = np.asarray(action, dtype=np.float64)
+            array = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(f"action must be 3 real numbers in [-1, 1], got {action!r}") from None
-        if action.shape != (3,):
-            raise ValueError(f"action must have shape (3,), got shape {action.shape}")
-        if not math.isfinite(action[0] + action[1] + action[2]) or abs(action).max() > 1.0:
-            if np.isnan(action).any():
-                raise ValueError(f"action contains NaN: {action}")
-            action = np.clip(action, -1.0, 1.0)
-        return action
+        if array.shape != (3,):
+            raise ValueError(f"action must have shape (3,), got shape {array.shape}")
+        if np.isnan(array).any():
+            raise ValueError(f"action contains NaN: {array}")
+        return np.clip(array, -1.0, 1.0).tolist()
 
-    def _divergence(self) -> str | None:
-        data = self.data
-        if data.warning.number.any():
-            names = [name for name, value in mujoco.mjtWarning.__members__.items()
-                     if int(value) < len(data.warning) and data.warning[int(value)].number]
-            return "MuJoCo warning: " + ", ".join(names)
-        scale = abs(data.qvel).max() + abs(data.qpos).max()
-        if not math.isfinite(scale) or scale > _DIVERGENCE_LIMIT:
-            return f"state beyond {_DIVERGENCE_LIMIT:g} or not finite"
-        return None
+    def _divergence(self) -> str:
+        """Why the simulation diverged (MuJoCo's warnings, or a non-finite state)."""
+        counts = self.data.warning.number
+        names = [name for name, value in mujoco.mjtWarning.__members__.items()
+                 if int(value) < len(counts) and counts[int(value)]]
+        if names:
+            return "MuJoCo warning (simulation reset by MuJoCo): " + ", ".join(names)
+        return "non-finite state"
 
     def step(self, action):
         if self._diverged is not None:
             return self._diverged_result()
-        action = self._check_action(action)
-        self.data.ctrl[:] = action
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
-        self._diverged = self._divergence()
-        if self._diverged is not None:
-            return self._diverged_result()
-        self._forward_kinematics()
-        self._target_at(self.data.time)
-        e, e_dot = self._measure()
-        observation = self._get_obs_from(e, e_dot)
-        self._last_obs = observation
-        reward, reward_info = self._get_rew(e, action)
+        if action.__class__ is np.ndarray and action.shape == (3,) and action.dtype.kind == "f":
+            a0, a1, a2 = action.tolist()
+            if not (-1.0 <= a0 <= 1.0 and -1.0 <= a1 <= 1.0 and -1.0 <= a2 <= 1.0):
+                a0, a1, a2 = self._check_action(action)
+        else:
+            a0, a1, a2 = self._check_action(action)
+        data, ctrl = self.data, self._ctrl
+        ctrl[0], ctrl[1], ctrl[2] = a0, a1, a2
+        time_floor = data.time + self._step_time_floor
+        mujoco.mj_step(self.model, data, self.frame_skip)
+        if data.time < time_floor:
+            return self._diverge()
+        observation, e, u, finite = self._observe()
+        if not finite:
+            return self._diverge()
+        self._last_obs = observation.copy()  # returned again if the next step diverges
+        reward, reward_info = self._get_rew(e, u, a0 * a0 + a1 * a1 + a2 * a2)
         info = self._info(e)
         info.update(reward_info)
         if self.render_mode == "human":
             self.render()
-        return observation.copy(), reward, False, False, info
+        return observation, reward, False, False, info
+
+    def _diverge(self):
+        self._diverged = self._divergence()
+        return self._diverged_result()
 
     def _diverged_result(self):
         info = {"diverged": True, "divergence": self._diverged,
@@ -411,17 +456,16 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         super(MujocoEnv, self).reset(seed=seed)  # seeds self.np_random (gymnasium.Env.reset)
         mujoco.mj_resetData(self.model, self.data)
         self._diverged = None
-        observation = self._reset_state(options)
-        e = self.target_in_camera()
+        observation, e = self._reset_state(options)
         info = self._info(e)
         if self.render_mode == "human":
             self.render()
         return observation, info
 
     def reset_model(self) -> np.ndarray:
-        return self._reset_state(None)
+        return self._reset_state(None)[0]
 
-    def _reset_state(self, options: Mapping[str, Any] | None) -> np.ndarray:
+    def _reset_state(self, options: Mapping[str, Any] | None) -> tuple[np.ndarray, tuple[float, float, float]]:
         options = dict(options or {})
         unknown = set(options) - set(RESET_OPTIONS)
         if unknown:
@@ -442,13 +486,13 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             target = np.array(_vector("target", options["target"], 3))
         if target is None:
             target = self._sample_target(rng)
-        self._target[:] = target
-        self._target_start[:] = target
+        self._target = [float(x) for x in target]
+        self._target_start = tuple(self._target)
         self._setup_motion(rng, options.get("target_velocity"))
         self._place_marker()
-        observation = self._get_obs()
-        self._last_obs = observation
-        return observation.copy()
+        observation, e, _, _ = self._observe()
+        self._last_obs = observation.copy()
+        return observation, e
 
     def _sample_initial_state(self, rng: np.random.Generator) -> InitialState:
         angles = rng.uniform(-self.joint_angle_range, self.joint_angle_range, size=3)
@@ -467,19 +511,17 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         azimuth = rng.uniform(-math.pi, math.pi)
         sin_angle = math.sqrt(max(0.0, 1.0 - cos_angle * cos_angle))
         direction = np.array([sin_angle * math.cos(azimuth), sin_angle * math.sin(azimuth), cos_angle])
-        data = self.data
-        rotation = data.site_xmat[self.camera_site_id].reshape(3, 3)
-        return data.site_xpos[self.camera_site_id] + distance * (rotation @ direction)
+        return self._camera_pos + distance * (self._camera_rot.reshape(3, 3) @ direction)
 
     def _setup_motion(self, rng: np.random.Generator, velocity: Any) -> None:
         self._motion = self.target_motion
         if velocity is not None:
             self._motion = "linear"
-            self._target_velocity[:] = _vector("target_velocity", velocity, 3)
+            self._target_velocity = _vector("target_velocity", velocity, 3)
             return
         if self._motion == "static":
             return
-        sight = self._target_start - self.data.site_xpos[self.camera_site_id]
+        sight = np.array(self._target_start) - self._camera_pos
         distance = float(np.linalg.norm(sight))
         if distance == 0.0:
             self._motion = "static"
@@ -494,9 +536,9 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         axes = np.array([math.cos(turn) * first + math.sin(turn) * second,
                          -math.sin(turn) * first + math.cos(turn) * second])
         if self._motion == "linear":
-            self._target_velocity[:] = self.target_angular_speed * distance * axes[0]
+            self._target_velocity = tuple((self.target_angular_speed * distance * axes[0]).tolist())
         else:
-            self._circle_axes[:] = axes
+            self._circle_axes = tuple(tuple(axis) for axis in axes.tolist())
             self._circle_radius = distance * self.target_circle_angle
             self._circle_rate = self.target_angular_speed / self.target_circle_angle
 
@@ -504,12 +546,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     def _place_marker(self) -> None:
         """Put the visual marker on the true line of sight, ``marker_distance`` from the camera."""
-        data = self.data
-        sight = self._target - data.site_xpos[self.camera_site_id]
+        sight = np.array(self._target) - self._camera_pos
         norm = float(np.linalg.norm(sight))
         if norm == 0.0:
-            sight, norm = data.site_xmat[self.camera_site_id].reshape(3, 3)[:, 2].copy(), 1.0
-        data.mocap_pos[self._marker] = data.site_xpos[self.camera_site_id] + self.marker_distance * sight / norm
+            sight, norm = self._camera_rot.reshape(3, 3)[:, 2].copy(), 1.0
+        self.data.mocap_pos[self._marker] = self._camera_pos + self.marker_distance * sight / norm
 
     def render(self):
         self._place_marker()

@@ -23,6 +23,7 @@ import numpy as np
 
 __all__ = [
     "E3_FLOOR",
+    "RATE_DISTANCE_FLOOR",
     "rot_x",
     "rot_y",
     "rot_z",
@@ -32,6 +33,9 @@ __all__ = [
     "angle_rates_to_base_angular_velocity",
     "base_angular_velocity_to_angle_rates",
     "target_in_camera",
+    "camera_vector",
+    "sight",
+    "sight_rate",
     "line_of_sight",
     "line_of_sight_rate",
     "pointing_errors",
@@ -46,6 +50,10 @@ E3_FLOOR = 1e-12
 """Where ``|e3| < E3_FLOOR |e|`` (the target in, or within 1e-12 rad of, the camera's focal
 plane), :func:`pointing_errors` divides by ``E3_FLOOR |e|`` with the sign of e3 (``+`` at
 ``e3 = 0``) instead, so the errors stay finite (at most 1e12 in magnitude)."""
+
+
+RATE_DISTANCE_FLOOR = 1e-6
+"""[m] Below this camera-target distance the line-of-sight rate is computed as if at this distance."""
 
 
 def rot_x(angle: float) -> np.ndarray:
@@ -120,29 +128,52 @@ def target_in_camera(camera_pos, camera_rot, target) -> np.ndarray:
 
     Args:
         camera_pos: origin of {4} in the earth frame [m] (MuJoCo ``site_xpos``).
-        camera_rot: ``E_R_4``, 3x3 or flat 9 (MuJoCo ``site_xmat``).
+        camera_rot: ``E_R_4``, 3x3 or flat 9, row-major (MuJoCo ``site_xmat``).
         target: the target's position in the earth frame [m].
     """
-    return np.reshape(camera_rot, (3, 3)).T @ (np.asarray(target, dtype=float) - camera_pos)
+    return np.array(camera_vector(np.ravel(camera_pos).tolist(), np.ravel(camera_rot).tolist(),
+                                  np.ravel(target).tolist()))
+
+
+def camera_vector(p, r, d) -> tuple[float, float, float]:
+    """Float core of :func:`target_in_camera`: ``R^T (d - p)`` with ``p``, ``d`` 3 floats and
+    ``r`` the 9 floats of ``E_R_4`` row-major (what ``tolist()`` of MuJoCo's arrays gives)."""
+    dx, dy, dz = d[0] - p[0], d[1] - p[1], d[2] - p[2]
+    return (r[0] * dx + r[3] * dy + r[6] * dz,
+            r[1] * dx + r[4] * dy + r[7] * dz,
+            r[2] * dx + r[5] * dy + r[8] * dz)
+
+
+def sight(e1: float, e2: float, e3: float) -> tuple[float, float, float, float]:
+    """Float core of :func:`line_of_sight`: ``(u1, u2, u3, abs(e))``."""
+    norm = math.sqrt(e1 * e1 + e2 * e2 + e3 * e3)
+    if norm == 0.0:
+        return 0.0, 0.0, 1.0, 0.0
+    return e1 / norm, e2 / norm, e3 / norm, norm
+
+
+def sight_rate(u1: float, u2: float, u3: float, norm: float, ed1: float, ed2: float,
+               ed3: float) -> tuple[float, float, float]:
+    """Float core of :func:`line_of_sight_rate`: ``(e_dot - u (u . e_dot)) / abs(e)``, with
+    ``abs(e)`` floored at ``RATE_DISTANCE_FLOOR`` so the rate stays finite (also in float32)."""
+    if norm == 0.0:
+        return 0.0, 0.0, 0.0
+    norm = max(norm, RATE_DISTANCE_FLOOR)
+    along = u1 * ed1 + u2 * ed2 + u3 * ed3
+    return (ed1 - u1 * along) / norm, (ed2 - u2 * along) / norm, (ed3 - u3 * along) / norm
 
 
 def line_of_sight(e) -> np.ndarray:
     """Unit vector ``e/|e|`` toward the target in the camera frame; (0, 0, 1) if ``e = 0``
     (target at the camera's optical centre, where no direction exists)."""
-    norm = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-    if norm == 0.0:
-        return np.array([0.0, 0.0, 1.0])
-    return np.asarray(e, dtype=float) / norm
+    return np.array(sight(float(e[0]), float(e[1]), float(e[2]))[:3])
 
 
 def line_of_sight_rate(e, e_dot) -> np.ndarray:
     """Time derivative [1/s] of :func:`line_of_sight` in the camera frame, given ``e`` [m] and its
     derivative ``e_dot`` in the camera frame [m/s]; zero if ``e = 0``."""
-    norm = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-    if norm == 0.0:
-        return np.zeros(3)
-    u = np.asarray(e, dtype=float) / norm
-    return (e_dot - u * (u @ e_dot)) / norm
+    return np.array(sight_rate(*sight(float(e[0]), float(e[1]), float(e[2])),
+                               float(e_dot[0]), float(e_dot[1]), float(e_dot[2])))
 
 
 def pointing_errors(e) -> tuple[float, float]:
