@@ -54,13 +54,17 @@ the copy), so the env's data is never written. It reads ``env.unwrapped``'s ``mo
 ``data``, ``camera_site_id``, ``target_position`` and ``target_velocity()``: it is
 **privileged** (``privileged = True``); the observation passed to :meth:`predict` is not used.
 
-**Tuning** (``python -m agents.pointing --tune``): seeds 10_000-10_199 only (this module's
-range; the benchmark uses seeds >= 1_000_000 and the PPO work other ranges). Procedure: a coarse
-grid over ``k_p`` in {2, 4, 6}, ``k_v`` in {10, 15, 20} and ``max_rate`` in {1.5, 2.5, 4}
-on 40 default episodes (seeds 10_000-10_039), scored by the fraction of episodes below 0.5
-degrees over the last 1 s, ties broken by the mean time to first reach 0.5 degrees; the winner
-was then checked on seeds 10_000-10_199 and on moving targets (seeds 10_500-10_519). The
-defaults below are the result (see README, "Classical agents").
+**Tuning** (``python -m agents.pointing --tune``): on seeds 10_000-10_999 only (this module's
+range, :data:`TUNING_SEEDS`; the benchmark uses seeds >= 1_000_000 and the PPO work other
+ranges). Procedure: the structure (sphere error, feed-forwards, escape) was fixed first from
+the physics; then a grid over ``k_p`` in {2, 4, 6} x ``k_v`` in {10, 15, 25} (the other
+parameters at their defaults) on 20 default episodes (seeds 10_000-10_019) and 10 circular-target
+episodes (seeds 10_500-10_509), scored by (1) the number of episodes that hold, i.e. stay below
+0.5 degrees over the last 1 s, (2) the mean time to first reach 0.5 degrees. ``k_p = 6``,
+``k_v = 15`` were chosen; the singular-arm escape and the damped least squares were checked by
+hand-built starts at theta = 0 with targets in the lost direction. ``evaluate`` with
+``python -m agents.pointing`` reports the success rate on seeds 10_000-10_099 (what the tests
+check) and the tracking errors (README, "Classical agents").
 """
 
 from __future__ import annotations
@@ -98,7 +102,7 @@ class PointingController(Agent):
     name = "pointing"
     privileged = True
 
-    def __init__(self, k_p: float = 4.0, k_v: float = 15.0, max_rate: float = 2.5,
+    def __init__(self, k_p: float = 6.0, k_v: float = 15.0, max_rate: float = 2.5,
                  sigma_min: float = 0.2, damping: float = 0.1, escape_sin: float = 0.2,
                  escape_gain: float = 1.0,
                  feedforward: bool = True, accel_feedforward: bool = True, max_accel_ff: float = 2.0):
@@ -229,3 +233,93 @@ class PointingController(Agent):
         if not np.all(np.isfinite(action)):
             action = np.zeros(3)
         return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+
+# -- evaluation and tuning (seeds of this module's own range) -------------------------------------
+
+HOLD_STEPS = 50
+"""Holding window: the last 50 steps (1 s at ctrl_dt = 0.02 s)."""
+
+
+def evaluate(agent: Agent, seeds, hold_deg: float = 0.5, **env_kwargs: Any) -> dict[str, np.ndarray]:
+    """Run full episodes of ``gymnasium.make("Floating3R-v0", **env_kwargs)`` (500 steps).
+
+    Returns per-episode arrays: ``final_deg`` (last pointing angle), ``hold_max_deg`` (largest
+    angle over the last ``HOLD_STEPS`` steps), ``hold_mean_deg``, ``first_time`` (first time
+    below ``hold_deg`` [s], inf if never), ``held`` (``hold_max_deg < hold_deg``),
+    ``max_abs_action``, ``finite`` (every action finite).
+    """
+    import gymnasium
+
+    import f3r_env  # noqa: F401
+
+    env = gymnasium.make("Floating3R-v0", **env_kwargs)
+    rows = []
+    for seed in seeds:
+        observation, info = env.reset(seed=int(seed))
+        agent.reset(env)
+        angles, first, max_action, finite = [], math.inf, 0.0, True
+        done = False
+        while not done:
+            action, _ = agent.predict(observation, deterministic=True)
+            finite &= bool(np.all(np.isfinite(action)))
+            max_action = max(max_action, float(np.abs(action).max()))
+            observation, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+            angles.append(math.degrees(info["pointing_angle"]))
+            if first == math.inf and angles[-1] < hold_deg:
+                first = info["time"]
+        tail = np.asarray(angles[-HOLD_STEPS:])
+        rows.append((angles[-1], tail.max(), tail.mean(), first, tail.max() < hold_deg, max_action, finite))
+    env.close()
+    names = ("final_deg", "hold_max_deg", "hold_mean_deg", "first_time", "held", "max_abs_action", "finite")
+    return {name: np.asarray(column) for name, column in zip(names, zip(*rows))}
+
+
+def tune() -> tuple[float, float]:
+    """The documented grid search (module docstring); prints each row, returns (k_p, k_v)."""
+    best, best_score = None, None
+    for k_p in (2.0, 4.0, 6.0):
+        for k_v in (10.0, 15.0, 25.0):
+            agent = PointingController(k_p=k_p, k_v=k_v)
+            static = evaluate(agent, range(10_000, 10_020))
+            circular = evaluate(agent, range(10_500, 10_510), target_motion="circular")
+            held = int(static["held"].sum() + circular["held"].sum())
+            times = np.concatenate([static["first_time"], circular["first_time"]])
+            mean_time = float(np.mean(np.where(np.isfinite(times), times, 10.0)))
+            print(f"k_p={k_p:g} k_v={k_v:g}: held {held}/30, mean time to 0.5 deg {mean_time:.2f} s, "
+                  f"circular hold-mean {circular['hold_mean_deg'].mean():.4f} deg")
+            score = (held, -mean_time)
+            if best_score is None or score > best_score:
+                best, best_score = (k_p, k_v), score
+    print(f"chosen: k_p={best[0]:g}, k_v={best[1]:g}")
+    return best
+
+
+def main(argv=None) -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Evaluate (or --tune) the model-based pointing controller "
+                                     "on seeds 10_000+ (this module's own range).")
+    parser.add_argument("--tune", action="store_true", help="run the documented grid search")
+    parser.add_argument("--episodes", type=int, default=100)
+    args = parser.parse_args(argv)
+    if args.tune:
+        tune()
+        return
+    agent = PointingController()
+    result = evaluate(agent, range(10_000, 10_000 + args.episodes))
+    n = len(result["held"])
+    print(f"default distribution, seeds 10000-{10_000 + n - 1}: held below 0.5 deg over the last 1 s in "
+          f"{int(result['held'].sum())}/{n} episodes; final angle median {np.median(result['final_deg']):.2e} deg, "
+          f"max {result['final_deg'].max():.3f} deg; time to 0.5 deg median {np.median(result['first_time']):.2f} s, "
+          f"max {result['first_time'].max():.2f} s")
+    for motion, seeds in (("linear", range(10_500, 10_520)), ("circular", range(10_500, 10_520))):
+        result = evaluate(agent, seeds, target_motion=motion)
+        print(f"{motion} target (0.1 rad/s), seeds {seeds.start}-{seeds.stop - 1}: held {int(result['held'].sum())}/"
+              f"{len(seeds)}; steady error over the last 1 s: median of episode means "
+              f"{np.median(result['hold_mean_deg']):.2e} deg, max of episode maxima {result['hold_max_deg'].max():.2e} deg")
+
+
+if __name__ == "__main__":
+    main()

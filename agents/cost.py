@@ -1,0 +1,60 @@
+"""Measured per-step cost of each classical agent: microseconds per ``predict`` call.
+
+``python -m agents.cost [--steps N]`` runs each agent in closed loop on the default env
+(seeds 10_000+, this package's own range) and times only the ``predict`` calls
+(``time.perf_counter_ns``), printing a Markdown table: median and mean us per call. The env's
+own step time is printed for scale. Results depend on the machine; say which when quoting them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+
+def measure(agent, steps: int = 2000, seed: int = 10_000) -> tuple[np.ndarray, np.ndarray]:
+    """Per-call predict times and env.step times [us] over ``steps`` closed-loop steps."""
+    import gymnasium
+
+    import f3r_env  # noqa: F401  (registers Floating3R-v0)
+
+    env = gymnasium.make("Floating3R-v0")
+    observation, _ = env.reset(seed=seed)
+    agent.reset(env)
+    predict_ns, step_ns = [], []
+    episode = 0
+    for _ in range(steps):
+        t0 = time.perf_counter_ns()
+        action, _ = agent.predict(observation, deterministic=True)
+        t1 = time.perf_counter_ns()
+        observation, _, terminated, truncated, _ = env.step(action)
+        t2 = time.perf_counter_ns()
+        predict_ns.append(t1 - t0)
+        step_ns.append(t2 - t1)
+        if terminated or truncated:
+            episode += 1
+            observation, _ = env.reset(seed=seed + episode)
+            agent.reset(env)
+    env.close()
+    return np.asarray(predict_ns) / 1e3, np.asarray(step_ns) / 1e3
+
+
+def main(argv=None) -> None:
+    from agents.pd import SeedPD
+    from agents.pointing import PointingController
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=2000, help="closed-loop steps per agent")
+    args = parser.parse_args(argv)
+    print("| agent | privileged | median us/predict | mean us/predict | median us/env.step |")
+    print("|-------|------------|-------------------|-----------------|--------------------|")
+    for agent in (SeedPD(), PointingController()):
+        predict_us, step_us = measure(agent, args.steps)
+        print(f"| {agent.name} | {agent.privileged} | {np.median(predict_us):.1f} | {predict_us.mean():.1f} | "
+              f"{np.median(step_us):.1f} |")
+
+
+if __name__ == "__main__":
+    main()
