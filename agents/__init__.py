@@ -7,6 +7,11 @@ from agents.base import Agent, load_agent
 
 __all__ = ["Agent", "load_agent"]
 
+from agents.pd import SeedPD  # noqa: E402  (classical agents: numpy + mujoco only)
+from agents.pointing import PointingController  # noqa: E402
+
+__all__ += ["SeedPD", "PointingController"]
+
 
 def __getattr__(name):
     """Lazy access to ``agents.PPOAgent`` (imports torch only then)."""

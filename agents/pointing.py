@@ -78,7 +78,7 @@ import numpy as np
 from agents.base import Agent
 from f3r_env import geometry
 
-__all__ = ["PointingController", "TUNING_SEEDS"]
+__all__ = ["PointingController", "TUNING_SEEDS", "TRACKING_ERROR_DEG", "evaluate"]
 
 TUNING_SEEDS = range(10_000, 11_000)
 """Seeds this module's tuning and tests use; never the benchmark's (>= 1_000_000)."""
@@ -236,6 +236,11 @@ class PointingController(Agent):
 
 
 # -- evaluation and tuning (seeds of this module's own range) -------------------------------------
+
+TRACKING_ERROR_DEG = {"linear": 0.005, "circular": 0.02}
+"""Documented steady tracking error of a moving target (default 0.1 rad/s apparent speed): the
+median over episodes of the mean pointing angle over the last 1 s stays below these [deg]
+(measured on seeds 10_500-10_519: see ``python -m agents.pointing`` and the README)."""
 
 HOLD_STEPS = 50
 """Holding window: the last 50 steps (1 s at ctrl_dt = 0.02 s)."""
