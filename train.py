@@ -39,7 +39,8 @@ ROOT = Path(__file__).resolve().parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from agents.ppo import EVAL_SEED_START, rollout, vecnormalize_path  # noqa: E402  (torch-free)
+from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, make_action_wrapper, rate_mode, rollout,  # noqa: E402
+                        to_env_action, vecnormalize_path)  # noqa: E402  (torch-free)
 from agents.ppo_hyperparams import hyperparams_for  # noqa: E402
 
 
@@ -68,6 +69,7 @@ class Config:
     net_arch: Optional[str] = dataclasses.field(default=None, metadata={"help": "hidden layer sizes of both the policy and value MLPs, e.g. '128,128'"})
     activation: Optional[str] = dataclasses.field(default=None, metadata={"help": "'tanh' or 'relu'"})
     log_std_init: Optional[float] = dataclasses.field(default=None, metadata={"help": "initial log std of the Gaussian policy"})
+    action_mode: Optional[str] = dataclasses.field(default=None, metadata={"help": "'torque' (the policy outputs the env's torques) or 'rate' (joint-rate commands through a fixed rate loop, agents.ppo.rate_mode)"})
     normalize_obs: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the observations"})
     normalize_reward: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the rewards (by the return's std)"})
     env_kwargs: Optional[str] = dataclasses.field(default=None, metadata={"help": "JSON dict of training env keywords (reward shaping), e.g. '{\"precision_weight\": 1.0}'"})
@@ -117,6 +119,8 @@ def resolve(config: Config) -> dict[str, Any]:
         params[key] = value
     if params["vec_env"] not in ("dummy", "subproc"):
         raise SystemExit(f"--vec-env must be 'dummy' or 'subproc', got {params['vec_env']!r}")
+    if params["action_mode"] not in ("torque", "rate"):
+        raise SystemExit(f"--action-mode must be 'torque' or 'rate', got {params['action_mode']!r}")
     if params["lr_schedule"] not in ("constant", "linear"):
         raise SystemExit(f"--lr-schedule must be 'constant' or 'linear', got {params['lr_schedule']!r}")
     return params
@@ -198,10 +202,11 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
             venv = self.model.get_vec_normalize_env()
             policy = self.model.policy
 
+            mode = getattr(self.model, "f3r_action_mode", None)
+
             def act(obs):
-                if venv is not None:
-                    obs = venv.normalize_obs(obs)
-                return policy.predict(obs, deterministic=True)[0]
+                seen = venv.normalize_obs(obs) if venv is not None else obs
+                return to_env_action(policy.predict(seen, deterministic=True)[0], obs, mode)
 
             return rollout(act, self.seeds, env_id=config.env_id, envs=self.envs)
 
@@ -286,8 +291,10 @@ def train(config: Config) -> Path:
     (run_dir / "config.json").write_text(json.dumps({"config": dataclasses.asdict(config), "resolved": params}, indent=2) + "\n")
 
     vec_cls = SubprocVecEnv if params["vec_env"] == "subproc" else DummyVecEnv
+    action_mode = rate_mode() if params["action_mode"] == "rate" else TORQUE_MODE
     venv = make_vec_env(config.env_id, n_envs=int(params["n_envs"]), seed=config.seed,
-                        vec_env_cls=vec_cls, env_kwargs=params["env_kwargs"])
+                        vec_env_cls=vec_cls, env_kwargs=params["env_kwargs"],
+                        wrapper_class=make_action_wrapper(action_mode))
     if config.resume:
         norm = vecnormalize_path(config.resume)
         venv = VecNormalize.load(str(norm), venv) if norm.exists() else venv
@@ -317,6 +324,8 @@ def train(config: Config) -> Path:
                     seed=config.seed, device="cpu", verbose=config.verbose)
     if config.resume:
         model.set_random_seed(config.seed)
+        action_mode = getattr(model, "f3r_action_mode", action_mode)
+    model.f3r_action_mode = action_mode  # saved in the zip; PPOAgent reads it back
     formats = ["csv"] + (["tensorboard"] if config.tensorboard else []) + (["stdout"] if config.verbose else [])
     model.set_logger(_logger(run_dir, formats))
     start_steps = model.num_timesteps

@@ -52,6 +52,48 @@ EVAL_SEED_START = 500_000
 HELD_OUT_SEED_START = 1_000_000
 
 
+TORQUE_MODE = {"mode": "torque"}
+"""The policy's action is the env's normalized torque."""
+
+
+def rate_mode(rate_max=(4.0, 4.0, 4.0), rate_gain=(0.64, 0.64, 0.2)) -> dict[str, Any]:
+    """The policy's action ``u`` in [-1, 1]^3 is a joint-rate command ``u * rate_max`` [rad/s],
+    realised by a fixed proportional rate loop on the observed joint rates (obs[12:15]):
+    ``torque = clip(rate_gain * (u * rate_max - rate), -1, 1)``. The gains give a ~0.1 s time
+    constant (full torque accelerates joints 1-2 at ~16 rad/s^2 and joint 3 at ~50 rad/s^2)."""
+    return {"mode": "rate", "rate_max": [float(x) for x in rate_max], "rate_gain": [float(x) for x in rate_gain]}
+
+
+def to_env_action(command: np.ndarray, observation: np.ndarray, action_mode: dict[str, Any] | None) -> np.ndarray:
+    """The env's action for the policy's output ``command`` given the raw observation (batched or not)."""
+    command = np.asarray(command, dtype=np.float64)
+    if not action_mode or action_mode.get("mode", "torque") == "torque":
+        return np.clip(command, -1.0, 1.0).astype(np.float32)
+    rates = np.asarray(observation, dtype=np.float64)[..., 12:15]
+    desired = np.clip(command, -1.0, 1.0) * np.asarray(action_mode["rate_max"])
+    return np.clip(np.asarray(action_mode["rate_gain"]) * (desired - rates), -1.0, 1.0).astype(np.float32)
+
+
+def make_action_wrapper(action_mode: dict[str, Any] | None):
+    """A ``gymnasium.Wrapper`` class applying :func:`to_env_action` (None for torque mode)."""
+    if not action_mode or action_mode.get("mode", "torque") == "torque":
+        return None
+    import gymnasium
+
+    class RateCommand(gymnasium.Wrapper):
+        def reset(self, **kwargs):
+            observation, info = self.env.reset(**kwargs)
+            self._observation = observation
+            return observation, info
+
+        def step(self, action):
+            result = self.env.step(to_env_action(action, self._observation, action_mode))
+            self._observation = result[0]
+            return result
+
+    return RateCommand
+
+
 def vecnormalize_path(model_path: str | Path) -> Path:
     """Where the VecNormalize statistics of the model saved at ``model_path`` live."""
     model_path = Path(model_path)
@@ -76,6 +118,7 @@ class PPOAgent(Agent):
 
         self.path = Path(path)
         self.model = PPO.load(self.path, device=device)
+        self.action_mode = getattr(self.model, "f3r_action_mode", None) or TORQUE_MODE
         norm_path = vecnormalize_path(self.path)
         self.obs_normalizer = None
         if norm_path.exists():
@@ -92,8 +135,8 @@ class PPOAgent(Agent):
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Action(s) for one observation (18,) or a batch (n, 18); stateless (state is None)."""
-        action, _ = self.model.policy.predict(self.normalize(observation), deterministic=deterministic)
-        return np.asarray(action, dtype=np.float32), None
+        command, _ = self.model.policy.predict(self.normalize(observation), deterministic=deterministic)
+        return to_env_action(command, observation, self.action_mode), None
 
 
 # -- evaluation (torch-free) ----------------------------------------------------------------------

@@ -37,6 +37,7 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "activation": "tanh",           # sb3 default for PPO MlpPolicy
         "log_std_init": -1.0,           # measured: less initial torque noise than sb3's 0.0
         "ortho_init": True,             # sb3 default
+        "action_mode": "rate",          # measured: torque-mode PPO did not improve in 300k steps; rate commands learn
         # -- normalization ------------------------------------------------------------------
         "normalize_obs": True,          # zoo MuJoCo (normalize: true); rates and angles differ in scale
         "normalize_reward": True,       # zoo MuJoCo (normalize: true)
