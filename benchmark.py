@@ -665,9 +665,12 @@ def _json_safe(value: Any) -> Any:
 
 
 def write_report(out: Path, report: dict[str, Any]) -> None:
-    """``benchmark.json`` and ``benchmark.md`` in ``out``, each replaced atomically."""
-    atomic_write_text(out / "benchmark.json", json.dumps(_json_safe(report), indent=1, allow_nan=False) + "\n")
-    atomic_write_text(out / "benchmark.md", render_markdown(report))
+    """``benchmark.json`` and ``benchmark.md`` in ``out``, each replaced atomically. Both texts
+    are made before either file is touched, so a failure leaves the previous report whole."""
+    text_json = json.dumps(_json_safe(report), indent=1, allow_nan=False) + "\n"
+    text_md = render_markdown(report)
+    atomic_write_text(out / "benchmark.json", text_json)
+    atomic_write_text(out / "benchmark.md", text_md)
 
 
 # -- the markdown report ----------------------------------------------------------------------------
@@ -872,7 +875,7 @@ def _figure_closed_loop(plt, spec, config, by_pair, labels, colors):
             kw = dict(color=colors[label], label=labels[label], lw=1.4)
             axes[0, 0].plot(t, episode["error1"], **kw)
             axes[0, 1].plot(t, episode["error2"], **kw)
-            axes[0, 2].semilogy(t, np.maximum(episode["angle_deg"], 1e-5), **kw)
+            axes[0, 2].semilogy(t, np.maximum(episode["angle_deg"], 1e-8), **kw)
             torque = episode["torque"]
             for j in range(3):
                 axes[1, j].step(t[1:], torque[:, j], where="pre", **kw)
@@ -897,17 +900,21 @@ def _figure_closed_loop(plt, spec, config, by_pair, labels, colors):
 
 def _figure_final_errors(plt, specs, config, by_pair, labels, colors):
     n_agents = len(config.agents)
-    fig, ax = plt.subplots(figsize=(max(8, 1.5 * len(specs) * max(n_agents, 1) * 0.6 + 3), 4.8))
+    fig, ax = plt.subplots(figsize=(min(16, 3 + 1.7 * len(specs)), 4.8))
     width = 0.8 / max(n_agents, 1)
     rng = np.random.default_rng(0)
+    every = [e["metrics"]["final_error_deg"] for label, _ in config.agents for spec in specs
+             for e in by_pair.get((label, spec.name), []) if e["status"] == "ok"]
+    floor = max(1e-9, 0.3 * min(every)) if every and min(every) > 0 else 1e-6
+    ax.set_ylim(floor, 400.0)
     for a, (label, _) in enumerate(config.agents):
         for k, spec in enumerate(specs):
             values = [e["metrics"]["final_error_deg"] for e in by_pair.get((label, spec.name), []) if e["status"] == "ok"]
             x = k - 0.4 + width * (a + 0.5)
             if not values:
-                ax.text(x, 1e-4, "failed", rotation=90, ha="center", va="bottom", fontsize=7, color=colors[label])
+                ax.text(x, floor * 1.5, "failed", rotation=90, ha="center", va="bottom", fontsize=7, color=colors[label])
                 continue
-            values = np.maximum(values, 1e-5)
+            values = np.maximum(values, floor)
             ax.scatter(x + rng.uniform(-0.3, 0.3, len(values)) * width, values, s=8, alpha=0.55,
                        color=colors[label], label=labels[label] if k == 0 else None, linewidths=0)
             ax.hlines(np.median(values), x - 0.4 * width, x + 0.4 * width, color=colors[label], lw=2.5)
