@@ -347,11 +347,12 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         mujoco.mj_objectVelocity(model, data, _SITE, self.camera_site_id, self._velocity, 1)
         w0, w1, w2, v0, v1, v2 = self._velocity.tolist()  # camera's (angular, linear) velocity in {4}
         rotation = self._camera_rot.tolist()
-        target_velocity = self._target_motion_at(data.time)
-        e1, e2, e3 = geometry.camera_vector(self._camera_pos.tolist(), rotation, self._target)
-        if target_velocity is _ZERO3:
+        if self._motion == "static":
             t0 = t1 = t2 = 0.0
+            e1, e2, e3 = geometry.camera_vector(self._camera_pos.tolist(), rotation, self._target)
         else:
+            target_velocity = self._target_motion_at(data.time)
+            e1, e2, e3 = geometry.camera_vector(self._camera_pos.tolist(), rotation, self._target)
             t0, t1, t2 = geometry.camera_vector(_ZERO3, rotation, target_velocity)
         # d/dt of R^T (d - p) = R^T d_dot - R^T p_dot - omega x e, all in {4}.
         u1, u2, u3, norm = geometry.sight(e1, e2, e3)
@@ -369,28 +370,30 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     def _get_obs(self) -> np.ndarray:
         return self._observe()[0]
 
-    def _get_rew(self, e, u, action_squared: float) -> tuple[float, dict[str, float]]:
+    def _get_rew(self, e, u, action_squared: float) -> tuple[float, float, float, float]:
+        """(reward, reward_pointing, reward_ctrl, reward_precision) for e [m], the line of sight
+        u and the squared norm of the clipped action."""
         reward_pointing = -self.pointing_weight * geometry.pointing_cost(u)
         reward_ctrl = -self.ctrl_cost_weight * action_squared
         reward_precision = 0.0
         if self.precision_weight:
             ratio = geometry.pointing_angle(e) / self._precision_scale
             reward_precision = self.precision_weight * (math.exp(-ratio * ratio) - 1.0)
-        reward = reward_pointing + reward_ctrl + reward_precision
-        return reward, {"reward_pointing": reward_pointing, "reward_ctrl": reward_ctrl,
-                        "reward_precision": reward_precision}
+        return reward_pointing + reward_ctrl + reward_precision, reward_pointing, reward_ctrl, reward_precision
 
-    def _info(self, e) -> dict[str, Any]:
+    def _info(self, e, reward_terms=(0.0, 0.0, 0.0)) -> dict[str, Any]:
         error1, error2 = geometry.pointing_errors(e)
         return {
             "error1": error1,
             "error2": error2,
             "pointing_angle": geometry.pointing_angle(e),
             "target_in_camera": np.array(e),
-            "target_position": np.array(self._target),
             "base_angular_velocity": np.array(self._base_omega),
             "time": self.data.time,
             "diverged": False,
+            "reward_pointing": reward_terms[0],
+            "reward_ctrl": reward_terms[1],
+            "reward_precision": reward_terms[2],
         }
 
     def _check_action(self, action: Any) -> list[float]:
@@ -417,11 +420,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     def step(self, action):
         if self._diverged is not None:
             return self._diverged_result()
-        if action.__class__ is np.ndarray and action.shape == (3,) and action.dtype.kind == "f":
+        try:  # fast path: an ndarray of 3 numbers already in range (NaN fails the comparisons)
             a0, a1, a2 = action.tolist()
             if not (-1.0 <= a0 <= 1.0 and -1.0 <= a1 <= 1.0 and -1.0 <= a2 <= 1.0):
-                a0, a1, a2 = self._check_action(action)
-        else:
+                raise ValueError
+        except (AttributeError, TypeError, ValueError):
             a0, a1, a2 = self._check_action(action)
         data, ctrl = self.data, self._ctrl
         ctrl[0], ctrl[1], ctrl[2] = a0, a1, a2
@@ -433,9 +436,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         if not finite:
             return self._diverge()
         self._last_obs = observation.copy()  # returned again if the next step diverges
-        reward, reward_info = self._get_rew(e, u, a0 * a0 + a1 * a1 + a2 * a2)
-        info = self._info(e)
-        info.update(reward_info)
+        reward, *terms = self._get_rew(e, u, a0 * a0 + a1 * a1 + a2 * a2)
+        info = self._info(e, terms)
         if self.render_mode == "human":
             self.render()
         return observation, reward, False, False, info
@@ -458,6 +460,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._diverged = None
         observation, e = self._reset_state(options)
         info = self._info(e)
+        info["target_position"] = self.target_position
         if self.render_mode == "human":
             self.render()
         return observation, info

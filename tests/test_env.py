@@ -283,7 +283,7 @@ def test_info_errors_follow_the_seed_definition():
     assert info["pointing_angle"] == pytest.approx(math.acos(e[2] / np.linalg.norm(e)), abs=1e-9)
     site = env.unwrapped.camera_site_id
     data = env.unwrapped.data
-    expected = data.site_xmat[site].reshape(3, 3).T @ (info["target_position"] - data.site_xpos[site])
+    expected = data.site_xmat[site].reshape(3, 3).T @ (env.unwrapped.target_position - data.site_xpos[site])
     np.testing.assert_allclose(e, expected, rtol=1e-12)
 
 
@@ -296,7 +296,7 @@ def test_linear_target_moves_at_the_specified_constant_velocity():
     positions = []
     for _ in range(100):
         *_, info = env.step(np.zeros(3))
-        positions.append(info["target_position"])
+        positions.append(env.unwrapped.target_position)
     velocity = (positions[-1] - positions[0]) / (99 * 0.02)
     np.testing.assert_allclose(positions[-1], start + velocity * 2.0, rtol=1e-9, atol=1e-9)
     assert np.linalg.norm(velocity) == pytest.approx(0.2 * distance, rel=1e-9)
@@ -315,7 +315,7 @@ def test_circular_target_moves_on_its_circle():
     positions = [start]
     for _ in range(int(round(period / 0.02))):
         *_, info = env.step(np.zeros(3))
-        positions.append(info["target_position"])
+        positions.append(env.unwrapped.target_position)
     positions = np.array(positions)
     centre = positions[:-1].mean(axis=0)  # one full period, each point once
     np.testing.assert_allclose(np.linalg.norm(positions - centre, axis=1), radius, rtol=1e-3)
@@ -332,7 +332,7 @@ def test_target_velocity_option_overrides_the_motion():
     start = info["target_position"]
     for _ in range(50):
         *_, info = env.step(np.zeros(3))
-    np.testing.assert_allclose(info["target_position"], start + [1.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(env.unwrapped.target_position, start + [1.0, 0.0, 0.0], atol=1e-12)
 
 
 def test_divergence_ends_the_episode_with_a_flag_and_reset_recovers():

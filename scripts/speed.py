@@ -1,0 +1,228 @@
+"""Speed benchmark: Floating3R's step against its own physics, with Gymnasium's Reacher-v5 as anchor.
+
+Usage::
+
+    python scripts/speed.py                 # prints a table, writes results/speed.json and .md
+    python scripts/speed.py --quick         # fewer repetitions (what the tests run)
+
+Everything is measured in one run, side by side. The step overhead is the env's ``step`` (as
+``gymnasium.make`` returns it, wrappers included) minus a raw ``mujoco.mj_step(m, d, frame_skip)``
+loop on the same model: the two are timed in alternating blocks of steps and the overhead is the
+median of the per-block differences. Single-process timings use this process's CPU time
+(``time.process_time``), so other jobs on a shared machine do not inflate them; the vector-env
+throughputs, which span processes, are wall-clock. Absolute times are for the machine the script
+ran on; compare ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import f3r_env  # noqa: E402,F401
+
+
+clock = time.process_time  # CPU time of this process: immune to other jobs taking the cores
+
+
+def _median_us(samples: list[float]) -> float:
+    return 1e6 * statistics.median(samples)
+
+
+def step_overhead(env_id: str, blocks: int, block_steps: int, seed: int = 0) -> dict[str, float]:
+    """Median per-step time of the env (wrapped) and of the raw mj_step loop, and their difference."""
+    env = gymnasium.make(env_id)
+    unwrapped = env.unwrapped
+    model, frame_skip = unwrapped.model, unwrapped.frame_skip
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, (block_steps,) + env.action_space.shape).astype(np.float32)
+    env.reset(seed=seed)
+    raw_data = mujoco.MjData(model)
+    env_times, raw_times, differences = [], [], []
+    for block in range(blocks):
+        env.reset(seed=seed + block)
+        mujoco.mj_copyData(raw_data, model, unwrapped.data)
+        raw_data.ctrl[:] = actions[0]
+        start = clock()
+        for action in actions:
+            env.step(action)
+        env_time = (clock() - start) / block_steps
+        start = clock()
+        for _ in range(block_steps):
+            mujoco.mj_step(model, raw_data, frame_skip)
+        raw_time = (clock() - start) / block_steps
+        env_times.append(env_time)
+        raw_times.append(raw_time)
+        differences.append(env_time - raw_time)
+    env.close()
+    return {"env_step_us": _median_us(env_times), "raw_mj_step_us": _median_us(raw_times),
+            "overhead_us": _median_us(differences), "frame_skip": frame_skip,
+            "ratio_raw_over_env": statistics.median(raw_times) / statistics.median(env_times)}
+
+
+def reset_cost(repeats: int) -> float:
+    env = gymnasium.make("Floating3R-v0")
+    samples = []
+    for seed in range(repeats):
+        start = clock()
+        env.reset(seed=seed)
+        samples.append(clock() - start)
+    return _median_us(samples)
+
+
+def render_cost(size: int, repeats: int, camera: str = "eye") -> float:
+    env = gymnasium.make("Floating3R-v0", render_mode="rgb_array", width=size, height=size, camera_name=camera)
+    env.reset(seed=0)
+    env.render()  # the first call creates the GL context
+    samples = []
+    for _ in range(repeats):
+        env.step(env.action_space.sample())
+        start = clock()
+        env.render()
+        samples.append(clock() - start)
+    env.close()
+    return _median_us(samples)
+
+
+def agent_costs(steps: int) -> dict[str, float]:
+    """Median µs per ``predict`` of each default agent, on one episode of the default task."""
+    from agents.pd import SeedPD
+    from agents.pointing import PointingController
+
+    factories = {"seed-pd": SeedPD, "pointing": PointingController}
+    try:
+        from agents.ppo import DEFAULT_POLICY, PPOAgent
+
+        if Path(DEFAULT_POLICY).exists():
+            factories["ppo"] = PPOAgent
+    except Exception as error:  # noqa: BLE001 - a missing policy is reported, not fatal
+        print(f"PPO agent skipped: {error}", file=sys.stderr)
+    costs = {}
+    for name, factory in factories.items():
+        agent = factory()
+        env = gymnasium.make("Floating3R-v0")
+        observation, _ = env.reset(seed=10_000)
+        agent.reset(env)
+        samples = []
+        for _ in range(steps):
+            start = clock()
+            action, _ = agent.predict(observation, deterministic=True)
+            samples.append(clock() - start)
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                observation, _ = env.reset()
+                agent.reset(env)
+        costs[name] = _median_us(samples)
+    return costs
+
+
+def _make_thunk(index: int):
+    def thunk():
+        import f3r_env  # noqa: F401  (registers the id in a subprocess)
+
+        return gymnasium.make("Floating3R-v0")
+    return thunk
+
+
+def vector_throughput(n_envs: int, kind: str, steps: int) -> float:
+    """Env steps per second of ``steps`` vector steps (start-up excluded)."""
+    thunks = [_make_thunk(i) for i in range(n_envs)]
+    if kind == "gymnasium-sync":
+        vec = gymnasium.vector.SyncVectorEnv(thunks)
+    elif kind == "gymnasium-async":
+        vec = gymnasium.vector.AsyncVectorEnv(thunks)
+    elif kind == "sb3-dummy":
+        from stable_baselines3.common.vec_env import DummyVecEnv
+
+        vec = DummyVecEnv(thunks)
+    elif kind == "sb3-subproc":
+        from stable_baselines3.common.vec_env import SubprocVecEnv
+
+        vec = SubprocVecEnv(thunks)
+    else:
+        raise ValueError(kind)
+    actions = np.zeros((n_envs, 3), dtype=np.float32)
+    if kind.startswith("gymnasium"):
+        vec.reset(seed=0)
+        step = vec.step
+    else:
+        vec.seed(0)
+        vec.reset()
+        step = vec.step
+    for _ in range(20):
+        step(actions)
+    start = time.perf_counter()
+    for _ in range(steps):
+        step(actions)
+    elapsed = time.perf_counter() - start
+    vec.close()
+    return n_envs * steps / elapsed
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions (for tests)")
+    parser.add_argument("--out", default=str(ROOT / "results"), help="folder for speed.json and speed.md")
+    args = parser.parse_args(argv)
+    blocks, block_steps = (6, 100) if args.quick else (40, 400)
+    repeats = 10 if args.quick else 100
+    vector_steps = 100 if args.quick else 1500
+
+    results: dict = {"machine": f"{platform.machine()}, {os.cpu_count()} CPUs, {platform.platform()}",
+                     "python": platform.python_version(), "mujoco": mujoco.__version__,
+                     "gymnasium": gymnasium.__version__, "quick": args.quick}
+    floating = step_overhead("Floating3R-v0", blocks, block_steps)
+    reacher = step_overhead("Reacher-v5", blocks, block_steps)
+    results["step"] = {"Floating3R-v0": floating, "Reacher-v5": reacher,
+                       "overhead_ratio_vs_reacher": floating["overhead_us"] / reacher["overhead_us"]}
+    results["reset_us"] = reset_cost(repeats)
+    results["render_us"] = {f"eye {s}x{s}": render_cost(s, max(5, repeats // 4)) for s in (84, 480)}
+    results["predict_us"] = agent_costs(200 if args.quick else 1000)
+    results["vector_env_steps_per_s"] = {
+        f"{kind} x{n}": vector_throughput(n, kind, vector_steps)
+        for kind in ("gymnasium-sync", "gymnasium-async", "sb3-dummy", "sb3-subproc") for n in (1, 2, 4)}
+    dt = 0.02
+    results["sim_seconds_per_wall_second"] = dt / (floating["env_step_us"] * 1e-6)
+
+    lines = [f"Machine: {results['machine']}; Python {results['python']}, MuJoCo {results['mujoco']}, "
+             f"Gymnasium {results['gymnasium']}.", "",
+             "| measurement | Floating3R-v0 | Reacher-v5 |", "|---|---|---|"]
+    for key, label in (("env_step_us", "env.step, µs (gymnasium.make, wrappers included)"),
+                       ("raw_mj_step_us", "raw mj_step(m, d, frame_skip), µs"),
+                       ("overhead_us", "overhead per step, µs"), ("frame_skip", "frame skip")):
+        lines.append(f"| {label} | {floating[key]:.2f} | {reacher[key]:.2f} |")
+    lines.append(f"| overhead ratio (Floating3R / Reacher) | {results['step']['overhead_ratio_vs_reacher']:.2f} | 1 |")
+    lines += ["", "| other | value |", "|---|---|", f"| reset, µs | {results['reset_us']:.1f} |"]
+    lines += [f"| render {k}, µs | {v:.0f} |" for k, v in results["render_us"].items()]
+    lines += [f"| {k}.predict, µs | {v:.1f} |" for k, v in results["predict_us"].items()]
+    lines += [f"| simulated s per wall s (default settings) | {results['sim_seconds_per_wall_second']:.0f} |"]
+    lines += ["", "| vector env | env steps/s |", "|---|---|"]
+    lines += [f"| {k} | {v:.0f} |" for k, v in results["vector_env_steps_per_s"].items()]
+    table = "\n".join(lines)
+    print(table)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, text in (("speed.json", json.dumps(results, indent=2)), ("speed.md", table + "\n")):
+        temporary = out / f".{name}.tmp"
+        temporary.write_text(text)
+        os.replace(temporary, out / name)
+    return results
+
+
+if __name__ == "__main__":
+    main()
