@@ -1,0 +1,28 @@
+"""The speed benchmark runs and writes its figures (a benchmark, not a timed test)."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_speed_script_writes_its_table_and_json(tmp_path):
+    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "speed.py"), "--quick", "--out", str(tmp_path)],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    figures = json.loads((tmp_path / "speed.json").read_text())
+    step = figures["step"]
+    for env_id in ("Floating3R-v0", "Reacher-v5"):
+        assert step[env_id]["env_step_us"] > step[env_id]["raw_mj_step_us"] > 0
+        assert math.isfinite(step[env_id]["overhead_us"])
+    assert step["Floating3R-v0"]["frame_skip"] == 4 and step["Reacher-v5"]["frame_skip"] == 2
+    assert figures["reset_us"] > 0 and set(figures["render_us"]) == {"eye 84x84", "eye 480x480"}
+    assert {"seed-pd", "pointing"} <= set(figures["predict_us"])
+    assert len(figures["vector_env_steps_per_s"]) == 12
+    assert all(v > 0 for v in figures["vector_env_steps_per_s"].values())
+    assert figures["sim_seconds_per_wall_second"] > 1
+    table = (tmp_path / "speed.md").read_text()
+    assert "overhead per step" in table and table.strip() in result.stdout
