@@ -428,16 +428,20 @@ def _failed_task(task: dict[str, Any], message: str) -> dict[str, Any]:
 
 
 def _execute(tasks: list[dict[str, Any]], workers: int, progress: bool) -> list[dict[str, Any]]:
-    """Run the tasks, in ``workers`` processes; a task whose worker dies is reported as failed."""
+    """Run the tasks, in ``workers`` processes; a task whose worker dies is reported as failed.
+
+    The frame-rendering tasks go last, once every episode is in: a renderer that brings its
+    worker down (a missing GL driver can) costs the frame strip only."""
     from tqdm import tqdm
 
+    phases = [[t for t in tasks if t["kind"] != "frames"], [t for t in tasks if t["kind"] == "frames"]]
     total = sum(len(t["seeds"]) for t in tasks)
     bar = tqdm(total=total, unit="episode", desc="benchmark", disable=not progress, file=sys.stderr,
                dynamic_ncols=True)
     done: list[dict[str, Any]] = []
     try:
         if workers <= 1:
-            for task in tasks:
+            for task in phases[0] + phases[1]:
                 try:
                     done.append(run_task(task))
                 except Exception as error:  # noqa: BLE001
@@ -446,14 +450,21 @@ def _execute(tasks: list[dict[str, Any]], workers: int, progress: bool) -> list[
             return done
         context = multiprocessing.get_context("spawn")  # no state (GL contexts, torch) shared with workers
         with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = {pool.submit(run_task, task): task for task in tasks}
-            for future in concurrent.futures.as_completed(futures):
-                task = futures[future]
-                try:
-                    done.append(future.result())
-                except Exception as error:  # noqa: BLE001  (a worker that died: BrokenProcessPool)
-                    done.append(_failed_task(task, f"worker failed: {_describe(error)}"))
-                bar.update(len(task["seeds"]))
+            for phase in phases:
+                futures = {}
+                for task in phase:
+                    try:
+                        futures[pool.submit(run_task, task)] = task
+                    except Exception as error:  # noqa: BLE001  (a pool broken in the previous phase)
+                        done.append(_failed_task(task, f"worker failed: {_describe(error)}"))
+                        bar.update(len(task["seeds"]))
+                for future in concurrent.futures.as_completed(futures):
+                    task = futures[future]
+                    try:
+                        done.append(future.result())
+                    except Exception as error:  # noqa: BLE001  (a worker that died: BrokenProcessPool)
+                        done.append(_failed_task(task, f"worker failed: {_describe(error)}"))
+                    bar.update(len(task["seeds"]))
         return done
     finally:
         bar.close()

@@ -84,3 +84,18 @@ class PrivilegedZero(Agent):
 def broken_factory():
     """A factory that fails while building the agent."""
     raise ImportError("no such policy file")
+
+
+class DyingAgent(Agent):
+    """Kills its worker process outright (as a crashing native library would); refuses to run
+    in the main process."""
+
+    name = "dies"
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        import multiprocessing
+        import os
+
+        if multiprocessing.parent_process() is None:
+            raise RuntimeError("DyingAgent only dies inside a worker process")
+        os._exit(3)

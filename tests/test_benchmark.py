@@ -258,3 +258,17 @@ def test_every_default_agent_is_reported_even_when_missing(tmp_path):
         info = report["agents"][label]
         assert info["loaded"] != bool(info["load_error"])
         assert _rows(report)[(label, "seed-example-2")]["status"] == ("ok" if info["loaded"] else "failed")
+
+
+def test_a_worker_that_dies_is_reported_and_the_report_still_written(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(HERE))
+    result = subprocess.run([sys.executable, str(ROOT / "benchmark.py"), "--agents", "zero=_bench_agents:ZeroAgent",
+                             "dies=_bench_agents:DyingAgent", "--scenarios", "seed-example-2,acquisition", "--episodes",
+                             "2", "--workers", "2", "--no-figures", "--no-frames", "--quiet", "--bootstrap", "100",
+                             "--out", str(tmp_path)], capture_output=True, text=True, env=env, timeout=240)
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads((tmp_path / "benchmark.json").read_text())
+    rows = _rows(report)
+    assert rows[("dies", "acquisition")]["status"] == "failed"
+    assert any("worker failed" in e for e in rows[("dies", "acquisition")]["errors"])
+    assert "| acquisition | dies |" in (tmp_path / "benchmark.md").read_text()
