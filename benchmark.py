@@ -563,8 +563,8 @@ def run_benchmark(config: Config) -> dict[str, Any]:
 
     notes: list[str] = []
     rows = []
-    for label, _ in config.agents:
-        for spec in config.scenarios:
+    for spec in config.scenarios:  # grouped by scenario: the agents side by side
+        for label, _ in config.agents:
             episodes = by_pair.get((label, spec.name), [])
             try:
                 rows.append(aggregate(label, spec, episodes, config.bootstrap))
@@ -760,6 +760,22 @@ def render_markdown(report: dict[str, Any]) -> str:
         extra = [f"{row[key]} {key}" for key in ("failed", "diverged") if row.get(key)]
         return f"{row['episodes']}" + (f" ({', '.join(extra)})" if extra else "")
 
+    agents_order = list(report["agents"])
+    by_key = {(row["scenario"], row["agent"]): row for row in report["results"]}
+    lines += ["", "## At a glance: success rate and median final error", "",
+              "| Scenario | " + " | ".join(labels[a] for a in agents_order) + " |",
+              "|---|" + "---|" * len(agents_order)]
+    for name in report["scenarios"]:
+        cells = []
+        for label in agents_order:
+            row = by_key.get((name, label))
+            if row is None or row["status"] == "failed" or not row["metrics"]:
+                cells.append("failed")
+                continue
+            m = row["metrics"]
+            cells.append(f"{_cell(m['success_rate'], 100.0, digits=0).split(' ')[0]} % · "
+                         f"{_num(m['final_error_median_deg']['value'])}°")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines += ["", "## Pointing accuracy", "",
               "| Scenario | Agent | Episodes | Success (%) | Final error, median (°) | Final error, p95 (°) "
               "| Settling time, median (s) |",
