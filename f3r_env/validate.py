@@ -640,7 +640,7 @@ def _plots(out: Path, results: dict[str, Any]) -> list[str]:
         ax.set_xlabel("time [s]")
         ax.set_ylabel("error")
         ax.set_ylim(-1.1, 1.1)
-        ax.set_title(f"Seed example {i}, open loop (tau = 0); worked {example['worked']}")
+        ax.set_title(f"Seed example {i}, open loop (tau = 0)\nworked values {example['worked'][0]:.5f}, {example['worked'][1]:.5f}")
         ax.legend(fontsize=8)
         save(fig, f"example{i}.png")
 

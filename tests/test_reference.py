@@ -111,9 +111,22 @@ def test_mass_matrix_is_symmetric_positive_definite_and_singular_for_point_masse
         singular = np.linalg.svd(ref.mass_matrix(q, point_masses), compute_uv=False)
         assert singular[-1] < 1e-12 * singular[0]
         dq = rng.normal(size=9)
-        kinetic = ref.kinetic_energy(q, dq, ref.ReferenceParams())
-        _, _, _ = ref.momentum(q, dq, ref.ReferenceParams())
-        assert kinetic > 0
+        assert ref.kinetic_energy(q, dq, ref.ReferenceParams()) > 0
+
+
+def test_reference_momentum_matches_mujoco_subtree_velocities():
+    model = build_model(Params())
+    data = mujoco.MjData(model)
+    base = model.body("base").id
+    rng = np.random.default_rng(10)
+    for _ in range(10):
+        q, dq = val._random_q(rng), rng.normal(size=9)
+        val._set(model, data, q, dq)
+        linear, angular, _, _ = val._momenta(model, data, base)
+        r_linear, r_angular, r_com = ref.momentum(q, dq, ref.ReferenceParams())
+        np.testing.assert_allclose(r_linear, linear, atol=1e-12)
+        np.testing.assert_allclose(r_angular, angular, atol=1e-12)
+        np.testing.assert_allclose(r_com, data.subtree_com[base], atol=1e-12)
 
 
 def test_literal_base_velocity_agrees_only_while_the_base_is_unrotated():
