@@ -632,6 +632,10 @@ def _seed_range(seeds: list[int]) -> list[int]:
 # -- writing, atomically ----------------------------------------------------------------------------
 
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
+
 def _atomic_write(path: Path, write) -> None:
     """Write through ``write(file_object)`` to a temporary file beside ``path``, then rename it
     over ``path`` (``os.replace``): a reader sees the old file or the new one, never half of one."""
@@ -643,6 +647,7 @@ def _atomic_write(path: Path, write) -> None:
             write(f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it 0600; give it a normal file's mode
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -935,6 +940,8 @@ def _figure_final_errors(plt, specs, config, by_pair, labels, colors):
     floor = max(1e-9, 0.3 * min(every)) if every and min(every) > 0 else 1e-6
     ax.set_ylim(floor, 400.0)
     for a, (label, _) in enumerate(config.agents):
+        if not any(e["status"] == "ok" for spec in specs for e in by_pair.get((label, spec.name), [])):
+            ax.scatter([], [], s=8, color=colors[label], label=f"{labels[label]} (failed)")
         for k, spec in enumerate(specs):
             values = [e["metrics"]["final_error_deg"] for e in by_pair.get((label, spec.name), []) if e["status"] == "ok"]
             x = k - 0.4 + width * (a + 0.5)
@@ -942,8 +949,9 @@ def _figure_final_errors(plt, specs, config, by_pair, labels, colors):
                 ax.text(x, floor * 1.5, "failed", rotation=90, ha="center", va="bottom", fontsize=7, color=colors[label])
                 continue
             values = np.maximum(values, floor)
+            first = all(e["status"] != "ok" for s in specs[:k] for e in by_pair.get((label, s.name), []))
             ax.scatter(x + rng.uniform(-0.3, 0.3, len(values)) * width, values, s=8, alpha=0.55,
-                       color=colors[label], label=labels[label] if k == 0 else None, linewidths=0)
+                       color=colors[label], label=labels[label] if first else None, linewidths=0)
             ax.hlines(np.median(values), x - 0.4 * width, x + 0.4 * width, color=colors[label], lw=2.5)
     ax.axhline(metrics.SUCCESS_THRESHOLD_DEG, color="k", ls=":", lw=1, label="0.5° (success)")
     ax.set_yscale("log")
