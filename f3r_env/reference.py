@@ -45,9 +45,10 @@ The derivation (numerical, not symbolic)
    cancellation), unlike finite differences. One call evaluates the kinematics of a batch of
    ten copies of q (the real one and nine complex-perturbed ones).
 
-Cost (2-core CPU sandbox): building A takes about 0.1 ms, one right-hand side (A, B and a 9x9
-solve) about 0.3 ms; there is no one-off derivation step (no sympy), so importing the module
-costs nothing. A 5 s trajectory with DOP853 at rtol = atol = 1e-12 takes a few seconds.
+Cost (measured on the 2-core CPU sandbox): A alone about 0.2 ms, one right-hand side (the
+batched kinematics, A, B and a 9x9 solve) about 0.4 ms; there is no one-off derivation step
+(no sympy), so importing the module costs nothing. A 5 s trajectory with DOP853 at
+rtol = atol = 1e-11 takes 2-7 s (4,000-15,000 right-hand sides).
 
 Functions take a :class:`ReferenceParams`; :meth:`ReferenceParams.from_params` copies any object
 with the attributes of ``f3r_env.Params`` (duck-typed, so no import of ``f3r_env`` is needed).
