@@ -1060,8 +1060,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"agent {label:10s} {spec}")
         return 0
     try:
-        if args.episodes < 1:
-            raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+        if not 1 <= args.episodes <= SEED_BLOCK:
+            raise ValueError(f"--episodes must be in [1, {SEED_BLOCK}] (one seed block per scenario), got {args.episodes}")
         if args.workers < 1:
             raise ValueError(f"--workers must be >= 1, got {args.workers}")
         if args.base_seed < BASE_SEED:
