@@ -39,8 +39,8 @@ ROOT = Path(__file__).resolve().parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, make_action_wrapper, rate_mode, rollout,  # noqa: E402
-                        to_env_action, vecnormalize_path)  # noqa: E402  (torch-free)
+from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, make_action_wrapper, policy_observation,  # noqa: E402
+                        rate_mode, rollout, to_env_action, vecnormalize_path)  # noqa: E402  (torch-free)
 from agents.ppo_hyperparams import hyperparams_for  # noqa: E402
 
 
@@ -69,7 +69,9 @@ class Config:
     net_arch: Optional[str] = dataclasses.field(default=None, metadata={"help": "hidden layer sizes of both the policy and value MLPs, e.g. '128,128'"})
     activation: Optional[str] = dataclasses.field(default=None, metadata={"help": "'tanh' or 'relu'"})
     log_std_init: Optional[float] = dataclasses.field(default=None, metadata={"help": "initial log std of the Gaussian policy"})
-    action_mode: Optional[str] = dataclasses.field(default=None, metadata={"help": "'torque' (the policy outputs the env's torques) or 'rate' (joint-rate commands through a fixed rate loop, agents.ppo.rate_mode)"})
+    action_mode: Optional[str] = dataclasses.field(default=None, metadata={"help": "'torque' (the policy outputs the env's torques, sees the env's observation) or 'rate' (joint-rate commands through a fixed rate loop, plus magnified pointing-error features: agents.ppo.rate_mode)"})
+    fine_scale: Optional[float] = dataclasses.field(default=None, metadata={"help": "rate mode: scale of the magnified pointing-error features tanh(los_xy / fine_scale) (0: none)"})
+    rate_max: Optional[float] = dataclasses.field(default=None, metadata={"help": "rate mode: joint-rate command at |action| = 1 [rad/s]"})
     normalize_obs: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the observations"})
     normalize_reward: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the rewards (by the return's std)"})
     env_kwargs: Optional[str] = dataclasses.field(default=None, metadata={"help": "JSON dict of training env keywords (reward shaping), e.g. '{\"precision_weight\": 1.0}'"})
@@ -202,10 +204,11 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
             venv = self.model.get_vec_normalize_env()
             policy = self.model.policy
 
-            mode = getattr(self.model, "f3r_action_mode", None)
+            mode = getattr(self.model, "f3r_interface", None)
 
             def act(obs):
-                seen = venv.normalize_obs(obs) if venv is not None else obs
+                seen = policy_observation(obs, mode)
+                seen = venv.normalize_obs(seen) if venv is not None else seen
                 return to_env_action(policy.predict(seen, deterministic=True)[0], obs, mode)
 
             return rollout(act, self.seeds, env_id=config.env_id, envs=self.envs)
@@ -291,7 +294,8 @@ def train(config: Config) -> Path:
     (run_dir / "config.json").write_text(json.dumps({"config": dataclasses.asdict(config), "resolved": params}, indent=2) + "\n")
 
     vec_cls = SubprocVecEnv if params["vec_env"] == "subproc" else DummyVecEnv
-    action_mode = rate_mode() if params["action_mode"] == "rate" else TORQUE_MODE
+    action_mode = (rate_mode(rate_max=[params["rate_max"]] * 3, fine_scale=params["fine_scale"])
+                   if params["action_mode"] == "rate" else TORQUE_MODE)
     venv = make_vec_env(config.env_id, n_envs=int(params["n_envs"]), seed=config.seed,
                         vec_env_cls=vec_cls, env_kwargs=params["env_kwargs"],
                         wrapper_class=make_action_wrapper(action_mode))
@@ -324,8 +328,8 @@ def train(config: Config) -> Path:
                     seed=config.seed, device="cpu", verbose=config.verbose)
     if config.resume:
         model.set_random_seed(config.seed)
-        action_mode = getattr(model, "f3r_action_mode", action_mode)
-    model.f3r_action_mode = action_mode  # saved in the zip; PPOAgent reads it back
+        action_mode = getattr(model, "f3r_interface", action_mode)
+    model.f3r_interface = action_mode  # saved in the zip; PPOAgent reads it back
     formats = ["csv"] + (["tensorboard"] if config.tensorboard else []) + (["stdout"] if config.verbose else [])
     model.set_logger(_logger(run_dir, formats))
     start_steps = model.num_timesteps

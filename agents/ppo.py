@@ -56,12 +56,31 @@ TORQUE_MODE = {"mode": "torque"}
 """The policy's action is the env's normalized torque."""
 
 
-def rate_mode(rate_max=(4.0, 4.0, 4.0), rate_gain=(0.64, 0.64, 0.2)) -> dict[str, Any]:
-    """The policy's action ``u`` in [-1, 1]^3 is a joint-rate command ``u * rate_max`` [rad/s],
+def rate_mode(rate_max=(2.5, 2.5, 2.5), rate_gain=(0.64, 0.64, 0.2), fine_scale: float = 0.01) -> dict[str, Any]:
+    """The policy's interface to the env (saved in the model zip as ``f3r_interface``).
+
+    Action: the policy's ``u`` in [-1, 1]^3 is a joint-rate command ``u * rate_max`` [rad/s],
     realised by a fixed proportional rate loop on the observed joint rates (obs[12:15]):
     ``torque = clip(rate_gain * (u * rate_max - rate), -1, 1)``. The gains give a ~0.1 s time
-    constant (full torque accelerates joints 1-2 at ~16 rad/s^2 and joint 3 at ~50 rad/s^2)."""
-    return {"mode": "rate", "rate_max": [float(x) for x in rate_max], "rate_gain": [float(x) for x in rate_gain]}
+    constant (full torque accelerates joints 1-2 at ~16 rad/s^2 and joint 3 at ~50 rad/s^2).
+
+    Observation: the env's 18 values plus ``tanh(los_x / fine_scale), tanh(los_y / fine_scale)``
+    (``fine_scale`` = 0.01 ~ 0.57 deg), which magnify the last degree of pointing error that
+    the raw line of sight (~0.009 at 0.5 deg) shows the network only faintly. Nothing beyond
+    the env's observation is read."""
+    return {"mode": "rate", "rate_max": [float(x) for x in rate_max], "rate_gain": [float(x) for x in rate_gain],
+            "fine_scale": float(fine_scale)}
+
+
+def policy_observation(observation: np.ndarray, interface: dict[str, Any] | None) -> np.ndarray:
+    """What the policy sees (before normalization): the env's observation plus the interface's
+    extra features (batched or not)."""
+    observation = np.asarray(observation, dtype=np.float32)
+    scale = (interface or {}).get("fine_scale")
+    if not scale:
+        return observation
+    fine = np.tanh(observation[..., 0:2].astype(np.float64) / scale).astype(np.float32)
+    return np.concatenate([observation, fine], axis=-1)
 
 
 def to_env_action(command: np.ndarray, observation: np.ndarray, action_mode: dict[str, Any] | None) -> np.ndarray:
@@ -81,15 +100,23 @@ def make_action_wrapper(action_mode: dict[str, Any] | None):
     import gymnasium
 
     class RateCommand(gymnasium.Wrapper):
+        """The policy's interface as a wrapper: rate commands in, extended observations out."""
+
+        def __init__(self, env):
+            super().__init__(env)
+            extra = 2 if action_mode.get("fine_scale") else 0
+            low = np.concatenate([env.observation_space.low, -np.ones(extra, np.float32)])
+            self.observation_space = gymnasium.spaces.Box(low, -low, dtype=np.float32)
+
         def reset(self, **kwargs):
             observation, info = self.env.reset(**kwargs)
             self._observation = observation
-            return observation, info
+            return policy_observation(observation, action_mode), info
 
         def step(self, action):
-            result = self.env.step(to_env_action(action, self._observation, action_mode))
-            self._observation = result[0]
-            return result
+            observation, *rest = self.env.step(to_env_action(action, self._observation, action_mode))
+            self._observation = observation
+            return (policy_observation(observation, action_mode), *rest)
 
     return RateCommand
 
@@ -118,7 +145,7 @@ class PPOAgent(Agent):
 
         self.path = Path(path)
         self.model = PPO.load(self.path, device=device)
-        self.action_mode = getattr(self.model, "f3r_action_mode", None) or TORQUE_MODE
+        self.interface = getattr(self.model, "f3r_interface", None) or TORQUE_MODE
         norm_path = vecnormalize_path(self.path)
         self.obs_normalizer = None
         if norm_path.exists():
@@ -127,8 +154,8 @@ class PPOAgent(Agent):
             self.obs_normalizer.training = False
 
     def normalize(self, observation: np.ndarray) -> np.ndarray:
-        """The observation as the policy saw it in training (normalized and clipped)."""
-        observation = np.asarray(observation, dtype=np.float32)
+        """The observation as the policy saw it in training (extended, normalized and clipped)."""
+        observation = policy_observation(observation, self.interface)
         if self.obs_normalizer is None or not self.obs_normalizer.norm_obs:
             return observation
         return self.obs_normalizer.normalize_obs(observation).astype(np.float32)
@@ -136,7 +163,7 @@ class PPOAgent(Agent):
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Action(s) for one observation (18,) or a batch (n, 18); stateless (state is None)."""
         command, _ = self.model.policy.predict(self.normalize(observation), deterministic=deterministic)
-        return to_env_action(command, observation, self.action_mode), None
+        return to_env_action(command, observation, self.interface), None
 
 
 # -- evaluation (torch-free) ----------------------------------------------------------------------
@@ -261,8 +288,8 @@ def evaluate_agent(agent: Agent, seeds: Sequence[int], env_id: str = "Floating3R
 
 def _report(label: str, summary: EvalSummary) -> str:
     d = summary.as_dict()
-    return (f"{label:>10}: success {100 * d['success_rate']:5.1f} %  median final {d['median_final_error_deg']:.4f} deg"
-            f"  p90 final {d['p90_final_error_deg']:.4f} deg  median steady {d['median_steady_error_deg']:.4f} deg"
+    return (f"{label:>16}: success {100 * d['success_rate']:5.1f} %  median final {d['median_final_error_deg']:.3g} deg"
+            f"  p90 final {d['p90_final_error_deg']:.3g} deg  median steady {d['median_steady_error_deg']:.3g} deg"
             f"  mean return {d['mean_return']:.2f}  diverged {d['diverged']}")
 
 
@@ -278,7 +305,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--compare", default=None,
                         help="also evaluate this agent ('module:Class', e.g. agents.pointing:PointingAgent)")
     parser.add_argument("--json", default=None, help="write the summaries to this JSON file")
+    parser.add_argument("--document", action="store_true",
+                        help="the full documented evaluation: 100 held-out static episodes, the same seeds with "
+                             "target_motion='linear', and agents.pointing:PointingController beside it; the results "
+                             "are written into the policy's JSON (<policy>.json: 'held_out', 'check')")
     args = parser.parse_args(argv)
+    if args.document:
+        return _document(args)
     if not args.evaluate:
         parser.print_help()
         return 0
@@ -297,12 +330,46 @@ def main(argv: Sequence[str] | None = None) -> int:
         start = time.perf_counter()
         other_summary = evaluate_agent(other, seeds, env_kwargs=env_kwargs)
         label = getattr(other, "name", args.compare)
-        print(_report(label[:10], other_summary) + f"  ({time.perf_counter() - start:.1f} s)")
+        print(_report(label[:16], other_summary) + f"  ({time.perf_counter() - start:.1f} s)")
         results["compare"] = {"agent": args.compare, **other_summary.as_dict()}
         ratio = summary.median_final_error_deg / max(other_summary.median_final_error_deg, 1e-12)
         print(f"median final error PPO / {label}: {ratio:.2f}")
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+    return 0
+
+
+def _document(args) -> int:
+    seeds = list(range(args.seed_start, args.seed_start + args.episodes))
+    agent = PPOAgent(args.policy)
+    results: dict[str, Any] = {"seeds": [seeds[0], seeds[-1]], "success": f"< {SUCCESS_ANGLE_DEG} deg over the last "
+                               f"{HOLD_STEPS} steps", "steady": f"RMS angle over the last {STEADY_STEPS} steps"}
+    per_episode = None
+    for motion in ("static", "linear"):
+        env_kwargs = {} if motion == "static" else {"target_motion": motion}
+        summary = rollout(lambda obs: agent.predict(obs)[0], seeds, env_kwargs=env_kwargs)
+        print(_report(f"PPO {motion}", summary))
+        results[f"ppo_{motion}"] = summary.as_dict()
+        if motion == "static":
+            per_episode = summary
+        try:
+            from agents.pointing import PointingController
+        except ImportError:
+            continue
+        other = evaluate_agent(PointingController(), seeds, env_kwargs=env_kwargs)
+        print(_report(f"classical {motion}", other))
+        results[f"classical_{motion}"] = other.as_dict()
+    check_n = 10
+    check = summarize(seeds[:check_n], [[math.radians(a)] * HOLD_STEPS for a in per_episode.final_error_deg[:check_n]],
+                      per_episode.returns[:check_n], per_episode.diverged[:check_n])
+    meta_path = Path(args.policy).with_suffix(".json")
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    meta["held_out"] = results
+    meta["check"] = {"seed_start": seeds[0], "episodes": check_n,
+                     "success_rate": float(np.mean(per_episode.held[:check_n])),
+                     "median_final_error_deg": check.median_final_error_deg}
+    meta_path.write_text(json.dumps(meta, indent=2) + "\n")
+    print(f"wrote {meta_path}")
     return 0
 
 

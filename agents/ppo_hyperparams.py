@@ -17,7 +17,8 @@ __all__ = ["HYPERPARAMS", "hyperparams_for"]
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "Floating3R-v0": {
         # -- budget and parallelism ---------------------------------------------------------
-        "total_timesteps": 1_500_000,   # measured: fits the 15-minute limit at ~2k steps/s on 2 cores
+        "total_timesteps": 1_000_000,   # measured: ~7-9 min at 1.9-2.4k steps/s on 2 shared cores (limit 15 min);
+                                        # a 400k run already held 20/20 eval episodes below 0.5 deg
         "n_envs": 8,                    # measured (scripts/ppo_throughput.py): 8 DummyVecEnv envs
         "vec_env": "dummy",             # measured: DummyVecEnv faster than SubprocVecEnv on 2 cores
         "torch_threads": 1,             # measured: 1 thread faster than 2 for this small MLP
@@ -37,7 +38,11 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "activation": "tanh",           # sb3 default for PPO MlpPolicy
         "log_std_init": -1.0,           # measured: less initial torque noise than sb3's 0.0
         "ortho_init": True,             # sb3 default
-        "action_mode": "rate",          # measured: torque-mode PPO did not improve in 300k steps; rate commands learn
+        "action_mode": "rate",          # measured: torque-mode PPO did not improve in 300k steps (eval median ~90 deg);
+                                        # rate commands (4 rad/s, no fine features): 45 % success at 400k;
+                                        # + fine features, 2.5 rad/s (agents.ppo.rate_mode): 100 % at 200k-400k
+        "rate_max": 2.5,                # measured with the line above; the classical controller's slew cap is 2.5 rad/s
+        "fine_scale": 0.01,             # measured with the line above: tanh(los_xy / 0.01), ~0.57 deg
         # -- normalization ------------------------------------------------------------------
         "normalize_obs": True,          # zoo MuJoCo (normalize: true); rates and angles differ in scale
         "normalize_reward": True,       # zoo MuJoCo (normalize: true)
