@@ -259,9 +259,23 @@ def run_episode(agent_spec: str, spec: ScenarioSpec, seed: int, frame_times: Seq
     wanted = sorted(frame_times or ())
     agent_time = 0.0
     steps = 0
+    outside = None
+
+    def snapshot(t: float, angle: float) -> None:
+        """The eye camera's image (the env renders it, target marker placed) and, beside it, the
+        external camera's view of the same instant."""
+        nonlocal outside
+        eye = env.render()
+        if outside is None:
+            outside = mujoco.Renderer(model, frame_size, frame_size)
+        outside.update_scene(data, camera="external")
+        frames.append((t, math.degrees(angle), eye, outside.render().copy()))
+
     try:
+        if frame_times is not None:
+            import mujoco
         if frame_times is not None and wanted and wanted[0] <= 0.0:
-            frames.append((0.0, math.degrees(info["pointing_angle"]), env.render()))
+            snapshot(0.0, info["pointing_angle"])
             wanted.pop(0)
         agent.reset(shown)
         state, episode_start = None, True
@@ -282,7 +296,7 @@ def run_episode(agent_spec: str, spec: ScenarioSpec, seed: int, frame_times: Seq
             omegas.append(omega_earth())
             torques.append(data.qfrc_actuator[dofs].copy())
             while wanted and info["time"] >= wanted[0] - 1e-9:
-                frames.append((info["time"], math.degrees(info["pointing_angle"]), env.render()))
+                snapshot(info["time"], info["pointing_angle"])
                 wanted.pop(0)
             if terminated or truncated:
                 break
@@ -291,6 +305,8 @@ def run_episode(agent_spec: str, spec: ScenarioSpec, seed: int, frame_times: Seq
             raise
         result.update(status="failed", error=_describe(error), stage="episode", step=steps)
     finally:
+        if outside is not None:
+            outside.close()
         env.close()
     result["agent_ms_per_step"] = 1000.0 * agent_time / max(steps, 1)
     if result["status"] == "ok":
@@ -880,7 +896,8 @@ def write_figures(folder: Path, config: Config, by_pair, frames, agent_info, not
             jobs.append(("Pointing error against time: moving targets and the disturbance", "tracking.png",
                          lambda: _figure_tracking(plt, moving, config, by_pair, labels, colors)))
     if config.frames and frames:
-        jobs.append((f"Eye camera, {FRAME_SCENARIO} (green cross: image centre; red: the target)", "eye_frames.png",
+        jobs.append((f"{FRAME_SCENARIO}, one episode per agent: the eye camera (green cross: image centre; red: "
+                     "the target's direction) and the external camera", "eye_frames.png",
                      lambda: _figure_frames(plt, frames, config, labels, notes)))
     for title, name, draw in jobs:
         try:
@@ -1001,20 +1018,22 @@ def _figure_frames(plt, frames, config, labels, notes):
     if not usable:
         return None
     cols = max(len(e["frames"]) for _, e in usable)
-    fig, axes = plt.subplots(len(usable), cols, figsize=(1.9 * cols, 2.1 * len(usable)), squeeze=False)
+    fig, axes = plt.subplots(2 * len(usable), cols, figsize=(1.9 * cols, 2.0 * 2 * len(usable)), squeeze=False)
     for r, (label, episode) in enumerate(usable):
-        for c in range(cols):
-            ax = axes[r, c]
-            ax.set_xticks([])
-            ax.set_yticks([])
-            if c < len(episode["frames"]):
-                t, angle, image = episode["frames"][c]
-                ax.imshow(image)
-                ax.set_title(f"t = {t:.1f} s, {angle:.2g}°", fontsize=8)
-            else:
-                ax.axis("off")
-            if c == 0:
-                ax.set_ylabel(labels[label], fontsize=9)
+        for view in range(2):  # 0: the eye camera, 1: the external camera
+            for c in range(cols):
+                ax = axes[2 * r + view, c]
+                ax.set_xticks([])
+                ax.set_yticks([])
+                if c < len(episode["frames"]):
+                    t, angle, *images = episode["frames"][c]
+                    ax.imshow(images[view])
+                    if view == 0:
+                        ax.set_title(f"t = {t:.1f} s, {angle:.2g}°", fontsize=8)
+                else:
+                    ax.axis("off")
+                if c == 0:
+                    ax.set_ylabel(f"{labels[label]}\n{'eye' if view == 0 else 'external'}", fontsize=9)
     fig.tight_layout()
     return fig
 
