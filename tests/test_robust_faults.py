@@ -1,0 +1,191 @@
+"""Numerical faults on purpose: huge gear, tiny inertia, large timesteps, stiff springs and
+dampers, a huge initial velocity, a target that flies off to infinity. Every step's observation and
+reward are checked: the episode ends with ``info["diverged"]``, the worst reward, the last finite
+observation, and the next ``reset`` starts a clean episode."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+
+import f3r_env  # noqa: F401
+from f3r_env import Params
+from f3r_env.env import Floating3REnv
+
+TINY_LINKS = dict(link_inertias=((1e-9,) * 3,) * 3, link_masses=(1e-6,) * 3)
+
+RECIPES = {
+    "huge gear": dict(params=Params(torque_limits=(1e6, 1e6, 1e6))),
+    "huge gear, tiny links": dict(params=Params(torque_limits=(1e3, 1e3, 1e3), **TINY_LINKS)),
+    "tiny link inertia and mass": dict(params=Params(**TINY_LINKS)),
+    "sim_dt 0.5 s": dict(sim_dt=0.5, ctrl_dt=0.5),
+    "sim_dt 0.1 s, ctrl_dt 0.2 s": dict(sim_dt=0.1, ctrl_dt=0.2),
+    "stiff joint springs": dict(params=Params(joint_stiffness=(1e4, 1e4, 1e4))),
+    "stiff joint dampers": dict(params=Params(joint_damping=(100.0, 100.0, 100.0))),
+    "moving target, circular, huge timestep": dict(sim_dt=0.5, ctrl_dt=0.5, target_motion="circular"),
+}
+HUGE_START = {"initial_state": np.r_[np.zeros(12), 1e12, 0.0, 0.0, 0.0, 0.0, 0.0]}
+
+
+def drive(env, steps: int = 500, seed: int = 0, action=None, options=None):
+    """Reset, then step under random (or the given) actions until the episode ends; every
+    observation and reward is checked finite. Returns (steps taken, last step's result)."""
+    obs, info = env.reset(seed=seed, options=options)
+    assert np.isfinite(obs).all() and not info["diverged"]
+    env.action_space.seed(seed)
+    last_finite = obs
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # check what reaches the caller, not numpy's warnings
+        for k in range(steps):
+            result = env.step(env.action_space.sample() if action is None else action)
+            obs, reward, terminated, truncated, info = result
+            assert np.isfinite(obs).all(), f"step {k}: non-finite observation {obs}"
+            assert math.isfinite(reward), f"step {k}: non-finite reward {reward}"
+            for key, value in info.items():
+                if isinstance(value, (float, np.ndarray)):
+                    assert np.isfinite(value).all(), f"step {k}: info[{key!r}] = {value}"
+            if terminated or truncated:
+                return k + 1, result, last_finite
+            last_finite = obs
+    return steps, result, last_finite
+
+
+def assert_diverged(env, result, last_finite) -> None:
+    obs, reward, terminated, truncated, info = result
+    u = env.unwrapped
+    assert terminated and not truncated
+    assert info["diverged"] is True and isinstance(info["divergence"], str) and info["divergence"]
+    assert reward == -4.0 * u.pointing_weight - 3.0 * u.ctrl_cost_weight - u.precision_weight
+    np.testing.assert_array_equal(obs, last_finite)  # the last finite observation, returned again
+    again = env.step(np.zeros(3))  # stepping on keeps returning the flagged result, finite
+    assert again[2] and again[4]["diverged"] and np.array_equal(again[0], obs)
+
+
+def assert_reset_recovers(env) -> None:
+    obs, info = env.reset(seed=123)
+    u = env.unwrapped
+    assert np.isfinite(obs).all() and not info["diverged"] and info["time"] == 0.0
+    assert not u.data.warning.number.any() and u._diverged is None
+    obs, reward, terminated, truncated, info = env.step(np.zeros(3))  # a fresh step, not the stale flag
+    assert np.isfinite(obs).all() and math.isfinite(reward)
+    if not terminated:
+        assert info["time"] == pytest.approx(u.dt)
+
+
+@pytest.mark.parametrize("name", list(RECIPES))
+def test_forced_divergence_is_flagged_finite_and_reset_recovers(name):
+    env = gymnasium.make("Floating3R-v0", **RECIPES[name])
+    steps, result, last_finite = drive(env)
+    if name == "tiny link inertia and mass":
+        assert steps <= 5  # diverges at once: a point-mass arm makes A(q) singular
+    assert_diverged(env, result, last_finite)
+    assert "MuJoCo warning" in result[4]["divergence"]
+    assert_reset_recovers(env)
+    if name.startswith(("huge gear", "tiny", "stiff")):
+        steps_again, result_again, _ = drive(env, seed=5)  # and it diverges again, just as cleanly
+        assert result_again[4]["diverged"]
+
+
+def test_a_fault_injected_mid_episode_is_flagged_on_the_next_step():
+    """A joint rate of 1e12 rad/s written into MjData mid-episode (a corrupted state): MuJoCo
+    rejects it and resets, the env flags the divergence on that very step."""
+    env = gymnasium.make("Floating3R-v0")
+    steps, result, last_finite = drive(env, steps=10)
+    env.unwrapped.data.qvel[6] = 1e12
+    result = env.step(np.zeros(3))
+    assert_diverged(env, result, last_finite=result[0])
+    assert "BADQVEL" in result[4]["divergence"]
+    assert_reset_recovers(env)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 8): env.step detects MuJoCo's auto-reset only by data.time falling back; on the first step "
+    "after reset MuJoCo resets at t = 0 in the first substep and the step still ends at t = ctrl_dt, so an "
+    "initial state MuJoCo rejects (here a 1e12 rad/s joint rate) is silently replaced by qpos0 at rest and the "
+    "episode goes on, diverged = False (data.warning[mjWARN_BADQVEL].number = 1 is not looked at)"))
+def test_an_initial_state_mujoco_rejects_is_flagged_on_the_first_step():
+    env = gymnasium.make("Floating3R-v0")
+    steps, result, last_finite = drive(env, options=HUGE_START)
+    assert steps == 1
+    assert_diverged(env, result, last_finite)
+
+
+def test_divergence_is_independent_across_envs():
+    """One env diverging leaves another in the same process untouched."""
+    bad = gymnasium.make("Floating3R-v0", **RECIPES["huge gear"])
+    good, twin = gymnasium.make("Floating3R-v0"), gymnasium.make("Floating3R-v0")
+    good.reset(seed=2)
+    twin.reset(seed=2)
+    bad.reset(seed=2)
+    for k in range(20):
+        bad.step(np.ones(3))
+        a = good.step(np.full(3, 0.5))
+    for k in range(20):
+        b = twin.step(np.full(3, 0.5))
+    np.testing.assert_array_equal(a[0], b[0])
+    assert a[1] == b[1] and not a[4]["diverged"]
+
+
+# -- finding: a float64-finite state beyond float32 reaches the observation as inf ----------------
+
+XFAIL_INF = pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 8): Floating3REnv._observe (env.py, `finite = math.isfinite(e1 + e2 + e3 + r1 + r2 + r3)`) "
+    "checks e and the line-of-sight rate only in float64, and the joint rates and base angular velocity not at "
+    "all; values finite in float64 but beyond float32's 3.4e38 (MuJoCo checks qvel only at the start of the next mj_step) overflow "
+    "to inf in the float32 observation, which is returned and kept as the 'last finite' observation. "
+    "The docstring's 'state beyond 1e6' check is not implemented."))
+
+
+@XFAIL_INF
+def test_an_in_range_timestep_of_one_second_never_returns_inf():
+    env = gymnasium.make("Floating3R-v0", sim_dt=1.0, ctrl_dt=1.0)  # in range: sim_dt in (0, 1]
+    _, result, last_finite = drive(env, steps=50)
+    assert_diverged(env, result, last_finite)
+
+
+@XFAIL_INF
+def test_an_unstable_joint_damper_never_returns_inf():
+    params = Params(base_mass=1.0, link_lengths=(1.0, 1.0, 1.0), base_inertia=1.0, joint_damping=(0.0, 0.0, 3.0),
+                    torque_limits=(1.0, 1.0, 1.0),
+                    link_inertias=((0.5, 1.0, 0.5), (0.04065801290061859, 0.04840936367423615, 0.007751350773617561),
+                                   (0.005, 0.01, 0.005)))
+    env = Floating3REnv(params=params)  # this exact random sequence reaches 3.8e38 rad/s in one step
+    _, result, last_finite = drive(env, steps=100)
+    assert_diverged(env, result, last_finite)
+
+
+@XFAIL_INF
+def test_reset_to_a_finite_but_huge_state_never_returns_inf():
+    env = gymnasium.make("Floating3R-v0")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        obs, info = env.reset(seed=0, options={"initial_state": np.r_[np.zeros(12), 1e39, 0.0, 0.0, 0.0, 0.0, 0.0]})
+    assert np.isfinite(obs).all()
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 8): the Floating3REnv docstring ('Episode End') promises termination on 'a state beyond "
+    "1e6 or non-finite'; no such bound is checked: a base spinning at 1e9 rad/s (below MuJoCo's mjMAXVAL = 1e10) "
+    "runs the whole episode"))
+def test_a_state_beyond_1e6_ends_the_episode_as_documented():
+    env = gymnasium.make("Floating3R-v0")
+    steps, result, _ = drive(env, action=np.zeros(3),
+                             options={"initial_state": np.r_[np.zeros(12), 1e9, 0.0, 0.0, 0.0, 0.0, 0.0]})
+    assert result[4]["diverged"]
+
+
+@XFAIL_INF
+def test_a_target_flying_off_to_infinity_ends_as_a_non_finite_state():
+    """The env's own non-finite branch: the target's position overflows to inf at t = 1.8 s
+    (1e308 m/s). Fails today already at reset: the line-of-sight rate, 1e308 1/s, is finite in
+    float64 and inf in the float32 observation."""
+    env = gymnasium.make("Floating3R-v0")
+    steps, result, last_finite = drive(env, action=np.zeros(3),
+                                       options={"target": [1.0, 0.0, 0.0], "target_velocity": [1e308, 0.0, 0.0]})
+    assert 85 <= steps <= 95
+    assert_diverged(env, result, last_finite)
+    assert result[4]["divergence"] == "non-finite state"
