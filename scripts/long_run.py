@@ -62,8 +62,9 @@ def _reset_options(episode: int) -> tuple[int, dict[str, Any] | None]:
 
 
 def run(steps: int = 1_000_000, interval: int = 50_000, warmup: int = 100_000, seed: int = 0,
-        trace: bool = True, verbose: bool = True) -> dict[str, Any]:
-    """Step the env ``steps`` times; return the samples and the growth figures (see the module doc)."""
+        trace: bool = True, verbose: bool = True, on_step=None) -> dict[str, Any]:
+    """Step the env ``steps`` times; return the samples and the growth figures (see the module doc).
+    ``on_step(info)``, if given, is called after every step (the tests use it to plant a leak)."""
     if steps <= 0 or interval <= 0:
         raise ValueError("steps and interval must be positive")
     process = psutil.Process()
@@ -101,6 +102,8 @@ def run(steps: int = 1_000_000, interval: int = 50_000, warmup: int = 100_000, s
         observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
         if not (np.isfinite(observation).all() and np.isfinite(reward)):
             nonfinite += 1
+        if on_step is not None:
+            on_step(info)
         if terminated or truncated:
             diverged += bool(info.get("diverged"))
             episode += 1
