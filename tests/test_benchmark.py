@@ -272,3 +272,21 @@ def test_a_worker_that_dies_is_reported_and_the_report_still_written(tmp_path):
     assert rows[("dies", "acquisition")]["status"] == "failed"
     assert any("worker failed" in e for e in rows[("dies", "acquisition")]["errors"])
     assert "| acquisition | dies |" in (tmp_path / "benchmark.md").read_text()
+
+
+def test_readme_shows_the_committed_benchmark_report():
+    """The README's benchmark tables are the committed results/benchmark.md's, from one real run."""
+    readme = (ROOT / "README.md").read_text()
+    start, end = readme.find("<!-- benchmark:start -->"), readme.find("<!-- benchmark:end -->")
+    report_md = ROOT / "results" / "benchmark.md"
+    if start < 0 or not report_md.exists():
+        pytest.skip("no benchmark section or no committed report")
+    section = readme[start:end]
+    report = report_md.read_text()
+    data = json.loads((ROOT / "results" / "benchmark.json").read_text())
+    glance = report.split("## At a glance")[1].split("\n\n", 1)[1].split("\n## ")[0].strip()
+    accuracy = report.split("## Pointing accuracy")[1].split("\n\n", 1)[1].split("\n## ")[0].strip()
+    assert glance in section and accuracy in section
+    assert f"wall time **{data['meta']['wall_s']} s**" in section
+    for path in data["figures"].values():
+        assert f"(results/{path})" in section and (ROOT / "results" / path).exists()
