@@ -1,0 +1,228 @@
+"""Interrupted training: train.py killed with SIGINT and with SIGTERM mid-run leaves its last
+checkpoint and the normalization statistics on disk and intact, ``--resume`` continues from them,
+and no half-written model file is left where a loader would pick it up.
+
+(tests/test_ppo_train.py already checks that SIGTERM writes interrupted_model.zip; this file
+loads what was written, resumes from it, and looks at the write-then-rename path itself.)"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ["--n-envs", "2", "--n-steps", "64", "--batch-size", "128", "--n-epochs", "1", "--net-arch", "16,16",
+        "--no-progress-bar", "--no-tensorboard", "--eval-freq", "0"]
+ENV = {**os.environ, "PYTHONHASHSEED": "0", "OMP_NUM_THREADS": "1"}
+
+
+def _train(run_dir: Path, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *args],
+                          cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=timeout)
+
+
+def _checkpoints(run: Path) -> list[Path]:
+    found = sorted((run / "checkpoints").glob("ppo_*_steps.zip"), key=lambda p: int(p.name.split("_")[1]))
+    return [p for p in found if p.name.count(".") == 1]
+
+
+def _interrupt(run: Path, signum: int, checkpoints: int = 2) -> subprocess.CompletedProcess:
+    """Start a long run, wait for ``checkpoints`` checkpoints, then send ``signum``."""
+    proc = subprocess.Popen([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run), *TINY,
+                             "--total-timesteps", "10000000", "--checkpoint-freq", "256"],
+                            cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 90
+        while len(_checkpoints(run)) < checkpoints and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.1)
+        assert proc.poll() is None, proc.stderr.read()[-2000:]
+        assert len(_checkpoints(run)) >= checkpoints, "no checkpoints within 90 s"
+        proc.send_signal(signum)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
+
+
+def _load(model_path: Path):
+    """The model and its statistics, loaded the way PPOAgent and --resume load them."""
+    from stable_baselines3 import PPO
+
+    from agents.ppo import vecnormalize_path
+
+    model = PPO.load(model_path, device="cpu")
+    with open(vecnormalize_path(model_path), "rb") as f:
+        stats = pickle.load(f)
+    return model, stats
+
+
+def _assert_intact(model_path: Path) -> int:
+    model, stats = _load(model_path)
+    assert zipfile.is_zipfile(model_path) and zipfile.ZipFile(model_path).testzip() is None
+    assert model.num_timesteps > 0
+    assert stats.norm_obs and stats.obs_rms.count > 1
+    assert np.isfinite(stats.obs_rms.mean).all() and np.all(stats.obs_rms.var > 0)
+    assert stats.obs_rms.mean.shape == model.observation_space.shape
+    obs = np.zeros(model.observation_space.shape, dtype=np.float32)
+    action, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
+    assert np.isfinite(action).all()
+    return model.num_timesteps
+
+
+def _assert_no_half_written_files(run: Path) -> None:
+    leftovers = [p for p in run.rglob("*") if ".tmp" in p.name]
+    assert not leftovers, leftovers
+    for path in run.rglob("*.zip"):  # every .zip a loader could pick up is a whole model
+        assert zipfile.is_zipfile(path) and zipfile.ZipFile(path).testzip() is None, path
+
+
+@pytest.fixture(scope="module")
+def interrupted(tmp_path_factory):
+    """One run interrupted by each signal (module scope: each costs a training subprocess)."""
+    runs = {}
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        run = tmp_path_factory.mktemp(signal.Signals(signum).name.lower()) / "run"
+        runs[signum] = (run, _interrupt(run, signum))
+    return runs
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_mid_run_leaves_the_checkpoints_and_statistics_intact(interrupted, signum):
+    run, result = interrupted[signum]
+    assert result.returncode == 130, result.stderr[-2000:]
+    assert "interrupted" in result.stdout
+    checkpoints = _checkpoints(run)
+    assert len(checkpoints) >= 2
+    steps = [_assert_intact(p) for p in checkpoints]
+    assert steps == sorted(steps) and steps[0] == 256  # a checkpoint every 256 steps, in order
+    final_steps = _assert_intact(run / "interrupted_model.zip")
+    assert final_steps >= steps[-1]
+    info = json.loads((run / "run_info.json").read_text())
+    assert info["interrupted"] and info["num_timesteps"] == final_steps and info["model"] == "interrupted_model.zip"
+    assert not (run / "final_model.zip").exists()
+    _assert_no_half_written_files(run)
+
+
+@pytest.mark.parametrize("signum, source", [(signal.SIGINT, "interrupted"), (signal.SIGTERM, "checkpoint")],
+                         ids=["SIGINT-interrupted-model", "SIGTERM-last-checkpoint"])
+def test_resume_continues_from_what_the_interrupted_run_left(interrupted, signum, source, tmp_path):
+    run, _ = interrupted[signum]
+    start = run / "interrupted_model.zip" if source == "interrupted" else _checkpoints(run)[-1]
+    start_steps, start_stats = _load(start)[0].num_timesteps, _load(start)[1]
+    target = start_steps + 256
+    resumed = tmp_path / "resumed"
+    result = _train(resumed, "--total-timesteps", str(target), "--checkpoint-freq", "0", "--resume", str(start))
+    assert result.returncode == 0, result.stderr[-2000:]
+    info = json.loads((resumed / "run_info.json").read_text())
+    assert info["start_timesteps"] == start_steps and info["num_timesteps"] >= target
+    assert not info["interrupted"] and info["resumed_from"] == str(start)
+    _, stats = _load(resumed / "final_model.zip")
+    # the statistics carried on: more samples on top of the loaded ones, not a fresh start
+    assert stats.obs_rms.count > start_stats.obs_rms.count
+    _assert_intact(resumed / "final_model.zip")
+    _assert_no_half_written_files(resumed)
+
+
+# -- the write-then-rename path, interrupted at the worst moment ----------------------------------
+
+class _InterruptedWhileSaving:
+    """Stands in for a PPO model whose save() is hit by Ctrl-C half-way through the file."""
+
+    def __init__(self, fail_on: str = "model"):
+        self.fail_on = fail_on
+
+    def save(self, path):
+        Path(path).write_bytes(b"PK\x03\x04 half a zip")
+        if self.fail_on == "model":
+            raise KeyboardInterrupt
+
+    def get_vec_normalize_env(self):
+        model = self
+
+        class Stats:
+            def save(self, path):
+                Path(path).write_bytes(b"half a pickle")
+                if model.fail_on == "stats":
+                    raise KeyboardInterrupt
+
+        return Stats()
+
+
+def _save_atomic():
+    sys.path.insert(0, str(ROOT))
+    from train import _save_atomic
+
+    return _save_atomic
+
+
+def test_an_interrupted_checkpoint_write_never_replaces_the_previous_file(tmp_path):
+    save_atomic = _save_atomic()
+    path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
+    path.parent.mkdir()
+    path.write_bytes(b"the good old model")
+    with pytest.raises(KeyboardInterrupt):
+        save_atomic(_InterruptedWhileSaving("model"), path)
+    assert path.read_bytes() == b"the good old model"  # write, then rename: the old file is untouched
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 8): train._save_atomic writes the temporary model as '<name>.zip.tmp.zip' and leaves it "
+    "behind when interrupted (no cleanup), so a half-written file ending in .zip sits in checkpoints/ where "
+    "a loader globbing *.zip (or sorting checkpoints by name) picks it up; suggested: temporary name "
+    "'<name>.zip.tmp' (SB3 appends .zip only to a suffix-less path) or save to an open file object, "
+    "and unlink the temporary file in an except BaseException block"))
+def test_an_interrupted_checkpoint_write_leaves_no_zip_a_loader_could_pick_up(tmp_path):
+    save_atomic = _save_atomic()
+    path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
+    path.parent.mkdir()
+    with pytest.raises(KeyboardInterrupt):
+        save_atomic(_InterruptedWhileSaving("model"), path)
+    assert sorted(p.name for p in path.parent.glob("*.zip")) == []
+    assert not list(path.parent.iterdir())
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 8): if the statistics write of a checkpoint is interrupted, the model .zip is in place "
+    "without its _vecnormalize.pkl, and train.py --resume then silently trains on without any VecNormalize "
+    "(train.py: `VecNormalize.load(...) if norm.exists() else venv`), feeding raw observations to a policy "
+    "trained on normalized ones; suggested: write the statistics first and the model last (the model's "
+    "presence then implies its statistics), and make --resume exit with an error when the resolved config "
+    "normalizes but the statistics file is missing"))
+def test_an_interrupted_statistics_write_leaves_no_model_without_its_statistics(tmp_path):
+    save_atomic = _save_atomic()
+    path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
+    path.parent.mkdir()
+    with pytest.raises(KeyboardInterrupt):
+        save_atomic(_InterruptedWhileSaving("stats"), path)
+    from agents.ppo import vecnormalize_path
+
+    assert path.exists() == vecnormalize_path(path).exists()
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 8): train.py --resume from a model whose _vecnormalize.pkl is missing exits 0 having "
+    "trained without any VecNormalize (the policy was trained on normalized observations); suggested: "
+    "SystemExit naming the missing statistics file when the resolved config normalizes"))
+def test_resume_refuses_a_checkpoint_whose_statistics_are_missing(interrupted, tmp_path):
+    import shutil
+
+    run, _ = interrupted[signal.SIGINT]
+    lonely = tmp_path / "ppo_lonely.zip"
+    shutil.copyfile(_checkpoints(run)[-1], lonely)  # the model without its statistics
+    result = _train(tmp_path / "resumed", "--total-timesteps", str(_load(_checkpoints(run)[-1])[0].num_timesteps + 256),
+                    "--checkpoint-freq", "0", "--resume", str(lonely))
+    assert result.returncode != 0 and "vecnormalize" in result.stderr.lower()
