@@ -226,3 +226,15 @@ def test_resume_refuses_a_checkpoint_whose_statistics_are_missing(interrupted, t
     result = _train(tmp_path / "resumed", "--total-timesteps", str(_load(_checkpoints(run)[-1])[0].num_timesteps + 256),
                     "--checkpoint-freq", "0", "--resume", str(lonely))
     assert result.returncode != 0 and "vecnormalize" in result.stderr.lower()
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 8, minor): train._logger appends the TensorBoard output unconditionally, so --no-tensorboard "
+    "still creates <run>/tb and writes event files (the resumed runs above have them); suggested: add it only "
+    "when 'tensorboard' is in formats"))
+def test_no_tensorboard_writes_no_tensorboard_files(tmp_path):
+    sys.path.insert(0, str(ROOT))
+    from train import _logger
+
+    _logger(tmp_path, ["csv"]).close()
+    assert not (tmp_path / "tb").exists()
