@@ -21,7 +21,11 @@
   <!-- Integrator and timestep: chosen by measurement (README "Integrator and timestep";
        `python -m f3r_env.validate`). RK4 keeps the momentum of this free-floating,
        gravity-free system within 1e-6 of its scale over 10 s of aggressive motion. -->
-  <option timestep="0.005" integrator="RK4" gravity="0 0 0"/>
+  <option timestep="0.005" integrator="RK4" gravity="0 0 0">
+    <!-- MuJoCo's automatic reset on a bad state would silently replace a diverged simulation
+         by the initial one; the env detects divergence itself and ends the episode. -->
+    <flag autoreset="disable"/>
+  </option>
 
   <!-- znear/zfar are multiples of the extent: 1 cm to 100 m. -->
   <statistic extent="1" center="0 0 0"/>

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import copy
 import math
+import numbers
+import reprlib
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,7 +19,7 @@ from f3r_env.model import (ACTUATORS, CAMERA_SITE, EYE_CAMERA, EXTERNAL_CAMERA, 
                            XML_PATH, build_model)
 from f3r_env.params import InitialState, Params, Scenario, _scalar, _vector, scenario
 
-__all__ = ["Floating3REnv", "TARGET_MOTIONS", "OBSERVATION_NAMES", "RESET_OPTIONS"]
+__all__ = ["Floating3REnv", "TARGET_MOTIONS", "OBSERVATION_NAMES", "RESET_OPTIONS", "VELOCITY_LIMIT"]
 
 TARGET_MOTIONS = ("static", "linear", "circular")
 RESET_OPTIONS = ("scenario", "initial_state", "target", "target_velocity")
@@ -29,6 +31,9 @@ OBSERVATION_NAMES = (
     "theta1_rate", "theta2_rate", "theta3_rate",
     "base_omega_x", "base_omega_y", "base_omega_z",
 )
+VELOCITY_LIMIT = 1e6
+"""[m/s or rad/s] A generalized velocity beyond this ends the episode as diverged."""
+_RATE_LIMIT = 1e30  # line-of-sight rate bound [1/s]: keeps the float32 observation finite
 _SITE = mujoco.mjtObj.mjOBJ_SITE
 _ZERO3 = (0.0, 0.0, 0.0)
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
@@ -61,8 +66,9 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     | 2 | torque on joint 3 / tau3_max | -1 | 1 | tau3 | 1 |
 
     Finite values outside [-1, 1] (and +-inf) are clipped to the range, and the control cost
-    uses the clipped action. A NaN anywhere in the action, a wrong shape or a non-numeric
-    action raises ``ValueError`` before the simulator is touched.
+    uses the clipped action. A NaN anywhere in the action, a wrong shape, or values that are not
+    real numbers (bool, complex, strings, objects) raise ``ValueError`` before the simulator is
+    touched; a list or tuple of 3 numbers is accepted.
 
     ## Observation Space
 
@@ -137,8 +143,9 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     ## Episode End
 
     Truncation by the time limit set at registration: 500 steps of 0.02 s = 10 s. Termination
-    only on numerical divergence (a MuJoCo warning such as a bad acceleration, or a state
-    beyond 1e6 or non-finite): then ``info["diverged"]`` is True, ``info["divergence"]`` says
+    only on numerical divergence (a NaN or inf in the state, or a generalized velocity beyond
+    ``VELOCITY_LIMIT`` = 1e6 m/s or rad/s; MuJoCo's automatic reset is disabled in the model so
+    a bad state is never silently replaced): then ``info["diverged"]`` is True, ``info["divergence"]`` says
     why, the observation is the last finite one, the reward is the worst possible
     (``-4 pointing_weight - 3 ctrl_cost_weight``) and the env must be reset. No exception and no
     NaN reaches the caller.
@@ -261,9 +268,6 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         if [model.joint(j).qposadr[0] for j in JOINTS] != [7, 8, 9]:
             raise RuntimeError("floating3r.xml: expected the joints at qpos 7..9 after the free joint")
         self._worst_reward = -4.0 * self.pointing_weight - 3.0 * self.ctrl_cost_weight - self.precision_weight
-        # MuJoCo resets MjData (time included) when it meets a bad state, so a step that ends
-        # earlier than this after its start has diverged.
-        self._step_time_floor = self.ctrl_dt - 0.5 * self.sim_dt
         self._velocity = np.zeros(6)  # mj_objectVelocity output: (angular, linear) in {4}
         self._target = [0.0, 0.0, 0.0]
         self._target_start = (0.0, 0.0, 0.0)
@@ -337,7 +341,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     def _observe(self) -> tuple[np.ndarray, tuple[float, float, float], tuple[float, float, float], bool]:
         """Kinematics of the current state, then the observation, e [m], the line of sight and
-        whether the state is finite (any NaN or inf in qpos or qvel reaches e or its rate)."""
+        whether the state is healthy: finite, every velocity within ``VELOCITY_LIMIT``."""
         model, data = self.model, self.data
         # After mj_step, MjData's frames belong to the start of the last substep: recompute
         # positions and velocities (not accelerations) for the new state.
@@ -364,8 +368,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         observation = np.array((u1, u2, u3, r1, r2, r3, math.sin(q1), math.sin(q2), math.sin(q3),
                                 math.cos(q1), math.cos(q2), math.cos(q3), qv[6], qv[7], qv[8],
                                 w[0], w[1], w[2]), dtype=np.float32)
-        finite = math.isfinite(e1 + e2 + e3 + r1 + r2 + r3)
-        return observation, (e1, e2, e3), (u1, u2, u3), finite
+        # A NaN or inf anywhere in qpos reaches e, one in qvel the sum; the bounds keep every
+        # observation element far inside float32's range.
+        healthy = (math.isfinite(e1 + e2 + e3 + sum(qv)) and abs(r1) + abs(r2) + abs(r3) < _RATE_LIMIT
+                   and -VELOCITY_LIMIT <= min(qv) and max(qv) <= VELOCITY_LIMIT)
+        return observation, (e1, e2, e3), (u1, u2, u3), healthy
 
     def _get_obs(self) -> np.ndarray:
         return self._observe()[0]
@@ -397,13 +404,20 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         }
 
     def _check_action(self, action: Any) -> list[float]:
-        """The action as 3 floats in [-1, 1] (clipped), or ``ValueError`` if it has no meaning."""
+        """The action as 3 floats in [-1, 1] (clipped), or ``ValueError`` if it has no meaning:
+        not 3 real numbers (bool, complex, strings, objects are refused), or a NaN."""
         try:
-            array = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be 3 real numbers in [-1, 1], got {action!r}") from None
+            array = np.asarray(action)
+            if array.dtype.kind == "O" and all(isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_))
+                                               for x in array.flat):
+                array = np.array([float(x) for x in array.flat]).reshape(array.shape)
+        except (TypeError, ValueError, OverflowError):
+            array = np.empty(0, dtype=object)
+        if array.dtype.kind not in "iuf":
+            raise ValueError(f"action must be 3 real numbers (int or float) in [-1, 1], got {reprlib.repr(action)}")
         if array.shape != (3,):
             raise ValueError(f"action must have shape (3,), got shape {array.shape}")
+        array = array.astype(np.float64)
         if np.isnan(array).any():
             raise ValueError(f"action contains NaN: {array}")
         return np.clip(array, -1.0, 1.0).tolist()
@@ -414,26 +428,25 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         names = [name for name, value in mujoco.mjtWarning.__members__.items()
                  if int(value) < len(counts) and counts[int(value)]]
         if names:
-            return "MuJoCo warning (simulation reset by MuJoCo): " + ", ".join(names)
-        return "non-finite state"
+            return "MuJoCo warning: " + ", ".join(names)
+        return f"a velocity beyond {VELOCITY_LIMIT:g} or a non-finite state"
 
     def step(self, action):
         if self._diverged is not None:
             return self._diverged_result()
-        try:  # fast path: an ndarray of 3 numbers already in range (NaN fails the comparisons)
+        try:  # fast path: a float ndarray of 3 values already in range (NaN fails the comparisons)
+            if action.dtype.kind != "f":
+                raise TypeError
             a0, a1, a2 = action.tolist()
             if not (-1.0 <= a0 <= 1.0 and -1.0 <= a1 <= 1.0 and -1.0 <= a2 <= 1.0):
                 raise ValueError
         except (AttributeError, TypeError, ValueError):
             a0, a1, a2 = self._check_action(action)
-        data, ctrl = self.data, self._ctrl
+        ctrl = self._ctrl
         ctrl[0], ctrl[1], ctrl[2] = a0, a1, a2
-        time_floor = data.time + self._step_time_floor
-        mujoco.mj_step(self.model, data, self.frame_skip)
-        if data.time < time_floor:
-            return self._diverge()
-        observation, e, u, finite = self._observe()
-        if not finite:
+        mujoco.mj_step(self.model, self.data, self.frame_skip)
+        observation, e, u, healthy = self._observe()
+        if not healthy:
             return self._diverge()
         self._last_obs = observation.copy()  # returned again if the next step diverges
         reward, *terms = self._get_rew(e, u, a0 * a0 + a1 * a1 + a2 * a2)

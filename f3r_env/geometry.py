@@ -146,7 +146,7 @@ def camera_vector(p, r, d) -> tuple[float, float, float]:
 
 def sight(e1: float, e2: float, e3: float) -> tuple[float, float, float, float]:
     """Float core of :func:`line_of_sight`: ``(u1, u2, u3, abs(e))``."""
-    norm = math.sqrt(e1 * e1 + e2 * e2 + e3 * e3)
+    norm = math.hypot(e1, e2, e3)  # no overflow for abs(e) beyond 1e154, unlike sqrt of the squares
     if norm == 0.0:
         return 0.0, 0.0, 1.0, 0.0
     return e1 / norm, e2 / norm, e3 / norm, norm
@@ -187,7 +187,7 @@ def pointing_errors(e) -> tuple[float, float]:
     and at ``e = 0`` both are 0.
     """
     e1, e2, e3 = float(e[0]), float(e[1]), float(e[2])
-    floor = E3_FLOOR * math.sqrt(e1 * e1 + e2 * e2 + e3 * e3)
+    floor = E3_FLOOR * math.hypot(e1, e2, e3)
     if abs(e3) < floor:
         e3 = math.copysign(floor, e3)
     if e3 == 0.0:

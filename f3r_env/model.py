@@ -17,7 +17,7 @@ import numpy as np
 from f3r_env.params import Params, _scalar
 
 __all__ = ["XML_PATH", "CAMERA_SITE", "EYE_CAMERA", "EXTERNAL_CAMERA", "TARGET_MARKER", "JOINTS",
-           "LINK_BODIES", "ACTUATORS", "build_spec", "build_model", "find_xml"]
+           "LINK_BODIES", "ACTUATORS", "build_spec", "build_model", "check_joint_stability", "find_xml"]
 
 JOINTS = ("theta1", "theta2", "theta3")
 LINK_BODIES = ("link1", "link2", "link3")
@@ -92,11 +92,57 @@ def build_spec(params: Params | None = None, *, sim_dt: float | None = None) -> 
 
 @functools.lru_cache(maxsize=32)
 def _compiled(params: Params, sim_dt: float | None) -> mujoco.MjModel:
-    return build_spec(params, sim_dt=sim_dt).compile()
+    model = build_spec(params, sim_dt=sim_dt).compile()
+    check_joint_stability(model, params)
+    return model
+
+
+def _rk4_amplification(z: complex) -> float:
+    """|R(z)| of classical RK4 for the test equation x' = lambda x, with z = lambda dt."""
+    return abs(1.0 + z + z * z / 2.0 + z ** 3 / 6.0 + z ** 4 / 24.0)
+
+
+def check_joint_stability(model: mujoco.MjModel, params: Params, configurations: int = 8) -> None:
+    """Refuse joint springs/dampers that explicit RK4 cannot integrate at the model's timestep.
+
+    The joints' linear spring-damper dynamics ``d/dt (q, v) = [[0, I], [-M^-1 K, -M^-1 C]] (q, v)``
+    (M the full mass matrix, base reaction included) must lie in RK4's stability region,
+    ``|R(lambda dt)| <= 1``, at every configuration tried (theta = 0 and random ones; M depends on
+    the joint angles). Raises ``ValueError`` naming ``joint_stiffness``/``joint_damping`` and
+    ``sim_dt`` otherwise. Free of cost when K = C = 0.
+    """
+    if not any(params.joint_stiffness) and not any(params.joint_damping):
+        return
+    nv = model.nv
+    stiffness = np.diag([0.0] * (nv - 3) + list(params.joint_stiffness))
+    damping = np.diag([0.0] * (nv - 3) + list(params.joint_damping))
+    data = mujoco.MjData(model)
+    mass = np.zeros((nv, nv))
+    rng = np.random.default_rng(0)
+    dt = model.opt.timestep
+    worst, worst_z = 0.0, 0.0
+    for k in range(configurations):
+        data.qpos[:] = model.qpos0
+        data.qpos[nv - 2:] = rng.uniform(-np.pi, np.pi, 3) if k else 0.0
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, mass)
+        inverse = np.linalg.inv(mass)
+        system = np.block([[np.zeros((nv, nv)), np.eye(nv)], [-inverse @ stiffness, -inverse @ damping]])
+        for z in np.linalg.eigvals(system) * dt:
+            gain = _rk4_amplification(z)
+            if gain > worst:
+                worst, worst_z = gain, z
+    if worst > 1.0 + 1e-9:
+        raise ValueError(
+            f"joint_stiffness = {params.joint_stiffness} and joint_damping = {params.joint_damping} are too "
+            f"stiff for RK4 at sim_dt = {dt:g} s: a joint mode has lambda * sim_dt = {worst_z:.3g}, outside "
+            "RK4's stability region (|lambda * sim_dt| must stay below about 2.78 on the real axis); "
+            "lower joint_stiffness/joint_damping, raise the link inertias, or lower sim_dt")
 
 
 def build_model(params: Params | None = None, *, sim_dt: float | None = None) -> mujoco.MjModel:
-    """A fresh ``MjModel`` of the robot with ``params`` applied (see :func:`build_spec`).
+    """A fresh ``MjModel`` of the robot with ``params`` applied (see :func:`build_spec`), checked
+    by :func:`check_joint_stability`.
 
     Compiled models are cached per (params, sim_dt); each call returns an independent copy.
     """
