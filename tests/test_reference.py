@@ -293,3 +293,10 @@ def test_validate_command_writes_table_json_and_figures(tmp_path):
         assert (tmp_path / name).stat().st_size > 1000
     assert {"mass_matrix.png", "trajectories.png", "convergence.png", "conservation.png", "example1.png",
             "example2.png", "integrators.png"} <= set(data["figures"])
+
+
+def test_reference_defaults_are_the_packages_defaults():
+    """The reference restates the seed's values so it can stand alone; they must not drift."""
+    from f3r_env import Params
+
+    assert ref.ReferenceParams() == ref.ReferenceParams.from_params(Params())
