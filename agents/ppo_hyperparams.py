@@ -3,7 +3,8 @@
 Each entry is what ``python train.py --env-id <id>`` uses; a command-line option overrides the
 entry's value of the same name. Every value carries its provenance: ``zoo`` = rl-baselines3-zoo's
 ``hyperparams/ppo.yml`` MuJoCo entries (HalfCheetah/Ant/Reacher-v4), ``sb3`` = Stable-Baselines3's
-default, ``measured`` = chosen here by a measurement named in the comment (README, "PPO agent").
+default, ``measured`` = chosen here by a measurement named in the comment (README, "PPO agent"),
+``chosen`` = a judgement not backed by a comparison.
 
 This module imports nothing heavy (no torch), so tools may read it freely.
 """
@@ -17,14 +18,14 @@ __all__ = ["HYPERPARAMS", "hyperparams_for"]
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "Floating3R-v0": {
         # -- budget and parallelism ---------------------------------------------------------
-        "total_timesteps": 1_000_000,   # measured: ~7-9 min at 1.9-2.4k steps/s on 2 shared cores (limit 15 min);
+        "total_timesteps": 1_000_000,   # measured: 382 s (6.4 min) at 2.6k steps/s on 2 shared cores (limit 15 min);
                                         # a 400k run already held 20/20 eval episodes below 0.5 deg
         "n_envs": 8,                    # measured (scripts/ppo_throughput.py): 8 DummyVecEnv envs
         "vec_env": "dummy",             # measured: DummyVecEnv faster than SubprocVecEnv on 2 cores
-        "torch_threads": 1,             # measured: 1 thread faster than 2 for this small MLP
+        "torch_threads": 1,             # measured: 2 threads were 16x slower on the shared 2-core machine
         # -- PPO (SB3 names) ----------------------------------------------------------------
-        "n_steps": 256,                 # measured: rollout of 8 x 256 = 2048 steps (sb3: 2048 total)
-        "batch_size": 256,              # measured: bigger minibatches = fewer optimizer calls per step
+        "n_steps": 256,                 # sb3's 2048-step rollout, as 8 x 256 (throughput: scripts/ppo_throughput.py)
+        "batch_size": 256,              # measured: 64 (sb3 default) ran at ~half the steps/s; 512 no faster
         "n_epochs": 10,                 # sb3 default / zoo MuJoCo
         "learning_rate": 3e-4,          # sb3 default (zoo MuJoCo: 3e-4 .. 1e-4)
         "lr_schedule": "linear",        # zoo (lin_3e-4 on HalfCheetah/Ant): decay to 0 helps fine pointing
@@ -34,14 +35,15 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "ent_coef": 0.0,                # sb3 default / zoo MuJoCo
         "vf_coef": 0.5,                 # sb3 default
         "max_grad_norm": 0.5,           # sb3 default / zoo MuJoCo
-        "net_arch": [128, 128],         # measured: [64, 64] (sb3) too coarse for 0.5 deg; [128, 128] ~ 0.5 MB zip
+        "net_arch": [128, 128],         # chosen, not compared with sb3's [64, 64]; ~0.5 MB zip with Adam state
         "activation": "tanh",           # sb3 default for PPO MlpPolicy
-        "log_std_init": -1.0,           # measured: less initial torque noise than sb3's 0.0
+        "log_std_init": -1.0,           # chosen (not compared): less initial command noise than sb3's 0.0
         "ortho_init": True,             # sb3 default
         "action_mode": "rate",          # measured: torque-mode PPO did not improve in 300k steps (eval median ~90 deg);
                                         # rate commands (4 rad/s, no fine features): 45 % success at 400k;
                                         # + fine features, 2.5 rad/s (agents.ppo.rate_mode): 100 % at 200k-400k
-        "rate_max": 2.5,                # measured with the line above; the classical controller's slew cap is 2.5 rad/s
+        "rate_max": 2.5,                # changed from 4 together with fine_scale (effects not separated); = the
+                                        # classical controller's slew cap
         "fine_scale": 0.01,             # measured with the line above: tanh(los_xy / 0.01), ~0.57 deg
         # -- normalization ------------------------------------------------------------------
         "normalize_obs": True,          # zoo MuJoCo (normalize: true); rates and angles differ in scale
@@ -49,8 +51,8 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "clip_obs": 10.0,               # sb3 VecNormalize default
         # -- reward shaping: env keywords for training only (evaluation uses the default task) --
         "env_kwargs": {
-            "precision_weight": 1.0,     # measured: the 0.5 deg target needs a sharp term near 0
-            "precision_scale_deg": 1.0,  # measured: exp(-(angle/1 deg)^2): gradient peaks at ~0.7 deg
+            "precision_weight": 1.0,     # chosen: a sharp reward near 0 for the 0.5 deg target (on in every run)
+            "precision_scale_deg": 1.0,  # measured: 0.3 (with fine_scale 0.002) acquired more slowly (5 % vs 100 % at 200k)
         },
     },
 }
