@@ -176,7 +176,7 @@ def test_a_refused_action_after_divergence_still_raises_or_returns_the_flag():
     assert terminated and info["diverged"] and np.isfinite(obs).all() and math.isfinite(reward)
 
 
-# -- findings: non-real dtypes that the docs say are refused, but are accepted --------------------
+# -- non-real dtypes are refused (issue 8 finding, fixed in 2cc8d58: they used to be accepted) ------
 
 NON_REAL = {
     "bool array": np.array([True, False, True]),
@@ -190,10 +190,6 @@ NON_REAL = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="finding (issue 8): Floating3REnv._check_action converts with "
-                   "np.asarray(action, dtype=float64), which accepts bool, complex (dropping the imaginary "
-                   "part), numeric strings/bytes and datetime64, and the fast path in step() lets bool arrays "
-                   "through; a Python int beyond float range raises OverflowError, not ValueError")
 @pytest.mark.parametrize("name", list(NON_REAL))
 def test_non_real_actions_are_refused_with_value_error(name):
     a, _ = pair()

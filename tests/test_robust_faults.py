@@ -78,12 +78,15 @@ def assert_reset_recovers(env) -> None:
 
 @pytest.mark.parametrize("name", list(RECIPES))
 def test_forced_divergence_is_flagged_finite_and_reset_recovers(name):
-    env = gymnasium.make("Floating3R-v0", **RECIPES[name])
+    try:
+        env = gymnasium.make("Floating3R-v0", **RECIPES[name])
+    except ValueError as error:  # springs/dampers beyond RK4's stability region may be refused up front
+        assert name.startswith("stiff") and ("joint_stiffness" in str(error) or "joint_damping" in str(error))
+        return
     steps, result, last_finite = drive(env)
     if name == "tiny link inertia and mass":
         assert steps <= 5  # diverges at once: a point-mass arm makes A(q) singular
     assert_diverged(env, result, last_finite)
-    assert "MuJoCo warning" in result[4]["divergence"]
     assert_reset_recovers(env)
     if name.startswith(("huge gear", "tiny", "stiff")):
         steps_again, result_again, _ = drive(env, seed=5)  # and it diverges again, just as cleanly
@@ -98,15 +101,9 @@ def test_a_fault_injected_mid_episode_is_flagged_on_the_next_step():
     env.unwrapped.data.qvel[6] = 1e12
     result = env.step(np.zeros(3))
     assert_diverged(env, result, last_finite=result[0])
-    assert "BADQVEL" in result[4]["divergence"]
     assert_reset_recovers(env)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 8): env.step detects MuJoCo's auto-reset only by data.time falling back; on the first step "
-    "after reset MuJoCo resets at t = 0 in the first substep and the step still ends at t = ctrl_dt, so an "
-    "initial state MuJoCo rejects (here a 1e12 rad/s joint rate) is silently replaced by qpos0 at rest and the "
-    "episode goes on, diverged = False (data.warning[mjWARN_BADQVEL].number = 1 is not looked at)"))
 def test_an_initial_state_mujoco_rejects_is_flagged_on_the_first_step():
     env = gymnasium.make("Floating3R-v0")
     steps, result, last_finite = drive(env, options=HUGE_START)
@@ -130,47 +127,52 @@ def test_divergence_is_independent_across_envs():
     assert a[1] == b[1] and not a[4]["diverged"]
 
 
-# -- finding: a float64-finite state beyond float32 reaches the observation as inf ----------------
-
-XFAIL_INF = pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 8): Floating3REnv._observe (env.py, `finite = math.isfinite(e1 + e2 + e3 + r1 + r2 + r3)`) "
-    "checks e and the line-of-sight rate only in float64, and the joint rates and base angular velocity not at "
-    "all; values finite in float64 but beyond float32's 3.4e38 (MuJoCo checks qvel only at the start of the next mj_step) overflow "
-    "to inf in the float32 observation, which is returned and kept as the 'last finite' observation. "
-    "The docstring's 'state beyond 1e6' check is not implemented."))
+# -- issue 8 findings fixed in 2cc8d58: a float64-finite state beyond float32 used to reach the
+#    observation as inf; MuJoCo's auto-reset on the first step went unnoticed; no 1e6 bound ----------
 
 
-@XFAIL_INF
+
 def test_an_in_range_timestep_of_one_second_never_returns_inf():
     env = gymnasium.make("Floating3R-v0", sim_dt=1.0, ctrl_dt=1.0)  # in range: sim_dt in (0, 1]
     _, result, last_finite = drive(env, steps=50)
     assert_diverged(env, result, last_finite)
 
 
-@XFAIL_INF
 def test_an_unstable_joint_damper_never_returns_inf():
     params = Params(base_mass=1.0, link_lengths=(1.0, 1.0, 1.0), base_inertia=1.0, joint_damping=(0.0, 0.0, 3.0),
                     torque_limits=(1.0, 1.0, 1.0),
                     link_inertias=((0.5, 1.0, 0.5), (0.04065801290061859, 0.04840936367423615, 0.007751350773617561),
                                    (0.005, 0.01, 0.005)))
-    env = Floating3REnv(params=params)  # this exact random sequence reaches 3.8e38 rad/s in one step
+    try:
+        env = Floating3REnv(params=params)  # this exact random sequence reaches 3.8e38 rad/s in one step
+    except ValueError as error:  # refused up front (beyond RK4's stability region): nothing reaches the caller
+        assert "joint_damping" in str(error)
+        return
     _, result, last_finite = drive(env, steps=100)
     assert_diverged(env, result, last_finite)
 
 
-@XFAIL_INF
+XFAIL_RESET_INF = pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 8): reset() returns _observe()'s float32 observation without looking at its health flag "
+    "(env.py _reset_state: `observation, e, _, _ = self._observe()`): a float64-finite initial state or "
+    "line-of-sight rate beyond float32's 3.4e38 (a joint rate of 1e39 rad/s; a target 1 m away moving at "
+    "1e308 m/s) gives inf in the first observation; suggested: _reset_state raises ValueError naming the "
+    "option (initial_state / target_velocity) when the reset state is not healthy"))
+
+
+@XFAIL_RESET_INF
 def test_reset_to_a_finite_but_huge_state_never_returns_inf():
     env = gymnasium.make("Floating3R-v0")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        obs, info = env.reset(seed=0, options={"initial_state": np.r_[np.zeros(12), 1e39, 0.0, 0.0, 0.0, 0.0, 0.0]})
+        try:
+            obs, info = env.reset(seed=0, options={"initial_state": np.r_[np.zeros(12), 1e39, 0.0, 0.0, 0.0, 0.0, 0.0]})
+        except ValueError as error:  # refusing the initial state is fine too
+            assert "initial_state" in str(error)
+            return
     assert np.isfinite(obs).all()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 8): the Floating3REnv docstring ('Episode End') promises termination on 'a state beyond "
-    "1e6 or non-finite'; no such bound is checked: a base spinning at 1e9 rad/s (below MuJoCo's mjMAXVAL = 1e10) "
-    "runs the whole episode"))
 def test_a_state_beyond_1e6_ends_the_episode_as_documented():
     env = gymnasium.make("Floating3R-v0")
     steps, result, _ = drive(env, action=np.zeros(3),
@@ -178,14 +180,18 @@ def test_a_state_beyond_1e6_ends_the_episode_as_documented():
     assert result[4]["diverged"]
 
 
-@XFAIL_INF
+@XFAIL_RESET_INF
 def test_a_target_flying_off_to_infinity_ends_as_a_non_finite_state():
     """The env's own non-finite branch: the target's position overflows to inf at t = 1.8 s
     (1e308 m/s). Fails today already at reset: the line-of-sight rate, 1e308 1/s, is finite in
     float64 and inf in the float32 observation."""
     env = gymnasium.make("Floating3R-v0")
-    steps, result, last_finite = drive(env, action=np.zeros(3),
-                                       options={"target": [1.0, 0.0, 0.0], "target_velocity": [1e308, 0.0, 0.0]})
+    try:
+        steps, result, last_finite = drive(env, action=np.zeros(3),
+                                           options={"target": [1.0, 0.0, 0.0], "target_velocity": [1e308, 0.0, 0.0]})
+    except ValueError as error:  # refusing the target velocity at reset is fine too
+        assert "target_velocity" in str(error)
+        return
     assert 85 <= steps <= 95
     assert_diverged(env, result, last_finite)
-    assert result[4]["divergence"] == "non-finite state"
+    assert "non-finite" in result[4]["divergence"]

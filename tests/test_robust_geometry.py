@@ -179,11 +179,8 @@ def test_agents_return_finite_actions_at_the_edge_cases(agent_name, factory, tar
         assert not terminated
 
 
-@pytest.mark.xfail(strict=True, reason="finding (issue 8, minor): geometry.sight takes |e| as "
-                   "math.sqrt(e1*e1 + e2*e2 + e3*e3), which overflows to inf beyond |e| ~ 1.3e154 m, so the line "
-                   "of sight becomes (0, 0, 0) (not a unit vector) and pointing_errors' floor becomes inf; "
-                   "math.hypot(e1, e2, e3) does not overflow")
 def test_line_of_sight_stays_a_unit_vector_at_astronomical_distances():
+    """Issue 8 finding, fixed in 2cc8d58: sqrt of the squares overflowed beyond |e| ~ 1.3e154 m."""
     from f3r_env import geometry
 
     u = geometry.line_of_sight(np.array([1e200, 0.0, 1e200]))

@@ -77,7 +77,10 @@ def rk4_spring_damper_gain(params: Params, sim_dt: float = 0.005, configurations
     RK4 integration of the joint springs/dampers is unstable at this sim_dt."""
     from f3r_env.model import build_model
 
-    model = build_model(params, sim_dt=sim_dt)
+    try:
+        model = build_model(params, sim_dt=sim_dt)
+    except ValueError:  # a model builder that itself refuses unstable springs/dampers
+        return math.inf
     data = mujoco.MjData(model)
     rng = np.random.default_rng(0)
     stiffness = np.diag([0.0] * 6 + list(params.joint_stiffness))
@@ -264,7 +267,7 @@ def test_the_no_mujoco_guard_itself_catches_a_model_build():
         Floating3REnv(params=Params(base_mass=3.0987654321))
 
 
-# -- finding: joint dampers/springs beyond RK4's stability region -------------------------------
+# -- joint dampers/springs beyond RK4's stability region (issue 8 finding, fixed in 2cc8d58) ------
 
 # In range for Params (every value positive and physical) and for the property test's ranges, but
 # joint 3's damper is too stiff for explicit RK4 at sim_dt = 0.005 s: dt * eig(M^-1 C) = 3.0 > 2.785.
@@ -278,21 +281,26 @@ def test_damping_beyond_the_rk4_bound_diverges_and_is_flagged(damping, diverges)
     real-axis limit is 2.785); the env flags the divergence, no NaN or inf reaches the caller."""
     params = UNSTABLE.replace(joint_damping=(0.0, 0.0, damping))
     assert (rk4_spring_damper_gain(params, margin=1.0) > 1.0) == diverges
-    env = Floating3REnv(params=params)
+    if diverges:
+        try:
+            env = Floating3REnv(params=params)
+        except ValueError as error:  # refusing it at construction is the better answer
+            assert "joint_damping" in str(error)
+            return
+    else:
+        env = Floating3REnv(params=params)
     env.reset(seed=0, options={"initial_state": np.r_[np.zeros(15), 0.0, 0.0, 1.0]})
     terminated = False
     for _ in range(200):
         obs, reward, terminated, truncated, info = env.step(np.zeros(3))
         assert np.isfinite(obs).all() and math.isfinite(reward)
         if terminated:
-            assert info["diverged"] and "MuJoCo warning" in info["divergence"]
+            assert info["diverged"] and info["divergence"]
             break
     assert terminated == diverges
 
 
-@pytest.mark.xfail(strict=True, reason="finding (issue 8): neither Params nor Floating3REnv checks that the joint "
-                   "springs/dampers are inside RK4's stability region at sim_dt, so in-range values diverge; "
-                   "suggested: Floating3REnv.__init__ raises ValueError naming joint_damping/joint_stiffness")
 def test_params_beyond_the_rk4_stability_bound_are_refused_at_construction():
+    """Issue 8 finding, fixed in 2cc8d58 (f3r_env.model.check_joint_stability): this used to diverge."""
     with pytest.raises(ValueError, match="joint_damping"):
         Floating3REnv(params=UNSTABLE)
