@@ -129,18 +129,25 @@ def resolve(config: Config) -> dict[str, Any]:
 
 
 def _save_atomic(model, path: Path) -> None:
-    """``model`` to ``path`` (.zip) and its VecNormalize statistics beside it; each written to a
-    temporary file first and moved into place with os.replace (never a half-written file)."""
+    """``model`` to ``path`` (.zip) and its VecNormalize statistics beside it, never half-written:
+    both go to ``<name>.tmp`` files first (removed if the write is interrupted), then the
+    statistics and last the model are moved into place with os.replace, so a model file on disk
+    always has its statistics beside it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    tmp_model = path.with_name(path.name + ".tmp")  # SB3 appends .zip only to a suffix-less path
     venv = model.get_vec_normalize_env()
-    if venv is not None:
-        norm = vecnormalize_path(path)
-        tmp = norm.with_name(norm.name + ".tmp")
-        venv.save(tmp)
-        os.replace(tmp, norm)
+    norm = vecnormalize_path(path)
+    tmp_norm = norm.with_name(norm.name + ".tmp")
+    try:
+        model.save(tmp_model)
+        if venv is not None:
+            venv.save(tmp_norm)
+            os.replace(tmp_norm, norm)
+        os.replace(tmp_model, path)
+    except BaseException:
+        for tmp in (tmp_model, tmp_norm):
+            tmp.unlink(missing_ok=True)
+        raise
 
 
 def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
@@ -226,8 +233,9 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
             h["mean_return"].append(summary.mean_return)
             h["errors_deg"].append(summary.final_error_deg)
             h["returns"].append(summary.returns)
-            tmp = run_dir / "evaluations.tmp.npz"
-            np.savez(tmp, **{k: np.array(v) for k, v in h.items()})
+            tmp = run_dir / "evaluations.npz.tmp"
+            with open(tmp, "wb") as f:  # a file object: np.savez appends no suffix
+                np.savez(f, **{k: np.array(v) for k, v in h.items()})
             os.replace(tmp, run_dir / "evaluations.npz")
             self.logger.record("eval/success_rate", summary.success_rate)
             self.logger.record("eval/median_pointing_error_deg", summary.median_final_error_deg)
@@ -301,9 +309,12 @@ def train(config: Config) -> Path:
                         wrapper_class=make_action_wrapper(action_mode))
     if config.resume:
         norm = vecnormalize_path(config.resume)
-        venv = VecNormalize.load(str(norm), venv) if norm.exists() else venv
-        if isinstance(venv, VecNormalize):
+        if norm.exists():
+            venv = VecNormalize.load(str(norm), venv)
             venv.training = True
+        elif params["normalize_obs"] or params["normalize_reward"]:
+            raise SystemExit(f"--resume {config.resume}: its VecNormalize statistics {norm} are missing "
+                             "(the policy was trained on normalized observations)")
     elif params["normalize_obs"] or params["normalize_reward"]:
         venv = VecNormalize(venv, norm_obs=params["normalize_obs"], norm_reward=params["normalize_reward"],
                             clip_obs=params["clip_obs"], gamma=params["gamma"])
@@ -389,7 +400,8 @@ def _logger(run_dir: Path, formats: list[str]):
     from stable_baselines3.common.logger import Logger, make_output_format
 
     outputs = [make_output_format(f, str(run_dir)) for f in formats if f != "tensorboard"]
-    outputs.append(make_output_format("tensorboard", str(run_dir / "tb")))
+    if "tensorboard" in formats:
+        outputs.append(make_output_format("tensorboard", str(run_dir / "tb")))
     return Logger(folder=str(run_dir), output_formats=outputs)
 
 

@@ -179,12 +179,12 @@ def test_an_interrupted_checkpoint_write_never_replaces_the_previous_file(tmp_pa
     assert path.read_bytes() == b"the good old model"  # write, then rename: the old file is untouched
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 8): train._save_atomic writes the temporary model as '<name>.zip.tmp.zip' and leaves it "
-    "behind when interrupted (no cleanup), so a half-written file ending in .zip sits in checkpoints/ where "
-    "a loader globbing *.zip (or sorting checkpoints by name) picks it up; suggested: temporary name "
-    "'<name>.zip.tmp' (SB3 appends .zip only to a suffix-less path) or save to an open file object, "
-    "and unlink the temporary file in an except BaseException block"))
+# Fixed in train.py (was a strict xfail): finding (issue 8): train._save_atomic writes the temporary
+# model as '<name>.zip.tmp.zip' and leaves it behind when interrupted (no cleanup), so a half-written
+# file ending in .zip sits in checkpoints/ where a loader globbing *.zip (or sorting checkpoints by
+# name) picks it up; suggested: temporary name '<name>.zip.tmp' (SB3 appends .zip only to a suffix-
+# less path) or save to an open file object, and unlink the temporary file in an except BaseException
+# block
 def test_an_interrupted_checkpoint_write_leaves_no_zip_a_loader_could_pick_up(tmp_path):
     save_atomic = _save_atomic()
     path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
@@ -195,13 +195,12 @@ def test_an_interrupted_checkpoint_write_leaves_no_zip_a_loader_could_pick_up(tm
     assert not list(path.parent.iterdir())
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 8): if the statistics write of a checkpoint is interrupted, the model .zip is in place "
-    "without its _vecnormalize.pkl, and train.py --resume then silently trains on without any VecNormalize "
-    "(train.py: `VecNormalize.load(...) if norm.exists() else venv`), feeding raw observations to a policy "
-    "trained on normalized ones; suggested: write the statistics first and the model last (the model's "
-    "presence then implies its statistics), and make --resume exit with an error when the resolved config "
-    "normalizes but the statistics file is missing"))
+# Fixed in train.py (was a strict xfail): finding (issue 8): if the statistics write of a checkpoint
+# is interrupted, the model .zip is in place without its _vecnormalize.pkl, and train.py --resume then
+# silently trains on without any VecNormalize (train.py: `VecNormalize.load(...) if norm.exists() else
+# venv`), feeding raw observations to a policy trained on normalized ones; suggested: write the
+# statistics first and the model last (the model's presence then implies its statistics), and make
+# --resume exit with an error when the resolved config normalizes but the statistics file is missing
 def test_an_interrupted_statistics_write_leaves_no_model_without_its_statistics(tmp_path):
     save_atomic = _save_atomic()
     path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
@@ -213,10 +212,10 @@ def test_an_interrupted_statistics_write_leaves_no_model_without_its_statistics(
     assert path.exists() == vecnormalize_path(path).exists()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 8): train.py --resume from a model whose _vecnormalize.pkl is missing exits 0 having "
-    "trained without any VecNormalize (the policy was trained on normalized observations); suggested: "
-    "SystemExit naming the missing statistics file when the resolved config normalizes"))
+# Fixed in train.py (was a strict xfail): finding (issue 8): train.py --resume from a model whose
+# _vecnormalize.pkl is missing exits 0 having trained without any VecNormalize (the policy was trained
+# on normalized observations); suggested: SystemExit naming the missing statistics file when the
+# resolved config normalizes
 def test_resume_refuses_a_checkpoint_whose_statistics_are_missing(interrupted, tmp_path):
     import shutil
 
@@ -228,10 +227,9 @@ def test_resume_refuses_a_checkpoint_whose_statistics_are_missing(interrupted, t
     assert result.returncode != 0 and "vecnormalize" in result.stderr.lower()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 8, minor): train._logger appends the TensorBoard output unconditionally, so --no-tensorboard "
-    "still creates <run>/tb and writes event files (the resumed runs above have them); suggested: add it only "
-    "when 'tensorboard' is in formats"))
+# Fixed in train.py (was a strict xfail): finding (issue 8, minor): train._logger appends the
+# TensorBoard output unconditionally, so --no-tensorboard still creates <run>/tb and writes event
+# files (the resumed runs above have them); suggested: add it only when 'tensorboard' is in formats
 def test_no_tensorboard_writes_no_tensorboard_files(tmp_path):
     sys.path.insert(0, str(ROOT))
     from train import _logger
