@@ -34,6 +34,7 @@ OBSERVATION_NAMES = (
 VELOCITY_LIMIT = 1e6
 """[m/s or rad/s] A generalized velocity beyond this ends the episode as diverged."""
 _RATE_LIMIT = 1e30  # line-of-sight rate bound [1/s]: keeps the float32 observation finite
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 _SITE = mujoco.mjtObj.mjOBJ_SITE
 _ZERO3 = (0.0, 0.0, 0.0)
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
@@ -339,9 +340,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         """The seed's e: the target in the camera frame {4} [m], for the current state."""
         return geometry.target_in_camera(self._camera_pos, self._camera_rot, self._target)
 
-    def _observe(self) -> tuple[np.ndarray, tuple[float, float, float], tuple[float, float, float], bool]:
-        """Kinematics of the current state, then the observation, e [m], the line of sight and
-        whether the state is healthy: finite, every velocity within ``VELOCITY_LIMIT``."""
+    def _observe(self) -> tuple[tuple[float, ...], tuple[float, float, float], tuple[float, float, float], bool]:
+        """Kinematics of the current state, then the observation's 18 values (float64), e [m],
+        the line of sight and whether the state is healthy: finite, every velocity within
+        ``VELOCITY_LIMIT``."""
         model, data = self.model, self.data
         # After mj_step, MjData's frames belong to the start of the last substep: recompute
         # positions and velocities (not accelerations) for the new state.
@@ -365,17 +367,16 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         q, qv = self._qpos.tolist(), self._qvel.tolist()
         q1, q2, q3 = q[7], q[8], q[9]
         self._base_omega = w = (qv[3], qv[4], qv[5])
-        observation = np.array((u1, u2, u3, r1, r2, r3, math.sin(q1), math.sin(q2), math.sin(q3),
-                                math.cos(q1), math.cos(q2), math.cos(q3), qv[6], qv[7], qv[8],
-                                w[0], w[1], w[2]), dtype=np.float32)
+        values = (u1, u2, u3, r1, r2, r3, math.sin(q1), math.sin(q2), math.sin(q3),
+                  math.cos(q1), math.cos(q2), math.cos(q3), qv[6], qv[7], qv[8], w[0], w[1], w[2])
         # A NaN or inf anywhere in qpos reaches e, one in qvel the sum; the bounds keep every
         # observation element far inside float32's range.
         healthy = (math.isfinite(e1 + e2 + e3 + sum(qv)) and abs(r1) + abs(r2) + abs(r3) < _RATE_LIMIT
                    and -VELOCITY_LIMIT <= min(qv) and max(qv) <= VELOCITY_LIMIT)
-        return observation, (e1, e2, e3), (u1, u2, u3), healthy
+        return values, (e1, e2, e3), (u1, u2, u3), healthy
 
     def _get_obs(self) -> np.ndarray:
-        return self._observe()[0]
+        return np.array(self._observe()[0], dtype=np.float32)
 
     def _get_rew(self, e, u, action_squared: float) -> tuple[float, float, float, float]:
         """(reward, reward_pointing, reward_ctrl, reward_precision) for e [m], the line of sight
@@ -445,9 +446,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         ctrl = self._ctrl
         ctrl[0], ctrl[1], ctrl[2] = a0, a1, a2
         mujoco.mj_step(self.model, self.data, self.frame_skip)
-        observation, e, u, healthy = self._observe()
+        values, e, u, healthy = self._observe()
         if not healthy:
             return self._diverge()
+        observation = np.array(values, dtype=np.float32)
         self._last_obs = observation.copy()  # returned again if the next step diverges
         reward, *terms = self._get_rew(e, u, a0 * a0 + a1 * a1 + a2 * a2)
         info = self._info(e, terms)
@@ -506,7 +508,13 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._target_start = tuple(self._target)
         self._setup_motion(rng, options.get("target_velocity"))
         self._place_marker()
-        observation, e, _, _ = self._observe()
+        values, e, _, healthy = self._observe()
+        if not healthy and not all(abs(v) < _FLOAT32_MAX for v in values):  # NaN fails too
+            raise ValueError(
+                "the reset state gives a non-finite observation: initial_state velocities must be finite and "
+                f"far below float32's range (episodes end above VELOCITY_LIMIT = {VELOCITY_LIMIT:g}), and "
+                "target / target_velocity must keep the line-of-sight rate finite")
+        observation = np.array(values, dtype=np.float32)
         self._last_obs = observation.copy()
         return observation, e
 

@@ -152,15 +152,6 @@ def test_an_unstable_joint_damper_never_returns_inf():
     assert_diverged(env, result, last_finite)
 
 
-XFAIL_RESET_INF = pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 8): reset() returns _observe()'s float32 observation without looking at its health flag "
-    "(env.py _reset_state: `observation, e, _, _ = self._observe()`): a float64-finite initial state or "
-    "line-of-sight rate beyond float32's 3.4e38 (a joint rate of 1e39 rad/s; a target 1 m away moving at "
-    "1e308 m/s) gives inf in the first observation; suggested: _reset_state raises ValueError naming the "
-    "option (initial_state / target_velocity) when the reset state is not healthy"))
-
-
-@XFAIL_RESET_INF
 def test_reset_to_a_finite_but_huge_state_never_returns_inf():
     env = gymnasium.make("Floating3R-v0")
     with warnings.catch_warnings():
@@ -180,7 +171,6 @@ def test_a_state_beyond_1e6_ends_the_episode_as_documented():
     assert result[4]["diverged"]
 
 
-@XFAIL_RESET_INF
 def test_a_target_flying_off_to_infinity_ends_as_a_non_finite_state():
     """The env's own non-finite branch: the target's position overflows to inf at t = 1.8 s
     (1e308 m/s). Fails today already at reset: the line-of-sight rate, 1e308 1/s, is finite in
