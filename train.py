@@ -346,10 +346,11 @@ def train(config: Config) -> Path:
     start_steps = model.num_timesteps
     remaining = max(total - start_steps, 0)
 
-    def on_sigterm(signum, frame):
+    def on_signal(signum, frame):
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    # SIGINT too: a process started in the background by a shell inherits SIGINT ignored.
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGTERM, signal.SIGINT)}
     interrupted = False
     learn_start = time.time()
     try:
@@ -358,7 +359,8 @@ def train(config: Config) -> Path:
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     learn_seconds = time.time() - learn_start
     model.logger.dump(model.num_timesteps)  # the last update's losses (SB3 dumps at the next rollout)
     name = "interrupted_model.zip" if interrupted else "final_model.zip"
