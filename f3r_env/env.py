@@ -38,7 +38,7 @@ _FLOAT32_MAX = float(np.finfo(np.float32).max)
 _SITE = mujoco.mjtObj.mjOBJ_SITE
 _ZERO3 = (0.0, 0.0, 0.0)
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
-                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_obs")
+                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_obs", "_base_omega")
 
 
 class Floating3REnv(MujocoEnv, utils.EzPickle):
