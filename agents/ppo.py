@@ -8,6 +8,8 @@ stays light). The evaluation helpers here (:func:`rollout`, :func:`evaluate_agen
 - **final error**: the pointing angle after the last step of the 500-step episode [deg];
 - **success**: the pointing angle stays below ``SUCCESS_ANGLE_DEG`` = 0.5 deg during the whole
   final ``HOLD_STEPS`` = 50 steps (1 s) of the episode ("reached and held");
+- **settling time**: the time from which the angle stays below 0.5 deg to the episode's end
+  (inf if it is not below at the end);
 - **steady error** (moving targets): the RMS pointing angle over the final ``STEADY_STEPS`` =
   250 steps (5 s), the first 5 s being left for acquisition.
 
@@ -48,6 +50,8 @@ DEFAULT_POLICY = POLICY_DIR / "ppo_floating3r.zip"
 SUCCESS_ANGLE_DEG = 0.5
 HOLD_STEPS = 50
 STEADY_STEPS = 250
+CTRL_DT = 0.02
+"""The default task's control period [s] (settling times count steps of it)."""
 EVAL_SEED_START = 500_000
 HELD_OUT_SEED_START = 1_000_000
 
@@ -179,6 +183,7 @@ class EvalSummary:
     steady_error_deg: np.ndarray
     returns: np.ndarray
     diverged: np.ndarray
+    settle_time_s: np.ndarray = None  # from which the angle stays below SUCCESS_ANGLE_DEG (inf if never)
 
     @property
     def success_rate(self) -> float:
@@ -205,6 +210,8 @@ class EvalSummary:
             "mean_final_error_deg": float(np.mean(self.final_error_deg)),
             "median_steady_error_deg": self.median_steady_error_deg,
             "mean_return": self.mean_return,
+            "median_settle_time_s": float(np.median(self.settle_time_s)),
+            "p90_settle_time_s": float(np.percentile(self.settle_time_s, 90)),
             "diverged": int(np.sum(self.diverged)),
         }
 
@@ -212,17 +219,20 @@ class EvalSummary:
 def summarize(seeds: Sequence[int], angles: Sequence[Sequence[float]], returns: Sequence[float],
               diverged: Sequence[bool]) -> EvalSummary:
     """Metrics from each episode's per-step pointing angles [rad] (see the module docstring)."""
-    final, held, steady = [], [], []
+    final, held, steady, settle = [], [], [], []
     for trace, bad in zip(angles, diverged):
         trace = np.degrees(np.asarray(trace, dtype=float))
         if bad or len(trace) == 0:
-            final.append(180.0), held.append(False), steady.append(180.0)
+            final.append(180.0), held.append(False), steady.append(180.0), settle.append(math.inf)
             continue
+        outside = np.flatnonzero(trace >= SUCCESS_ANGLE_DEG)
+        last_outside = outside[-1] + 1 if len(outside) else 0  # step count before it stays inside
+        settle.append(math.inf if last_outside == len(trace) else CTRL_DT * (last_outside + 1))
         final.append(float(trace[-1]))
         held.append(bool(len(trace) >= HOLD_STEPS and trace[-HOLD_STEPS:].max() < SUCCESS_ANGLE_DEG))
         steady.append(float(np.sqrt(np.mean(trace[-STEADY_STEPS:] ** 2))))
     return EvalSummary(list(seeds), np.array(final), np.array(held), np.array(steady),
-                       np.array(returns, dtype=float), np.array(diverged, dtype=bool))
+                       np.array(returns, dtype=float), np.array(diverged, dtype=bool), np.array(settle))
 
 
 def _make_env(env_id: str, env_kwargs: dict[str, Any] | None):
@@ -290,7 +300,8 @@ def _report(label: str, summary: EvalSummary) -> str:
     d = summary.as_dict()
     return (f"{label:>16}: success {100 * d['success_rate']:5.1f} %  median final {d['median_final_error_deg']:.3g} deg"
             f"  p90 final {d['p90_final_error_deg']:.3g} deg  median steady {d['median_steady_error_deg']:.3g} deg"
-            f"  mean return {d['mean_return']:.2f}  diverged {d['diverged']}")
+            f"  median settle {d['median_settle_time_s']:.2f} s  mean return {d['mean_return']:.2f}"
+            f"  diverged {d['diverged']}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
