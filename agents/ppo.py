@@ -15,7 +15,8 @@ stays light). The evaluation helpers here (:func:`rollout`, :func:`evaluate_agen
 
 Seeds: training draws start from seeds below 500_000, the periodic evaluation in training uses
 ``EVAL_SEED_START`` = 500_000 onward, the held-out evaluation here ``HELD_OUT_SEED_START`` =
-1_000_000 onward (the benchmark's range); the classical controller is tuned on 10_000-19_999.
+900_000 onward; the classical controller is tuned on 10_000-19_999 and the benchmark uses
+1_000_000 onward, so all four ranges are disjoint.
 
 Usage::
 
@@ -53,7 +54,7 @@ STEADY_STEPS = 250
 CTRL_DT = 0.02
 """The default task's control period [s] (settling times count steps of it)."""
 EVAL_SEED_START = 500_000
-HELD_OUT_SEED_START = 1_000_000
+HELD_OUT_SEED_START = 900_000
 
 
 TORQUE_MODE = {"mode": "torque"}

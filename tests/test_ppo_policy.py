@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from agents.ppo import DEFAULT_POLICY, rollout, vecnormalize_path  # noqa: E402
+from agents.ppo import DEFAULT_POLICY, HELD_OUT_SEED_START, rollout, vecnormalize_path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 META = DEFAULT_POLICY.with_suffix(".json")
@@ -56,8 +56,8 @@ def test_agent_interface_matches_the_batched_rollout():
     from agents.ppo import evaluate_agent
 
     agent = agents.PPOAgent()
-    one = evaluate_agent(agent, [1_000_000])
-    batched = rollout(lambda obs: agent.predict(obs)[0], [1_000_000])
+    one = evaluate_agent(agent, [HELD_OUT_SEED_START])
+    batched = rollout(lambda obs: agent.predict(obs)[0], [HELD_OUT_SEED_START])
     np.testing.assert_allclose(one.final_error_deg, batched.final_error_deg, rtol=1e-5, atol=1e-6)
     env = gymnasium.make("Floating3R-v0")
     obs, _ = env.reset(seed=0)
