@@ -54,7 +54,9 @@
   </asset>
 
   <worldbody>
-    <light name="sun" directional="true" pos="0 0 5" dir="0 -0.3 -1" diffuse="0.6 0.6 0.6"/>
+    <!-- No shadows: in software (headless EGL) rendering they cost about 10x the rest of a frame
+         (scripts/speed.py), and there is no ground for them to fall on. -->
+    <light name="sun" directional="true" pos="0 0 5" dir="0 -0.3 -1" diffuse="0.6 0.6 0.6" castshadow="false"/>
 
     <!-- External camera: always aimed at the base, wherever it floats. -->
     <camera name="external" pos="1.6 -1.6 0.6" mode="targetbody" target="base" fovy="45"/>
