@@ -606,7 +606,7 @@ def run_benchmark(config: Config) -> dict[str, Any]:
             "confidence": 0.95,
             "episodes_wall_s": round(run_s, 1),
         },
-        "definitions": DEFINITIONS,
+        "definitions": {**DEFINITIONS, "ci": DEFINITIONS["ci"].replace("2000 resamples", f"{config.bootstrap} resamples")},
         "agents": agent_info,
         "scenarios": {spec.name: {"description": spec.description, "env_kwargs": spec.env_kwargs,
                                   "reset_options": spec.reset_options, "mismatch": spec.mismatch,

@@ -196,8 +196,8 @@ def main(argv=None) -> dict:
     results["vector_env_steps_per_s"] = {
         f"{kind} x{n}": vector_throughput(n, kind, vector_steps)
         for kind in ("gymnasium-sync", "gymnasium-async", "sb3-dummy", "sb3-subproc") for n in (1, 2, 4)}
-    dt = 0.02
-    results["sim_seconds_per_wall_second"] = dt / (floating["env_step_us"] * 1e-6)
+    # Simulated time per second of this process's CPU time (the step time above), default settings.
+    results["sim_seconds_per_cpu_second"] = gymnasium.make("Floating3R-v0").unwrapped.dt / (floating["env_step_us"] * 1e-6)
 
     lines = [f"Machine: {results['machine']}; Python {results['python']}, MuJoCo {results['mujoco']}, "
              f"Gymnasium {results['gymnasium']}.", "",
@@ -210,7 +210,7 @@ def main(argv=None) -> dict:
     lines += ["", "| other | value |", "|---|---|", f"| reset, µs | {results['reset_us']:.1f} |"]
     lines += [f"| render {k}, µs | {v:.0f} |" for k, v in results["render_us"].items()]
     lines += [f"| {k}.predict, µs | {v:.1f} |" for k, v in results["predict_us"].items()]
-    lines += [f"| simulated s per wall s (default settings) | {results['sim_seconds_per_wall_second']:.0f} |"]
+    lines += [f"| simulated s per CPU s (default settings) | {results['sim_seconds_per_cpu_second']:.0f} |"]
     lines += ["", "| vector env | env steps/s |", "|---|---|"]
     lines += [f"| {k} | {v:.0f} |" for k, v in results["vector_env_steps_per_s"].items()]
     table = "\n".join(lines)
