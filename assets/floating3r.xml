@@ -11,7 +11,8 @@
   90 deg about x, body "link3" at (0, -L2, 0) in {2} rotated 90 deg about x, and the site
   "camera_frame" at (0, 0, L3) in {3}. The joint axes are the bodies' z axes.
 
-  Units: SI (m, kg, s, rad, N m). The numbers written here are the seed's example values; the
+  Units: SI (m, kg, s, rad, N m). The numbers written here are the seed's example values, plus
+  the link inertias and torque limits this project chose (commented where they are set); the
   package (f3r_env.model) rebuilds this model through mujoco.MjSpec with any f3r_env.Params applied,
   so masses, lengths, inertias, springs, damping, gravity and torque limits are set there too.
 -->

@@ -38,7 +38,7 @@ _FLOAT32_MAX = float(np.finfo(np.float32).max)
 _SITE = mujoco.mjtObj.mjOBJ_SITE
 _ZERO3 = (0.0, 0.0, 0.0)
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
-                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_obs", "_base_omega")
+                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_obs")
 
 
 class Floating3REnv(MujocoEnv, utils.EzPickle):
@@ -144,12 +144,25 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     ## Episode End
 
     Truncation by the time limit set at registration: 500 steps of 0.02 s = 10 s. Termination
-    only on numerical divergence (a NaN or inf in the state, or a generalized velocity beyond
-    ``VELOCITY_LIMIT`` = 1e6 m/s or rad/s; MuJoCo's automatic reset is disabled in the model so
-    a bad state is never silently replaced): then ``info["diverged"]`` is True, ``info["divergence"]`` says
-    why, the observation is the last finite one, the reward is the worst possible
-    (``-4 pointing_weight - 3 ctrl_cost_weight``) and the env must be reset. No exception and no
-    NaN reaches the caller.
+    only on numerical divergence: a NaN or inf in the state, a generalized velocity beyond
+    ``VELOCITY_LIMIT`` = 1e6 m/s or rad/s, or a line-of-sight rate of 1e30 1/s or more (a target
+    receding at an absurd speed). MuJoCo's automatic reset is disabled in the model, so a bad
+    state is never silently replaced. Then ``info["diverged"]`` is True, ``info["divergence"]``
+    says why, the observation is the last finite one, the reward is the worst possible
+    (``-4 pointing_weight - 3 ctrl_cost_weight - precision_weight``) and the env must be reset.
+    No exception and no NaN reaches the caller. ``reset`` refuses, with ``ValueError``, a state
+    whose observation would not be finite in float32.
+
+    ## Info
+
+    After ``step``: ``error1``, ``error2`` (the seed's e1/e3, e2/e3, see
+    ``f3r_env.geometry.pointing_errors`` for the focal plane and behind the camera),
+    ``pointing_angle`` [rad], ``target_in_camera`` (e in {4}, m), ``base_angular_velocity`` (base
+    frame {0}, rad/s), ``time`` [s], ``diverged`` and the reward terms ``reward_pointing``,
+    ``reward_ctrl``, ``reward_precision``; on divergence ``divergence`` (why) and only the flag and
+    the reward terms. After ``reset``: the same keys (the reward terms 0.0) plus
+    ``target_position`` (earth frame, m); during an episode ``env.unwrapped.target_position``
+    gives it.
 
     ## Arguments
 
@@ -279,7 +292,6 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._motion = "static"
         self._diverged: str | None = None
         self._last_obs = np.zeros(18, dtype=np.float32)
-        self._base_omega = _ZERO3
         self._bind_data()
 
     def _bind_data(self) -> None:
@@ -366,9 +378,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
                                          t1 - v1 - (w2 * e1 - w0 * e3), t2 - v2 - (w0 * e2 - w1 * e1))
         q, qv = self._qpos.tolist(), self._qvel.tolist()
         q1, q2, q3 = q[7], q[8], q[9]
-        self._base_omega = w = (qv[3], qv[4], qv[5])
         values = (u1, u2, u3, r1, r2, r3, math.sin(q1), math.sin(q2), math.sin(q3),
-                  math.cos(q1), math.cos(q2), math.cos(q3), qv[6], qv[7], qv[8], w[0], w[1], w[2])
+                  math.cos(q1), math.cos(q2), math.cos(q3), qv[6], qv[7], qv[8], qv[3], qv[4], qv[5])
         # A NaN or inf anywhere in qpos reaches e, one in qvel the sum; the bounds keep every
         # observation element far inside float32's range.
         healthy = (math.isfinite(e1 + e2 + e3 + sum(qv)) and abs(r1) + abs(r2) + abs(r3) < _RATE_LIMIT
@@ -396,7 +407,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             "error2": error2,
             "pointing_angle": geometry.pointing_angle(e),
             "target_in_camera": np.array(e),
-            "base_angular_velocity": np.array(self._base_omega),
+            "base_angular_velocity": self._qvel[3:6].copy(),
             "time": self.data.time,
             "diverged": False,
             "reward_pointing": reward_terms[0],

@@ -16,7 +16,7 @@ import numpy as np
 
 from f3r_env.params import Params, _scalar
 
-__all__ = ["XML_PATH", "CAMERA_SITE", "EYE_CAMERA", "EXTERNAL_CAMERA", "TARGET_MARKER", "JOINTS",
+__all__ = ["XML_PATH", "BASE_BODY", "CAMERA_SITE", "EYE_CAMERA", "EXTERNAL_CAMERA", "TARGET_MARKER", "JOINTS",
            "LINK_BODIES", "ACTUATORS", "build_spec", "build_model", "check_joint_stability", "find_xml"]
 
 JOINTS = ("theta1", "theta2", "theta3")
@@ -54,7 +54,7 @@ def build_spec(params: Params | None = None, *, sim_dt: float | None = None) -> 
     """
     params = Params() if params is None else params
     if not isinstance(params, Params):
-        raise TypeError(f"params must be an f3r_env.Params, got {type(params).__name__}")
+        raise ValueError(f"params must be an f3r_env.Params, got {type(params).__name__}")
     spec = mujoco.MjSpec.from_file(str(XML_PATH))
     if sim_dt is not None:
         spec.option.timestep = _scalar("sim_dt", sim_dt, low=0.0, low_inclusive=False, high=1.0)
@@ -148,5 +148,5 @@ def build_model(params: Params | None = None, *, sim_dt: float | None = None) ->
     """
     params = Params() if params is None else params
     if not isinstance(params, Params):
-        raise TypeError(f"params must be an f3r_env.Params, got {type(params).__name__}")
+        raise ValueError(f"params must be an f3r_env.Params, got {type(params).__name__}")
     return _compiled(params, None if sim_dt is None else float(sim_dt)).__copy__()

@@ -41,7 +41,11 @@ class BaseImpulse(gymnasium.Wrapper):
             raise ValueError(f"magnitude must be finite and >= 0, got {magnitude}")
         self.time = float(time)
         self.magnitude = float(magnitude)
-        self.fixed_impulse = None if impulse is None else np.array(impulse, dtype=float).reshape(3)
+        if impulse is not None:
+            impulse = np.asarray(impulse, dtype=float)
+            if impulse.shape != (3,) or not np.isfinite(impulse).all():
+                raise ValueError(f"impulse must be 3 finite numbers [N m s] or None, got {impulse!r}")
+        self.fixed_impulse = impulse
         self._base = self.env.unwrapped.model.body(BASE_BODY).id
         self.impulse = np.zeros(3)
         self._applied = False
@@ -91,7 +95,6 @@ class NominalModelView:
         from f3r_env.model import build_model
         from f3r_env.params import Params
 
-        self._env = env
         self._base = env.unwrapped
         self.params = Params() if params is None else params
         self.model = model if model is not None else build_model(self.params, sim_dt=self._base.sim_dt)

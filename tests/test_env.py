@@ -337,14 +337,21 @@ def test_target_velocity_option_overrides_the_motion():
 
 def test_divergence_ends_the_episode_with_a_flag_and_reset_recovers():
     params = Params(torque_limits=(1e9, 1e9, 1e9), link_inertias=((1e-9,) * 3,) * 3, link_masses=(1e-6,) * 3)
-    env = make(params=params)
+    env = make(params=params, precision_weight=0.5)
+    unwrapped = env.unwrapped
+    assert unwrapped.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_AUTORESET  # never replaced silently
     env.reset(seed=0)
+    times = []
     for _ in range(500):
         obs, reward, terminated, truncated, info = env.step(np.ones(3))
         assert np.isfinite(obs).all() and math.isfinite(reward)
+        times.append(unwrapped.data.time)
         if terminated:
             break
     assert terminated and info["diverged"] and info["divergence"]
+    assert reward == -4.0 * 1.0 - 3.0 * 0.01 - 0.5  # the worst reward, precision term included
+    assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")))
+    assert all(later > earlier for earlier, later in zip(times, times[1:]))  # time never fell back
     obs2, reward2, terminated2, *_ = env.step(np.ones(3))
     assert terminated2 and np.array_equal(obs, obs2)
     obs, info = env.reset(seed=1)

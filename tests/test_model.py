@@ -115,7 +115,7 @@ def test_build_model_returns_independent_copies():
 def test_bad_timestep_and_params_type():
     with pytest.raises(ValueError, match=r"sim_dt must be in \(0.0, 1.0\]"):
         build_model(sim_dt=-0.1)
-    with pytest.raises(TypeError, match="params must be an f3r_env.Params"):
+    with pytest.raises(ValueError, match="params must be an f3r_env.Params"):
         build_model({"base_mass": 3})
 
 
