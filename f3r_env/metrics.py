@@ -12,15 +12,24 @@ trajectories with known answers. Conventions:
 The definitions (also in the README's benchmark section):
 
 * **success**: the pointing angle is below ``threshold`` (0.5 deg) at every sample of the final
-  ``hold`` seconds (1 s) -- "reached and held";
+  ``hold`` seconds (1 s), the half-open window ``time > time[-1] - hold`` (:func:`hold_window`:
+  exactly 50 samples at 0.02 s steps) -- "reached and held";
 * **settling time**: the earliest sample time from which the angle stays below ``threshold`` up to
   the end; ``inf`` if the final sample is not below it;
 * **RMS tracking error**: the root mean square of the angle over the samples of the final
-  ``window`` seconds (5 s: the first half of an episode is left for acquisition);
+  ``window`` seconds, the same half-open convention ``time > time[-1] - window`` (5 s: 250
+  samples at 0.02 s; the first half of an episode is left for acquisition);
 * **control effort**: ``integral |tau|^2 dt = sum_k |tau_k|^2 dt`` [N^2 m^2 s];
 * **peak torque**: ``max_k max_i |tau_k,i|`` [N m];
 * **induced base rate**: ``max_t |omega(t) - omega(0)|``, the largest change of the base's angular
   velocity (earth frame) from its initial value [rad/s, or the unit given].
+
+Sample times are compared with a tolerance of 1e-9 s (times accumulate by repeated addition of
+the step), so a sample at ``time[-1] - hold`` up to rounding is outside the window.
+
+This is the single definition of these metrics: the benchmark (``benchmark.py``), the PPO
+evaluation (``agents.ppo``) and the classical agents' evaluation and tuning
+(``agents.evaluation``, ``agents.pointing``) all call these functions with these constants.
 
 This module imports only numpy.
 """
@@ -37,6 +46,8 @@ __all__ = [
     "HOLD_S",
     "TRACKING_WINDOW_S",
     "final_value",
+    "hold_window",
+    "tracking_window",
     "success",
     "settling_time",
     "rms_over_window",
@@ -80,15 +91,31 @@ def final_value(angle) -> float:
     return float(_as_1d("angle", angle)[-1])
 
 
+def _final_window(time: np.ndarray, length: float) -> np.ndarray:
+    return time > time[-1] - length + _TIME_TOL
+
+
+def hold_window(time, hold: float = HOLD_S) -> np.ndarray:
+    """Boolean mask of the samples in the final hold window ``time > time[-1] - hold`` (half-open:
+    ``(t_end - hold, t_end]``; 50 samples for a 1 s hold at 0.02 s steps)."""
+    return _final_window(_as_1d("time", time), hold)
+
+
+def tracking_window(time, window: float = TRACKING_WINDOW_S) -> np.ndarray:
+    """Boolean mask of the samples in the final tracking window ``time > time[-1] - window``
+    (half-open, as :func:`hold_window`; 250 samples for 5 s at 0.02 s steps)."""
+    return _final_window(_as_1d("time", time), window)
+
+
 def success(time, angle, threshold: float = SUCCESS_THRESHOLD_DEG, hold: float = HOLD_S) -> bool:
-    """True if ``angle < threshold`` at every sample with ``time >= time[-1] - hold``.
+    """True if ``angle < threshold`` at every sample with ``time > time[-1] - hold``
+    (:func:`hold_window`).
 
     An episode shorter than ``hold`` cannot succeed (the hold was not observed)."""
     time, angle = _time_and_angle(time, angle)
     if time[-1] - time[0] < hold - _TIME_TOL:
         return False
-    window = time >= time[-1] - hold - _TIME_TOL
-    return bool(np.all(angle[window] < threshold))
+    return bool(np.all(angle[_final_window(time, hold)] < threshold))
 
 
 def settling_time(time, angle, threshold: float = SUCCESS_THRESHOLD_DEG) -> float:
@@ -106,9 +133,9 @@ def settling_time(time, angle, threshold: float = SUCCESS_THRESHOLD_DEG) -> floa
 
 def rms_over_window(time, angle, window: float = TRACKING_WINDOW_S) -> float:
     """Root mean square of ``angle`` over the samples with ``time > time[-1] - window``
-    (with ``window`` = 5 s and 0.02 s steps: the final 250 samples)."""
+    (:func:`tracking_window`; with ``window`` = 5 s and 0.02 s steps: the final 250 samples)."""
     time, angle = _time_and_angle(time, angle)
-    chosen = angle[time > time[-1] - window + _TIME_TOL]
+    chosen = angle[_final_window(time, window)]
     return float(np.sqrt(np.mean(chosen * chosen)))
 
 

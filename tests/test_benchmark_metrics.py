@@ -34,13 +34,21 @@ def test_settling_time_never_and_immediately():
     assert metrics.settling_time(T + 7.0, 10.0 * np.exp(-T)) == pytest.approx(3.0)  # measured from time[0]
 
 
-def test_success_needs_the_whole_last_second_below():
-    angle = np.where(T >= 9.0, 0.1, 5.0)  # below from exactly 9.00 s: the whole last second
+def test_success_hold_window_is_the_last_50_samples():
+    """The hold window is half-open, t > t_end - 1 s: at 0.02 s steps exactly 50 samples."""
+    assert int(metrics.hold_window(T).sum()) == 50
+    assert T[metrics.hold_window(T)][0] == pytest.approx(9.02)
+    rounded = np.cumsum(np.full(500, DT))  # times by repeated addition (as the simulator's), t = 0 left out
+    assert int(metrics.hold_window(np.concatenate([[0.0], rounded])).sum()) == 50
+    angle = np.where(T > 9.0, 0.1, 5.0)  # above up to and including t = t_end - 1 s exactly
     assert metrics.success(T, angle)
-    angle = np.where(T > 9.0, 0.1, 5.0)  # the sample at 9.00 s is still above
+    assert metrics.success(T, np.where(np.isclose(T, 9.0), 5.0, 0.1))  # above only at t_end - 1 s
+    assert not metrics.success(T, np.where(np.isclose(T, 9.02), 5.0, 0.1))  # above only at the next sample
+    angle = np.where(T > 9.02, 0.1, 5.0)  # the next sample (the window's first) is above
     assert not metrics.success(T, angle)
     assert not metrics.success(T, np.full_like(T, 0.1) + (T == 10.0))  # the final sample above
     assert not metrics.success(T[:30], np.zeros(30))  # 0.58 s long: the hold was never observed
+    assert metrics.success(T[:51], np.zeros(51))  # exactly 1 s observed
 
 
 def test_final_value():
@@ -50,6 +58,9 @@ def test_final_value():
 def test_rms_over_the_final_window():
     angle = np.where(T > 5.0, 2.0, 100.0)  # the window is (5, 10]: 250 samples
     assert metrics.rms_over_window(T, angle) == pytest.approx(2.0)
+    assert int(metrics.tracking_window(T).sum()) == 250
+    angle = np.where(T > 5.02, 2.0, 100.0)  # the window's first sample, 5.02 s, counts
+    assert metrics.rms_over_window(T, angle) > 2.0
     amplitude = 3.0
     sine = amplitude * np.sin(2 * np.pi * 1.0 * T)  # five whole periods of 50 samples in the window
     assert metrics.rms_over_window(T, sine) == pytest.approx(amplitude / math.sqrt(2), rel=1e-12)
