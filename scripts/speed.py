@@ -85,8 +85,42 @@ def reset_cost(repeats: int) -> float:
     return _median_us(samples)
 
 
-def render_cost(size: int, repeats: int, camera: str = "eye") -> float:
+def step_parts(repeats: int) -> dict[str, float]:
+    """Median µs of the parts of one step, each timed alone in a loop on a mid-episode state."""
+    env = gymnasium.make("Floating3R-v0")
+    unwrapped = env.unwrapped
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(env.action_space.sample())
+    model, data = unwrapped.model, unwrapped.data
+    velocity = np.zeros(6)
+    _, e, u, _ = unwrapped._observe()
+
+    def mujoco_calls():
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_comVel(model, data)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, unwrapped.camera_site_id, velocity, 1)
+
+    parts = {"observation (MuJoCo calls + Python)": unwrapped._observe, "of which the 4 MuJoCo calls": mujoco_calls,
+             "info dict": lambda: unwrapped._info(e), "reward": lambda: unwrapped._get_rew(e, u, 0.1)}
+    result = {}
+    for name, part in parts.items():
+        samples = []
+        for _ in range(repeats):
+            start = clock()
+            for _ in range(200):
+                part()
+            samples.append((clock() - start) / 200)
+        result[name] = _median_us(samples)
+    return result
+
+
+def render_cost(size: int, repeats: int, camera: str = "eye", shadows: bool = False) -> float:
+    """Median µs of one ``render`` (``shadows=True`` turns the light's shadow casting back on)."""
     env = gymnasium.make("Floating3R-v0", render_mode="rgb_array", width=size, height=size, camera_name=camera)
+    if shadows:
+        env.unwrapped.model.light_castshadow[:] = 1
     env.reset(seed=0)
     env.render()  # the first call creates the GL context
     samples = []
@@ -131,17 +165,15 @@ def agent_costs(steps: int) -> dict[str, float]:
     return costs
 
 
-def _make_thunk(index: int):
-    def thunk():
-        import f3r_env  # noqa: F401  (registers the id in a subprocess)
+def _make_env():
+    import f3r_env  # noqa: F401  (registers the id in a subprocess)
 
-        return gymnasium.make("Floating3R-v0")
-    return thunk
+    return gymnasium.make("Floating3R-v0")
 
 
 def vector_throughput(n_envs: int, kind: str, steps: int) -> float:
     """Env steps per second of ``steps`` vector steps (start-up excluded)."""
-    thunks = [_make_thunk(i) for i in range(n_envs)]
+    thunks = [_make_env] * n_envs
     if kind == "gymnasium-sync":
         vec = gymnasium.vector.SyncVectorEnv(thunks)
     elif kind == "gymnasium-async":
@@ -159,11 +191,10 @@ def vector_throughput(n_envs: int, kind: str, steps: int) -> float:
     actions = np.zeros((n_envs, 3), dtype=np.float32)
     if kind.startswith("gymnasium"):
         vec.reset(seed=0)
-        step = vec.step
     else:
         vec.seed(0)
         vec.reset()
-        step = vec.step
+    step = vec.step
     for _ in range(20):
         step(actions)
     start = time.perf_counter()
@@ -191,7 +222,10 @@ def main(argv=None) -> dict:
     results["step"] = {"Floating3R-v0": floating, "Reacher-v5": reacher,
                        "overhead_ratio_vs_reacher": floating["overhead_us"] / reacher["overhead_us"]}
     results["reset_us"] = reset_cost(repeats)
+    results["step_parts_us"] = step_parts(max(5, repeats // 5))
     results["render_us"] = {f"eye {s}x{s}": render_cost(s, max(5, repeats // 4)) for s in (84, 480)}
+    results["render_us"].update({f"eye {s}x{s}, shadows on": render_cost(s, max(5, repeats // 4), shadows=True)
+                                 for s in (84, 480)})
     results["predict_us"] = agent_costs(200 if args.quick else 1000)
     results["vector_env_steps_per_s"] = {
         f"{kind} x{n}": vector_throughput(n, kind, vector_steps)
@@ -207,6 +241,8 @@ def main(argv=None) -> dict:
                        ("overhead_us", "overhead per step, µs"), ("frame_skip", "frame skip")):
         lines.append(f"| {label} | {floating[key]:.2f} | {reacher[key]:.2f} |")
     lines.append(f"| overhead ratio (Floating3R / Reacher) | {results['step']['overhead_ratio_vs_reacher']:.2f} | 1 |")
+    lines += ["", "| step part (each timed alone), µs | value |", "|---|---|"]
+    lines += [f"| {k} | {v:.2f} |" for k, v in results["step_parts_us"].items()]
     lines += ["", "| other | value |", "|---|---|", f"| reset, µs | {results['reset_us']:.1f} |"]
     lines += [f"| render {k}, µs | {v:.0f} |" for k, v in results["render_us"].items()]
     lines += [f"| {k}.predict, µs | {v:.1f} |" for k, v in results["predict_us"].items()]

@@ -19,7 +19,10 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
         assert step[env_id]["env_step_us"] > step[env_id]["raw_mj_step_us"] > 0
         assert math.isfinite(step[env_id]["overhead_us"])
     assert step["Floating3R-v0"]["frame_skip"] == 4 and step["Reacher-v5"]["frame_skip"] == 2
-    assert figures["reset_us"] > 0 and set(figures["render_us"]) == {"eye 84x84", "eye 480x480"}
+    assert figures["reset_us"] > 0 and set(figures["render_us"]) == {"eye 84x84", "eye 480x480", "eye 84x84, shadows on", "eye 480x480, shadows on"}
+    assert set(figures["step_parts_us"]) == {"observation (MuJoCo calls + Python)", "of which the 4 MuJoCo calls",
+                                             "info dict", "reward"}
+    assert all(v > 0 for v in figures["step_parts_us"].values())
     assert {"seed-pd", "pointing"} <= set(figures["predict_us"])
     assert len(figures["vector_env_steps_per_s"]) == 12
     assert all(v > 0 for v in figures["vector_env_steps_per_s"].values())
