@@ -19,8 +19,10 @@ camera frame {4} joint 2's axis is ``a2 = (sin theta3, cos theta3, 0)`` and join
 ``0T4``). The seed pairs tau1 with error1 and tau2 with error2; that pairing is right only when
 joint 2 turns the camera about x4 and joint 1 about y4, i.e. at ``theta3 = +-pi/2``. At the seed's
 start, theta3 = 0, it is the other way round (joint 2 turns about y4 and moves error1), and a
-decoupled PD there stalls at error1 = 0 with error2 left (measured: 27 degrees left in example
-1). So tau3 *holds* the roll at ``theta3_ref = pi/2``; there ``a2 = (1, 0, 0)``, so
+decoupled PD there drives error1 to 0 with error2 left and does not settle (``python
+scripts/seed_closed_loop.py --plain`` runs this law with the roll held at theta3_ref = 0
+instead: in example 1 error1 reaches 0 at 1.66 s with 27.8 degrees of error2 left, and after
+10 s the pointing angle is 90 degrees; example 2: 140 degrees after 10 s). So tau3 *holds* the roll at ``theta3_ref = pi/2``; there ``a2 = (1, 0, 0)``, so
 ``d error2 / d theta2 = 1 + y^2 > 0`` (sign +, hence the minus in tau2), and
 ``a1 = (0, -sin theta2, -cos theta2)``, so ``d error1 / d theta1 = sin theta2 (1 + x^2) - cos theta2 y``,
 whose sign near the target is that of ``sin theta2``: ``sigma1 = sign(sin theta2)`` (+1 at 0).
@@ -36,11 +38,14 @@ does not move toward the target, and behind the camera (e3 < 0) the seed's tange
 sign so it is driven the wrong way. It never returns a non-finite action (errors are floored at
 e3 = 0 by ``pointing_errors`` and the torques clipped).
 
-**Closed-loop examples** (``python -m agents.pd``, figures in ``results/classical/``): with the
-default gains (kp = 3, kd = 1.5, chosen from a small grid on the two examples, all tried
-values listed in the README) both seed examples reach ``|error1|, |error2| < 1e-3`` and stay
-there from ``SETTLING_TIME`` = 5 s on (measured: example 1 from 3.22 s, example 2 from 2.88 s),
-with every torque within its limit (the law clips them; tau1, tau2 saturate at 1 N m early on).
+**Closed-loop examples** (``python scripts/seed_closed_loop.py``, figures in
+``results/classical/``): with the default gains (kp = 3, kd = 1.5, the same for both joints,
+chosen from the grid ``GAIN_GRID`` on the two examples: ``python scripts/seed_closed_loop.py
+--grid`` prints every row) both seed examples reach ``|error1|, |error2| < 1e-3`` and stay there
+from ``SETTLING_TIME`` = 5 s on (:func:`error_settle_time`; measured: example 1 from 3.22 s,
+example 2 from 2.88 s), with every torque within its limit (the law clips them; tau1, tau2
+saturate at 1 N m early on). :func:`error_settle_time` is this module's own criterion on the
+seed's errors, not the benchmark's :func:`f3r_env.metrics.settling_time` on the pointing angle.
 """
 
 from __future__ import annotations
@@ -52,12 +57,29 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent
-from f3r_env import geometry
+from f3r_env import Params, geometry
 
-__all__ = ["SeedPD", "SETTLING_TIME", "run_seed_example", "settle_time"]
+__all__ = ["SeedPD", "SETTLING_TIME", "GAIN_GRID", "run_seed_example", "error_settle_time"]
 
 SETTLING_TIME = 5.0
 """Time [s] after which both seed examples stay below |error| < 1e-3 (checked by the tests)."""
+
+GAIN_GRID = {"kp": (0.5, 1.0, 2.0, 3.0), "kd": (0.3, 0.5, 1.0, 1.5, 2.0)}
+"""The gains tried on the two seed examples (``kp = kp1 = kp2``, ``kd = kd1 = kd2``; ``--grid``)."""
+
+
+def _check(name: str, value: Any, shape: tuple[int, ...], positive: bool = False) -> np.ndarray:
+    """``value`` as a float array of ``shape``, or ``ValueError`` naming ``name`` (not finite,
+    negative, or zero where it must be positive)."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be real numbers of shape {shape}, got {value!r}") from None
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+    if not np.all(np.isfinite(array)) or np.any(array < 0) or (positive and np.any(array == 0)):
+        raise ValueError(f"{name} must be finite and {'> 0' if positive else '>= 0'}, got {value!r}")
+    return array
 
 
 class SeedPD(Agent):
@@ -69,20 +91,29 @@ class SeedPD(Agent):
         kp3: roll-hold stiffness of joint 3 [N m/rad].
         kd3: roll damping of joint 3 [N m s/rad].
         theta3_ref: roll set-point of joint 3 [rad] (pi/2 makes the seed's pairing right).
-        torque_limits: tau_max per joint [N m] (the env's ``params.torque_limits``).
+        torque_limits: tau_max per joint [N m]; default ``f3r_env.Params().torque_limits``, and
+            :meth:`reset` with an env takes the env's ``params.torque_limits``.
+
+    Raises:
+        ValueError: a negative or non-finite gain, a non-positive limit, or a wrong shape
+            (naming the parameter).
     """
 
     name = "seed-pd"
     privileged = False
 
     def __init__(self, kp=(3.0, 3.0), kd=(1.5, 1.5), kp3: float = 0.05, kd3: float = 0.01,
-                 theta3_ref: float = math.pi / 2, torque_limits=(1.0, 1.0, 0.1)):
-        self.kp = np.asarray(kp, dtype=float).reshape(2)
-        self.kd = np.asarray(kd, dtype=float).reshape(2)
-        self.kp3 = float(kp3)
-        self.kd3 = float(kd3)
+                 theta3_ref: float = math.pi / 2, torque_limits=None):
+        self.kp = _check("kp", kp, (2,))
+        self.kd = _check("kd", kd, (2,))
+        self.kp3 = float(_check("kp3", kp3, ()))
+        self.kd3 = float(_check("kd3", kd3, ()))
+        theta3_ref = np.asarray(theta3_ref, dtype=float)
+        if theta3_ref.shape != () or not np.isfinite(theta3_ref):
+            raise ValueError(f"theta3_ref must be a finite scalar, got {theta3_ref!r}")
         self.theta3_ref = float(theta3_ref)
-        self.torque_limits = np.asarray(torque_limits, dtype=float).reshape(3)
+        limits = Params().torque_limits if torque_limits is None else torque_limits
+        self.torque_limits = _check("torque_limits", limits, (3,), positive=True)
 
     def reset(self, env: Any = None) -> None:
         """Takes the torque limits from ``env`` if given (nothing else is read)."""
@@ -142,8 +173,9 @@ def run_seed_example(name: str, agent: SeedPD | None = None, duration: float = 1
     return out
 
 
-def settle_time(run: dict[str, np.ndarray], tol: float = 1e-3) -> float:
-    """First time from which |error1| and |error2| stay below ``tol`` (inf if never)."""
+def error_settle_time(run: dict[str, np.ndarray], tol: float = 1e-3) -> float:
+    """First time from which |error1| and |error2| stay below ``tol`` (inf if never): the seed
+    examples' criterion on the seed's errors, not :func:`f3r_env.metrics.settling_time`."""
     bad = np.flatnonzero(np.maximum(np.abs(run["error1"]), np.abs(run["error2"])) >= tol)
     if len(bad) == 0:
         return float(run["time"][0])
@@ -152,8 +184,57 @@ def settle_time(run: dict[str, np.ndarray], tol: float = 1e-3) -> float:
     return float(run["time"][bad[-1] + 1])
 
 
-def main(out_dir: str = "results/classical") -> None:
-    """Write the seed's closed-loop figures (errors and torques vs time) and print settling times."""
+def plain_residual(name: str = "seed-example-1", duration: float = 10.0) -> dict[str, float]:
+    """The seed's pairing without the roll hold's fix: the same law with ``theta3_ref = 0`` (the
+    start's roll, where tau1/error1 and tau2/error2 are paired the wrong way round). Returns the
+    time ``stall_time`` [s] of the smallest |error1| over the first half of the run, the angle
+    ``error2_at_stall_deg`` = atan|error2| left then, and the pointing angle after ``duration``
+    (``final_angle_deg``)."""
+    run = run_seed_example(name, SeedPD(theta3_ref=0.0), duration)
+    first_half = run["time"] <= duration / 2
+    k = int(np.argmin(np.abs(run["error1"][first_half])))
+    return {"stall_time": float(run["time"][k]), "error1_at_stall": float(abs(run["error1"][k])),
+            "error2_at_stall_deg": math.degrees(math.atan(abs(float(run["error2"][k])))),
+            "final_angle_deg": math.degrees(float(run["pointing_angle"][-1]))}
+
+
+def gain_grid(duration: float = 10.0) -> list[tuple[float, float, float, float]]:
+    """``(kp, kd, settle example 1, settle example 2)`` [s] for every pair of :data:`GAIN_GRID`
+    (:func:`error_settle_time`, inf if not settled within ``duration``)."""
+    rows = []
+    for kp in GAIN_GRID["kp"]:
+        for kd in GAIN_GRID["kd"]:
+            times = [error_settle_time(run_seed_example(f"seed-example-{n}", SeedPD(kp=(kp, kp), kd=(kd, kd)),
+                                                        duration)) for n in (1, 2)]
+            rows.append((kp, kd, *times))
+    return rows
+
+
+def main(out_dir: str = "results/classical", argv=None) -> None:
+    """Write the seed's closed-loop figures (errors and torques vs time) and print settling times;
+    ``--plain`` prints the plain pairing's residual, ``--grid`` the gain grid."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description="The seed's PD law in closed loop on the two seed examples.")
+    parser.add_argument("--plain", action="store_true",
+                        help="run the law with the roll held at theta3_ref = 0 (the seed's pairing as is) and print "
+                             "where error1 reaches 0, the error2 left then, and the angle after 10 s")
+    parser.add_argument("--grid", action="store_true", help="print the gain grid (GAIN_GRID) and the choice")
+    args = parser.parse_args(argv)
+    if args.plain:
+        for number in (1, 2):
+            r = plain_residual(f"seed-example-{number}")
+            print(f"seed-example-{number}, theta3_ref = 0: |error1| smallest ({r['error1_at_stall']:.1e}) at "
+                  f"t = {r['stall_time']:.2f} s with {r['error2_at_stall_deg']:.1f} deg of error2 left; pointing "
+                  f"angle after 10 s {r['final_angle_deg']:.1f} deg")
+        return
+    if args.grid:
+        rows = gain_grid()
+        for kp, kd, t1, t2 in rows:
+            print(f"kp={kp:g} kd={kd:g}: both errors < 1e-3 from {t1:.2f} s (example 1), {t2:.2f} s (example 2)")
+        kp, kd, t1, t2 = min(rows, key=lambda row: max(row[2], row[3]))
+        print(f"fastest (largest of the two times): kp={kp:g}, kd={kd:g} ({max(t1, t2):.2f} s)")
+        return
     import matplotlib
 
     matplotlib.use("Agg")
@@ -183,7 +264,7 @@ def main(out_dir: str = "results/classical") -> None:
         path = out / f"seed_closed_loop_example{number}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
-        print(f"{name}: |error1|,|error2| < 1e-3 from t = {settle_time(run):.2f} s; "
+        print(f"{name}: |error1|,|error2| < 1e-3 from t = {error_settle_time(run):.2f} s; "
               f"final error1 = {run['error1'][-1]:.2e}, error2 = {run['error2'][-1]:.2e}; "
               f"max |tau| = {np.abs(run['torque']).max(axis=0).round(4).tolist()} N m; figure {path}")
 

@@ -44,14 +44,22 @@ target lies in the achievable direction, the residual is zero and the escape doe
 never disturbs holding or tracking.
 
 **Inner loop: computed torque with the base's reaction.** The joint accelerations
-``a = k_v (dtheta_des - dtheta)`` are realised with the free-floating (Schur-complement) inertia
-and bias: ``tau = H* a + c*``, ``H* = M_mm - M_mb M_bb^-1 M_bm``, ``c* = c_m - M_mb M_bb^-1 c_b``
-(``c`` = ``qfrc_bias - qfrc_passive``), then each torque is clipped to its limit and divided by
-it (the env's normalized action).
+
+    a = k_v (dtheta_des - dtheta) + clip((dtheta_des - dtheta_des_prev) / ctrl_dt, -max_accel_ff, max_accel_ff)
+
+(the second term, elementwise, is the acceleration feed-forward: the finite-difference rate of
+the joint-rate command over one control period, ``dtheta_des_prev`` being the previous step's
+command; it is clipped to ``max_accel_ff`` = 2 rad/s^2 so that a jump of the command, e.g. at the
+start or at the saturation's corner, does not become a torque spike, and it is left out on the
+first step after :meth:`PointingController.reset` and when ``accel_feedforward`` is False) are
+realised with the free-floating (Schur-complement) inertia and bias: ``tau = H* a + c*``,
+``H* = M_mm - M_mb M_bb^-1 M_bm``, ``c* = c_m - M_mb M_bb^-1 c_b`` (``c`` = ``qfrc_bias -
+qfrc_passive``), then each torque is divided by its limit and clipped to [-1, 1] (the env's
+normalized action). ``ctrl_dt`` is the env's (``env.unwrapped.ctrl_dt``).
 
 The controller keeps its own ``MjData`` (the env's state is copied in and ``mj_forward`` run on
 the copy), so the env's data is never written. It reads ``env.unwrapped``'s ``model``,
-``data``, ``camera_site_id``, ``target_position`` and ``target_velocity()``: it is
+``data``, ``ctrl_dt``, ``camera_site_id``, ``target_position`` and ``target_velocity()``: it is
 **privileged** (``privileged = True``); the observation passed to :meth:`predict` is not used.
 
 **Tuning** (``python -m agents.pointing --tune``): on seeds 10_000-10_999 only (this module's
@@ -59,12 +67,16 @@ range, :data:`TUNING_SEEDS`; the benchmark uses seeds >= 1_000_000 and the PPO w
 ranges). Procedure: the structure (sphere error, feed-forwards, escape) was fixed first from
 the physics; then a grid over ``k_p`` in {2, 4, 6} x ``k_v`` in {10, 15, 25} (the other
 parameters at their defaults) on 20 default episodes (seeds 10_000-10_019) and 10 circular-target
-episodes (seeds 10_500-10_509), scored by (1) the number of episodes that hold, i.e. stay below
-0.5 degrees over the last 1 s, (2) the mean time to first reach 0.5 degrees. ``k_p = 6``,
+episodes (seeds 10_500-10_509), scored by (1) the number of episodes that succeed
+(:func:`f3r_env.metrics.success`: below 0.5 degrees over the last 1 s), (2) the mean time to first
+reach 0.5 degrees. ``k_p = 6``,
 ``k_v = 15`` were chosen; the singular-arm escape and the damped least squares were checked by
 hand-built starts at theta = 0 with targets in the lost direction. ``evaluate`` with
-``python -m agents.pointing`` reports the success rate on seeds 10_000-10_099 (what the tests
-check) and the tracking errors (README, "Classical agents").
+``python scripts/pointing_eval.py`` (``agents.pointing.main``) reports the success rate on
+seeds 10_000-10_099 (what the tests check) and the tracking errors, the RMS angle over the
+last 5 s (:func:`f3r_env.metrics.rms_over_window`; README, "Classical agents"). All of these
+metrics are :mod:`f3r_env.metrics`' (the benchmark's), from the episode loop of
+:mod:`agents.evaluation`.
 """
 
 from __future__ import annotations
@@ -76,12 +88,26 @@ import mujoco
 import numpy as np
 
 from agents.base import Agent
-from f3r_env import geometry
+from agents.evaluation import run_episodes
+from f3r_env import geometry, metrics
+from f3r_env.model import LINK_BODIES
 
 __all__ = ["PointingController", "TUNING_SEEDS", "TRACKING_ERROR_DEG", "evaluate"]
 
 TUNING_SEEDS = range(10_000, 11_000)
 """Seeds this module's tuning and tests use; never the benchmark's (>= 1_000_000)."""
+
+
+def _check_scalar(name: str, value: Any, positive: bool) -> None:
+    """``ValueError`` naming ``name`` unless ``value`` is a finite real > 0 (``positive``) or >= 0."""
+    if isinstance(value, bool) or np.ndim(value) != 0:
+        raise ValueError(f"{name} must be a real scalar, got {value!r}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real scalar, got {value!r}") from None
+    if not math.isfinite(number) or number < 0 or (positive and number == 0):
+        raise ValueError(f"{name} must be finite and {'> 0' if positive else '>= 0'}, got {value!r}")
 
 
 class PointingController(Agent):
@@ -97,6 +123,14 @@ class PointingController(Agent):
         escape_sin: ``|sin theta2|`` below which the singularity escape acts.
         escape_gain: joint-2 rate per unit unachievable command at ``sin theta2 = 0``.
         feedforward: include the line-of-sight rate feed-forward ``w_los``.
+        accel_feedforward: add the joint-acceleration feed-forward, the clipped rate of change of
+            ``dtheta_des`` over one control period (module docstring, inner loop).
+        max_accel_ff: clip of that feed-forward [rad/s^2], elementwise.
+
+    Raises:
+        ValueError: a gain, rate, threshold or clip that is negative, not finite, or zero where
+            it must be positive (``k_p``, ``k_v``, ``max_rate``, ``sigma_min``, ``escape_sin``),
+            naming the parameter.
     """
 
     name = "pointing"
@@ -106,6 +140,10 @@ class PointingController(Agent):
                  sigma_min: float = 0.2, damping: float = 0.1, escape_sin: float = 0.2,
                  escape_gain: float = 1.0,
                  feedforward: bool = True, accel_feedforward: bool = True, max_accel_ff: float = 2.0):
+        positive = {"k_p": k_p, "k_v": k_v, "max_rate": max_rate, "sigma_min": sigma_min, "escape_sin": escape_sin}
+        non_negative = {"damping": damping, "escape_gain": escape_gain, "max_accel_ff": max_accel_ff}
+        for name, value in {**positive, **non_negative}.items():
+            _check_scalar(name, value, positive=name in positive)
         self.k_p = float(k_p)
         self.k_v = float(k_v)
         self.max_rate = float(max_rate)
@@ -135,9 +173,12 @@ class PointingController(Agent):
             self._jacp = np.zeros((3, nv))
             self._jacr = np.zeros((3, nv))
             self._limits = np.array(base.model.actuator_gear[:, 0])
-            self._joint2_body = base.model.body("link2").id
+            self._joint2_body = base.model.body(LINK_BODIES[1]).id  # joint 2 moves link 2
+        ctrl_dt = getattr(base, "ctrl_dt", None)
+        if ctrl_dt is None or not float(ctrl_dt) > 0:
+            raise ValueError(f"PointingController needs env.unwrapped.ctrl_dt > 0 (the control period), got {ctrl_dt!r}")
         self._env = base
-        self._ctrl_dt = float(getattr(base, "ctrl_dt", 0.02))
+        self._ctrl_dt = float(ctrl_dt)
         self._last_dtheta_des = None
         self._site = base.camera_site_id
 
@@ -167,7 +208,7 @@ class PointingController(Agent):
         rotation = data.site_xmat[self._site].reshape(3, 3)
         cam = data.site_xpos[self._site]
         r = np.asarray(target, dtype=float) - cam
-        e = rotation.T @ r  # the seed's e (geometry.target_in_camera)
+        e = geometry.target_in_camera(cam, rotation, target)  # the seed's e
         angle = geometry.pointing_angle(e)
         sight = rotation @ geometry.line_of_sight(e)
         z = rotation[:, 2]
@@ -237,47 +278,39 @@ class PointingController(Agent):
 
 # -- evaluation and tuning (seeds of this module's own range) -------------------------------------
 
-TRACKING_ERROR_DEG = {"linear": 0.005, "circular": 0.02}
+TRACKING_ERROR_DEG = {"linear": 3e-4, "circular": 0.013}
 """Documented steady tracking error of a moving target (default 0.1 rad/s apparent speed): the
-median over episodes of the mean pointing angle over the last 1 s stays below these [deg]
-(measured on seeds 10_500-10_519: see ``python -m agents.pointing`` and the README)."""
+median over episodes of the RMS pointing angle over the last 5 s
+(:func:`f3r_env.metrics.rms_over_window`) stays below these [deg]: 10x the medians measured on
+the tests' seeds 10_500-10_509 (linear 3.0e-5, circular 1.27e-3; on 10_500-10_519 1.7e-5 and
+1.2e-3: ``python scripts/pointing_eval.py`` and the README)."""
 
-HOLD_STEPS = 50
-"""Holding window: the last 50 steps (1 s at ctrl_dt = 0.02 s)."""
 
+def evaluate(agent: Agent, seeds, **env_kwargs: Any) -> dict[str, np.ndarray]:
+    """Run full episodes of ``gymnasium.make("Floating3R-v0", **env_kwargs)`` (500 steps) through
+    :func:`agents.evaluation.run_episodes`; every metric is :mod:`f3r_env.metrics`' with its
+    constants (threshold 0.5 deg, hold 1 s, tracking window 5 s).
 
-def evaluate(agent: Agent, seeds, hold_deg: float = 0.5, **env_kwargs: Any) -> dict[str, np.ndarray]:
-    """Run full episodes of ``gymnasium.make("Floating3R-v0", **env_kwargs)`` (500 steps).
-
-    Returns per-episode arrays: ``final_deg`` (last pointing angle), ``hold_max_deg`` (largest
-    angle over the last ``HOLD_STEPS`` steps), ``hold_mean_deg``, ``first_time`` (first time
-    below ``hold_deg`` [s], inf if never), ``held`` (``hold_max_deg < hold_deg``),
+    Returns per-episode arrays: ``final_deg`` (last pointing angle), ``held``
+    (:func:`~f3r_env.metrics.success`), ``settling_time`` (:func:`~f3r_env.metrics.settling_time`
+    [s]), ``rms_deg`` (:func:`~f3r_env.metrics.rms_over_window`, the tracking error),
+    ``hold_max_deg`` (largest angle in :func:`~f3r_env.metrics.hold_window`), ``first_time``
+    (first sample time below the threshold [s], inf if never; the tuning's speed score),
     ``max_abs_action``, ``finite`` (every action finite).
     """
-    import gymnasium
-
-    import f3r_env  # noqa: F401
-
-    env = gymnasium.make("Floating3R-v0", **env_kwargs)
+    threshold = metrics.SUCCESS_THRESHOLD_DEG
     rows = []
-    for seed in seeds:
-        observation, info = env.reset(seed=int(seed))
-        agent.reset(env)
-        angles, first, max_action, finite = [], math.inf, 0.0, True
-        done = False
-        while not done:
-            action, _ = agent.predict(observation, deterministic=True)
-            finite &= bool(np.all(np.isfinite(action)))
-            max_action = max(max_action, float(np.abs(action).max()))
-            observation, _, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-            angles.append(math.degrees(info["pointing_angle"]))
-            if first == math.inf and angles[-1] < hold_deg:
-                first = info["time"]
-        tail = np.asarray(angles[-HOLD_STEPS:])
-        rows.append((angles[-1], tail.max(), tail.mean(), first, tail.max() < hold_deg, max_action, finite))
-    env.close()
-    names = ("final_deg", "hold_max_deg", "hold_mean_deg", "first_time", "held", "max_abs_action", "finite")
+    for episode in run_episodes(agent, seeds, env_kwargs=env_kwargs):
+        t, angle = episode.time, episode.angle_deg
+        below = np.flatnonzero(angle < threshold)
+        rows.append((metrics.final_value(angle), metrics.success(t, angle, threshold, metrics.HOLD_S),
+                     metrics.settling_time(t, angle, threshold),
+                     metrics.rms_over_window(t, angle, metrics.TRACKING_WINDOW_S),
+                     float(angle[metrics.hold_window(t, metrics.HOLD_S)].max()),
+                     float(t[below[0]]) if below.size else math.inf,
+                     episode.max_abs_action, episode.finite and not episode.diverged))
+    names = ("final_deg", "held", "settling_time", "rms_deg", "hold_max_deg", "first_time", "max_abs_action",
+             "finite")
     return {name: np.asarray(column) for name, column in zip(names, zip(*rows))}
 
 
@@ -293,7 +326,7 @@ def tune() -> tuple[float, float]:
             times = np.concatenate([static["first_time"], circular["first_time"]])
             mean_time = float(np.mean(np.where(np.isfinite(times), times, 10.0)))
             print(f"k_p={k_p:g} k_v={k_v:g}: held {held}/30, mean time to 0.5 deg {mean_time:.2f} s, "
-                  f"circular hold-mean {circular['hold_mean_deg'].mean():.4f} deg")
+                  f"circular RMS (last 5 s) {circular['rms_deg'].mean():.4f} deg")
             score = (held, -mean_time)
             if best_score is None or score > best_score:
                 best, best_score = (k_p, k_v), score
@@ -315,16 +348,16 @@ def main(argv=None) -> None:
     agent = PointingController()
     result = evaluate(agent, range(10_000, 10_000 + args.episodes))
     n = len(result["held"])
-    print(f"default distribution, seeds 10000-{10_000 + n - 1}: held below 0.5 deg over the last 1 s in "
-          f"{int(result['held'].sum())}/{n} episodes; final angle median {np.median(result['final_deg']):.2e} deg, "
-          f"max {result['final_deg'].max():.3f} deg; time to 0.5 deg median {np.median(result['first_time']):.2f} s, "
-          f"max {result['first_time'].max():.2f} s")
+    print(f"default distribution, seeds 10000-{10_000 + n - 1}: success (below 0.5 deg at every sample of "
+          f"the last 1 s, f3r_env.metrics.success) in {int(result['held'].sum())}/{n} episodes; final angle median "
+          f"{np.median(result['final_deg']):.2e} deg, max {result['final_deg'].max():.3f} deg; settling time median "
+          f"{np.median(result['settling_time']):.2f} s, max {result['settling_time'].max():.2f} s")
     for motion, seeds in (("linear", range(10_500, 10_520)), ("circular", range(10_500, 10_520))):
         result = evaluate(agent, seeds, target_motion=motion)
-        print(f"{motion} target (0.1 rad/s), seeds {seeds.start}-{seeds.stop - 1}: held {int(result['held'].sum())}/"
-              f"{len(seeds)}; steady error over the last 1 s: median of episode means "
-              f"{np.median(result['hold_mean_deg']):.2e} deg, max of episode maxima {result['hold_max_deg'].max():.2e} deg")
-
+        print(f"{motion} target (0.1 rad/s), seeds {seeds.start}-{seeds.stop - 1}: success {int(result['held'].sum())}/"
+              f"{len(seeds)}; tracking error (RMS over the last 5 s): median {np.median(result['rms_deg']):.2e} deg, "
+              f"max {result['rms_deg'].max():.2e} deg; largest angle over the last 1 s "
+              f"{result['hold_max_deg'].max():.2e} deg")
 
 if __name__ == "__main__":
     main()

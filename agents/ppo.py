@@ -3,26 +3,33 @@
 Torch and Stable-Baselines3 are imported only when a :class:`PPOAgent` is created (``import agents``
 stays light). The evaluation helpers here (:func:`rollout`, :func:`evaluate_agent`,
 :func:`summarize`) need neither, and are what ``train.py``'s periodic evaluation, the tests and
-``python -m agents.ppo --evaluate`` all use, so "success" has one definition:
+``python -m agents.ppo --evaluate`` all use. Each episode is recorded as its sample times
+(``info["time"]``, t = 0 at the reset) and pointing angles, and its metrics are those of
+:mod:`f3r_env.metrics` with its constants -- the one definition, shared with the benchmark and
+the classical agents' evaluation and tuning (:mod:`agents.evaluation`):
 
-- **final error**: the pointing angle after the last step of the 500-step episode [deg];
-- **success**: the pointing angle stays below ``SUCCESS_ANGLE_DEG`` = 0.5 deg during the whole
-  final ``HOLD_STEPS`` = 50 steps (1 s) of the episode ("reached and held");
+- **final error**: the pointing angle after the last step of the 500-step episode [deg]
+  (:func:`f3r_env.metrics.final_value`);
+- **success**: the pointing angle stays below ``metrics.SUCCESS_THRESHOLD_DEG`` = 0.5 deg at every
+  sample of the final ``metrics.HOLD_S`` = 1 s, ``t > t_end - 1 s`` (50 samples;
+  :func:`f3r_env.metrics.success`, "reached and held");
 - **settling time**: the time from which the angle stays below 0.5 deg to the episode's end
-  (inf if it is not below at the end);
-- **steady error** (moving targets): the RMS pointing angle over the final ``STEADY_STEPS`` =
-  250 steps (5 s), the first 5 s being left for acquisition.
+  (inf if it is not below at the end; :func:`f3r_env.metrics.settling_time`);
+- **steady error** (moving targets): the RMS pointing angle over the final
+  ``metrics.TRACKING_WINDOW_S`` = 5 s, ``t > t_end - 5 s`` (250 samples;
+  :func:`f3r_env.metrics.rms_over_window`), the first 5 s being left for acquisition.
 
 Seeds: training draws start from seeds below 500_000, the periodic evaluation in training uses
 ``EVAL_SEED_START`` = 500_000 onward, the held-out evaluation here ``HELD_OUT_SEED_START`` =
-900_000 onward; the classical controller is tuned on 10_000-19_999 and the benchmark uses
-1_000_000 onward, so all four ranges are disjoint.
+900_000 onward; the classical controller is tuned on 10_000-10_999
+(:data:`agents.pointing.TUNING_SEEDS`) and the benchmark uses 1_000_000 onward, so all four
+ranges are disjoint.
 
 Usage::
 
     python -m agents.ppo --evaluate                      # 100 held-out episodes, default task
     python -m agents.ppo --evaluate --target-motion linear
-    python -m agents.ppo --evaluate --compare agents.pointing:PointingAgent
+    python -m agents.ppo --evaluate --compare agents.pointing:PointingController
 """
 
 from __future__ import annotations
@@ -40,19 +47,17 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent
+from agents.evaluation import make_env as _make_env
+from agents.evaluation import run_episodes
+from f3r_env import metrics
 
 __all__ = ["PPOAgent", "DEFAULT_POLICY", "rollout", "evaluate_agent", "summarize", "EvalSummary",
-           "SUCCESS_ANGLE_DEG", "HOLD_STEPS", "STEADY_STEPS", "EVAL_SEED_START", "HELD_OUT_SEED_START"]
+           "EVAL_SEED_START", "HELD_OUT_SEED_START"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_POLICY = POLICY_DIR / "ppo_floating3r.zip"
 """The shipped policy; its normalization statistics are ``ppo_floating3r_vecnormalize.pkl``."""
 
-SUCCESS_ANGLE_DEG = 0.5
-HOLD_STEPS = 50
-STEADY_STEPS = 250
-CTRL_DT = 0.02
-"""The default task's control period [s] (settling times count steps of it)."""
 EVAL_SEED_START = 500_000
 HELD_OUT_SEED_START = 900_000
 
@@ -66,7 +71,7 @@ def rate_mode(rate_max=(2.5, 2.5, 2.5), rate_gain=(0.64, 0.64, 0.2), fine_scale:
 
     Action: the policy's ``u`` in [-1, 1]^3 is a joint-rate command ``u * rate_max`` [rad/s],
     realised by a fixed proportional rate loop on the observed joint rates (obs[12:15]):
-    ``torque = clip(rate_gain * (u * rate_max - rate), -1, 1)``. The gains give a ~0.1 s time
+    ``action (torque / tau_max) = clip(rate_gain * (u * rate_max - rate), -1, 1)``. The gains give a ~0.1 s time
     constant (full torque accelerates joints 1-2 at ~16 rad/s^2 and joint 3 at ~50 rad/s^2).
 
     Observation: the env's 18 values plus ``tanh(los_x / fine_scale), tanh(los_y / fine_scale)``
@@ -184,7 +189,7 @@ class EvalSummary:
     steady_error_deg: np.ndarray
     returns: np.ndarray
     diverged: np.ndarray
-    settle_time_s: np.ndarray = None  # from which the angle stays below SUCCESS_ANGLE_DEG (inf if never)
+    settle_time_s: np.ndarray  # metrics.settling_time: from which the angle stays below 0.5 deg (inf if never)
 
     @property
     def success_rate(self) -> float:
@@ -218,83 +223,75 @@ class EvalSummary:
 
 
 def summarize(seeds: Sequence[int], angles: Sequence[Sequence[float]], returns: Sequence[float],
-              diverged: Sequence[bool]) -> EvalSummary:
-    """Metrics from each episode's per-step pointing angles [rad] (see the module docstring)."""
+              diverged: Sequence[bool], times: Sequence[Sequence[float]]) -> EvalSummary:
+    """Metrics (:mod:`f3r_env.metrics`, see the module docstring) from each episode's pointing
+    angles [rad] at its sample times ``times`` [s] (t = 0 at the reset). A diverged or empty
+    episode counts as a failure at 180 deg."""
     final, held, steady, settle = [], [], [], []
-    for trace, bad in zip(angles, diverged):
+    for trace, t, bad in zip(angles, times, diverged):
         trace = np.degrees(np.asarray(trace, dtype=float))
         if bad or len(trace) == 0:
             final.append(180.0), held.append(False), steady.append(180.0), settle.append(math.inf)
             continue
-        outside = np.flatnonzero(trace >= SUCCESS_ANGLE_DEG)
-        last_outside = outside[-1] + 1 if len(outside) else 0  # step count before it stays inside
-        settle.append(math.inf if last_outside == len(trace) else CTRL_DT * (last_outside + 1))
-        final.append(float(trace[-1]))
-        held.append(bool(len(trace) >= HOLD_STEPS and trace[-HOLD_STEPS:].max() < SUCCESS_ANGLE_DEG))
-        steady.append(float(np.sqrt(np.mean(trace[-STEADY_STEPS:] ** 2))))
-    return EvalSummary(list(seeds), np.array(final), np.array(held), np.array(steady),
+        final.append(metrics.final_value(trace))
+        held.append(metrics.success(t, trace, metrics.SUCCESS_THRESHOLD_DEG, metrics.HOLD_S))
+        settle.append(metrics.settling_time(t, trace, metrics.SUCCESS_THRESHOLD_DEG))
+        steady.append(metrics.rms_over_window(t, trace, metrics.TRACKING_WINDOW_S))
+    return EvalSummary(list(seeds), np.array(final), np.array(held, dtype=bool), np.array(steady),
                        np.array(returns, dtype=float), np.array(diverged, dtype=bool), np.array(settle))
-
-
-def _make_env(env_id: str, env_kwargs: dict[str, Any] | None):
-    import gymnasium
-
-    import f3r_env  # noqa: F401  (registers the env)
-
-    return gymnasium.make(env_id, **(env_kwargs or {}))
 
 
 def rollout(policy: Callable[[np.ndarray], np.ndarray], seeds: Sequence[int], env_id: str = "Floating3R-v0",
             env_kwargs: dict[str, Any] | None = None, envs: list | None = None) -> EvalSummary:
     """Run one episode per seed, all in lockstep, with ``policy`` mapping a batch of observations
     (n, 18) to a batch of actions (n, 3) (one policy call per step for all episodes). For
-    stateless agents (PPO); ``envs`` may pass ready-made envs to reuse (one per seed)."""
+    stateless agents (PPO); ``envs`` may pass ready-made envs to reuse (one per seed, left open);
+    envs made here are closed at the end."""
     seeds = [int(s) for s in seeds]
-    envs = envs if envs is not None else [_make_env(env_id, env_kwargs) for _ in seeds]
-    observations = np.stack([env.reset(seed=s)[0] for env, s in zip(envs, seeds)])
-    n = len(seeds)
-    angles: list[list[float]] = [[] for _ in range(n)]
-    returns = np.zeros(n)
-    diverged = np.zeros(n, dtype=bool)
-    active = np.ones(n, dtype=bool)
-    while active.any():
-        actions = np.asarray(policy(observations[active]))
-        for k, i in enumerate(np.flatnonzero(active)):
-            obs, reward, terminated, truncated, info = envs[i].step(actions[k])
-            observations[i] = obs
-            returns[i] += reward
-            if info.get("diverged"):
-                diverged[i] = True
-            else:
-                angles[i].append(info["pointing_angle"])
-            if terminated or truncated:
-                active[i] = False
-    return summarize(seeds, angles, returns, diverged)
+    own = envs is None
+    envs = [_make_env(env_id, env_kwargs) for _ in seeds] if own else envs
+    try:
+        n = len(seeds)
+        angles: list[list[float]] = [[] for _ in range(n)]
+        times: list[list[float]] = [[] for _ in range(n)]
+        first = []
+        for i, (env, s) in enumerate(zip(envs, seeds)):
+            obs, info = env.reset(seed=s)
+            first.append(obs)
+            times[i].append(float(info["time"]))
+            angles[i].append(float(info["pointing_angle"]))
+        observations = np.stack(first)
+        returns = np.zeros(n)
+        diverged = np.zeros(n, dtype=bool)
+        active = np.ones(n, dtype=bool)
+        while active.any():
+            actions = np.asarray(policy(observations[active]))
+            for k, i in enumerate(np.flatnonzero(active)):
+                obs, reward, terminated, truncated, info = envs[i].step(actions[k])
+                observations[i] = obs
+                returns[i] += reward
+                if info.get("diverged"):
+                    diverged[i] = True
+                else:
+                    times[i].append(float(info["time"]))
+                    angles[i].append(float(info["pointing_angle"]))
+                if terminated or truncated:
+                    active[i] = False
+    finally:
+        if own:
+            for env in envs:
+                env.close()
+    return summarize(seeds, angles, returns, diverged, times)
 
 
 def evaluate_agent(agent: Agent, seeds: Sequence[int], env_id: str = "Floating3R-v0",
                    env_kwargs: dict[str, Any] | None = None) -> EvalSummary:
-    """One episode per seed through the common Agent interface (any agent, privileged ones too)."""
-    env = _make_env(env_id, env_kwargs)
-    angles, returns, diverged = [], [], []
-    for seed in seeds:
-        obs, _ = env.reset(seed=int(seed))
-        agent.reset(env)
-        state, start, trace, total, bad = None, True, [], 0.0, False
-        while True:
-            action, state = agent.predict(obs, state, start, deterministic=True)
-            start = False
-            obs, reward, terminated, truncated, info = env.step(action)
-            total += reward
-            if info.get("diverged"):
-                bad = True
-            else:
-                trace.append(info["pointing_angle"])
-            if terminated or truncated:
-                break
-        angles.append(trace), returns.append(total), diverged.append(bad)
-    env.close()
-    return summarize(seeds, angles, returns, diverged)
+    """One episode per seed through the common Agent interface (any agent, privileged ones too):
+    the episode loop of :func:`agents.evaluation.run_episodes`."""
+    episodes = run_episodes(agent, seeds, env_id, env_kwargs)
+    return summarize([e.seed for e in episodes], [e.angle for e in episodes],
+                     [e.total_return for e in episodes], [e.diverged for e in episodes],
+                     [e.time for e in episodes])
 
 
 def _report(label: str, summary: EvalSummary) -> str:
@@ -315,7 +312,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--target-motion", default="static", choices=("static", "linear", "circular"),
                         help="env target_motion (the default task is static)")
     parser.add_argument("--compare", default=None,
-                        help="also evaluate this agent ('module:Class', e.g. agents.pointing:PointingAgent)")
+                        help="also evaluate this agent ('module:Class', e.g. agents.pointing:PointingController)")
     parser.add_argument("--json", default=None, help="write the summaries to this JSON file")
     parser.add_argument("--document", action="store_true",
                         help="the full documented evaluation: 100 held-out static episodes, the same seeds with "
@@ -352,10 +349,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _document(args) -> int:
+    from agents.pointing import PointingController
+
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     agent = PPOAgent(args.policy)
-    results: dict[str, Any] = {"seeds": [seeds[0], seeds[-1]], "success": f"< {SUCCESS_ANGLE_DEG} deg over the last "
-                               f"{HOLD_STEPS} steps", "steady": f"RMS angle over the last {STEADY_STEPS} steps"}
+    results: dict[str, Any] = {
+        "seeds": [seeds[0], seeds[-1]],
+        "success": f"< {metrics.SUCCESS_THRESHOLD_DEG} deg at every sample with t > t_end - {metrics.HOLD_S:g} s "
+                   "(f3r_env.metrics.success)",
+        "steady": f"RMS angle over t > t_end - {metrics.TRACKING_WINDOW_S:g} s (f3r_env.metrics.rms_over_window)"}
     per_episode = None
     for motion in ("static", "linear"):
         env_kwargs = {} if motion == "static" else {"target_motion": motion}
@@ -364,22 +366,16 @@ def _document(args) -> int:
         results[f"ppo_{motion}"] = summary.as_dict()
         if motion == "static":
             per_episode = summary
-        try:
-            from agents.pointing import PointingController
-        except ImportError:
-            continue
         other = evaluate_agent(PointingController(), seeds, env_kwargs=env_kwargs)
         print(_report(f"classical {motion}", other))
         results[f"classical_{motion}"] = other.as_dict()
     check_n = 10
-    check = summarize(seeds[:check_n], [[math.radians(a)] * HOLD_STEPS for a in per_episode.final_error_deg[:check_n]],
-                      per_episode.returns[:check_n], per_episode.diverged[:check_n])
     meta_path = Path(args.policy).with_suffix(".json")
     meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
     meta["held_out"] = results
     meta["check"] = {"seed_start": seeds[0], "episodes": check_n,
                      "success_rate": float(np.mean(per_episode.held[:check_n])),
-                     "median_final_error_deg": check.median_final_error_deg}
+                     "median_final_error_deg": float(np.median(per_episode.final_error_deg[:check_n]))}
     meta_path.write_text(json.dumps(meta, indent=2) + "\n")
     print(f"wrote {meta_path}")
     return 0

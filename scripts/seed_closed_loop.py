@@ -1,4 +1,4 @@
-"""Entry point for ``agents.pd.main`` (avoids runpy's double-import warning of ``python -m agents.pd``)."""
+"""Entry point for ``agents.pd.main`` (``--plain``: the plain pairing's residual; ``--grid``: the gain grid; avoids runpy's double-import warning of ``python -m agents.pd``)."""
 
 import sys
 from pathlib import Path
@@ -8,4 +8,4 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from agents.pd import main  # noqa: E402
 
 if __name__ == "__main__":
-    main()
+    main(argv=sys.argv[1:])

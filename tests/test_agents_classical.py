@@ -8,31 +8,86 @@ import pytest
 
 import f3r_env  # noqa: F401  (registers Floating3R-v0)
 from agents import PointingController, SeedPD
-from agents.pd import SETTLING_TIME, run_seed_example, settle_time
+from agents.pd import SETTLING_TIME, error_settle_time, run_seed_example
 from agents.pointing import TRACKING_ERROR_DEG, evaluate
+from f3r_env import Params
 from f3r_env.env import Floating3REnv
 
-LIMITS = np.array([1.0, 1.0, 0.1])
+LIMITS = np.asarray(Params().torque_limits, dtype=float)
 
 
 @pytest.mark.parametrize("name", ["seed-example-1", "seed-example-2"])
 def test_pd_reproduces_seed_example(name):
     run = run_seed_example(name, duration=10.0)
-    t_settle = settle_time(run)
+    t_settle = error_settle_time(run)
     assert t_settle <= SETTLING_TIME, f"{name}: errors below 1e-3 only from {t_settle} s"
     after = run["time"] >= SETTLING_TIME
     assert np.abs(run["error1"][after]).max() < 1e-3
     assert np.abs(run["error2"][after]).max() < 1e-3
-    assert np.all(np.abs(run["torque"]) <= LIMITS + 1e-12)
     # the start is the seed's: theta = 0 (singular for aiming), errors as in SEED.md
     assert run["error1"][0] == pytest.approx(0.33324 if name.endswith("1") else 0.60617, abs=1e-4)
+
+
+@pytest.mark.parametrize("name", ["seed-example-1", "seed-example-2"])
+def test_pd_law_torques_saturate_within_limits(name):
+    """The law's own torques (SeedPD.torques, before predict's division and clip) stay within the
+    limits, and the limits are reached: unclipped the same law would exceed them."""
+    env = Floating3REnv()
+    observation, _ = env.reset(options={"scenario": name})
+    agent, unclipped = SeedPD(), SeedPD(torque_limits=(1e9, 1e9, 1e9))
+    agent.reset(env)
+    torques, raw = [], []
+    for _ in range(100):
+        torques.append(agent.torques(observation))
+        raw.append(unclipped.torques(observation))
+        observation, *_ = env.step(agent.predict(observation)[0])
+    torques, raw = np.array(torques), np.array(raw)
+    assert np.all(np.abs(torques) <= LIMITS)
+    assert np.abs(raw[:, :2]).max() > 1.5 * LIMITS[:2].max()  # the law asks for more than the limits
+    saturated = np.isclose(np.abs(torques[:, :2]), LIMITS[:2])
+    assert saturated.any(axis=0).all(), "tau1 and tau2 should both saturate early on"
+    np.testing.assert_allclose(agent.predict(observation)[0] * LIMITS, agent.torques(observation), rtol=1e-6,
+                               atol=1e-7)
+
+
+def test_constructor_validation_names_the_parameter():
+    for kwargs, name in (({"kp": (-1.0, 1.0)}, "kp"), ({"kd": (1.0, 1.0, 1.0)}, "kd"), ({"kp3": -0.1}, "kp3"),
+                         ({"torque_limits": (1.0, 0.0, 0.1)}, "torque_limits"), ({"kd3": float("nan")}, "kd3")):
+        with pytest.raises(ValueError, match=name):
+            SeedPD(**kwargs)
+    np.testing.assert_array_equal(SeedPD().torque_limits, LIMITS)
+    for kwargs, name in (({"k_p": -1.0}, "k_p"), ({"k_v": 0.0}, "k_v"), ({"max_rate": (1.0, 2.0)}, "max_rate"),
+                         ({"damping": -0.1}, "damping"), ({"max_accel_ff": float("inf")}, "max_accel_ff"),
+                         ({"escape_sin": "x"}, "escape_sin")):
+        with pytest.raises(ValueError, match=name):
+            PointingController(**kwargs)
+
+
+def test_pointing_needs_the_envs_ctrl_dt():
+    class NoCtrlDt:
+        def __init__(self, env):
+            self._env = env
+
+        def __getattr__(self, name):
+            if name == "ctrl_dt":
+                raise AttributeError(name)
+            return getattr(self._env, name)
+
+        @property
+        def unwrapped(self):
+            return self
+
+    env = Floating3REnv()
+    env.reset(seed=10_950)
+    with pytest.raises(ValueError, match="ctrl_dt"):
+        PointingController().reset(NoCtrlDt(env))
 
 
 def test_pointing_default_distribution_success_rate():
     result = evaluate(PointingController(), range(10_000, 10_100))
     assert result["finite"].all()
     assert result["max_abs_action"].max() <= 1.0
-    held = int(result["held"].sum())
+    held = int(result["held"].sum())  # f3r_env.metrics.success
     assert held >= 95, f"only {held}/100 episodes held below 0.5 deg over the last 1 s"
     assert (result["final_deg"] < 0.5).sum() >= 95
 
@@ -41,15 +96,24 @@ def test_pointing_default_distribution_success_rate():
 def test_pointing_tracks_moving_target(motion):
     result = evaluate(PointingController(), range(10_500, 10_510), target_motion=motion)
     assert result["held"].sum() >= 9
-    steady = float(np.median(result["hold_mean_deg"]))
+    steady = float(np.median(result["rms_deg"]))  # RMS over the last 5 s (f3r_env.metrics)
     assert steady < TRACKING_ERROR_DEG[motion], f"{motion}: steady error {steady} deg"
 
 
-def test_feedforward_matters_for_circular_target():
-    """Without the line-of-sight-rate feed-forward the steady error is far above the documented one."""
-    result = evaluate(PointingController(feedforward=False, accel_feedforward=False), range(10_500, 10_503),
-                      target_motion="circular")
-    assert float(np.median(result["hold_mean_deg"])) > 10 * TRACKING_ERROR_DEG["circular"]
+def test_los_rate_feedforward_matters_for_circular_target():
+    """Without the line-of-sight-rate feed-forward (the acceleration one kept) the target is lost:
+    measured RMS ~0.93 deg, 70x the bound, and no episode succeeds."""
+    result = evaluate(PointingController(feedforward=False), range(10_500, 10_503), target_motion="circular")
+    assert float(np.median(result["rms_deg"])) > 10 * TRACKING_ERROR_DEG["circular"]
+    assert not result["held"].any()
+
+
+def test_accel_feedforward_matters_for_circular_target():
+    """Without the acceleration feed-forward alone (the LOS-rate one kept) the target is still held,
+    but the steady error is above the bound (measured RMS ~0.064 deg, 5x)."""
+    result = evaluate(PointingController(accel_feedforward=False), range(10_500, 10_503), target_motion="circular")
+    assert float(np.median(result["rms_deg"])) > 3 * TRACKING_ERROR_DEG["circular"]
+    assert result["held"].all()
 
 
 def _actions(agent, seed, steps=60, **kwargs):

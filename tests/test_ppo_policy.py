@@ -59,7 +59,40 @@ def test_agent_interface_matches_the_batched_rollout():
     one = evaluate_agent(agent, [HELD_OUT_SEED_START])
     batched = rollout(lambda obs: agent.predict(obs)[0], [HELD_OUT_SEED_START])
     np.testing.assert_allclose(one.final_error_deg, batched.final_error_deg, rtol=1e-5, atol=1e-6)
+    np.testing.assert_array_equal(one.held, batched.held)
+    np.testing.assert_allclose(one.settle_time_s, batched.settle_time_s, rtol=1e-9)
     env = gymnasium.make("Floating3R-v0")
     obs, _ = env.reset(seed=0)
     action, state = agent.predict(obs)
     assert env.action_space.contains(action) and state is None
+
+
+def test_ppo_evaluation_and_metrics_agree_on_one_trace():
+    """agents.ppo.summarize is f3r_env.metrics: the same 50-sample hold window, settling time and
+    5 s RMS on a synthetic trace, and on one recorded episode of the shared episode loop."""
+    import math
+
+    from agents import SeedPD
+    from agents.evaluation import run_episodes
+    from agents.ppo import evaluate_agent, summarize
+    from f3r_env import metrics
+
+    t = np.round(np.arange(501) * 0.02, 10)
+    for bad_time, held in ((9.0, True), (9.02, False)):  # above 0.5 deg only at t_end - 1 s / the next sample
+        angle_deg = np.where(np.isclose(t, bad_time), 2.0, 0.1)
+        summary = summarize([0], [np.radians(angle_deg)], [0.0], [False], [t])
+        assert bool(summary.held[0]) is held is metrics.success(t, angle_deg)
+        assert summary.settle_time_s[0] == pytest.approx(metrics.settling_time(t, angle_deg))
+        assert summary.steady_error_deg[0] == pytest.approx(metrics.rms_over_window(t, angle_deg))
+    assert math.isinf(summarize([0], [[0.1]], [0.0], [True], [[0.0]]).settle_time_s[0])  # diverged
+
+    seed = HELD_OUT_SEED_START
+    episode = run_episodes(SeedPD(), [seed])[0]
+    assert episode.time[0] == 0.0 and episode.time.size == 501
+    summary = evaluate_agent(SeedPD(), [seed])
+    deg = episode.angle_deg
+    assert bool(summary.held[0]) == metrics.success(episode.time, deg)
+    assert summary.settle_time_s[0] == metrics.settling_time(episode.time, deg)
+    assert summary.steady_error_deg[0] == metrics.rms_over_window(episode.time, deg)
+    assert summary.final_error_deg[0] == metrics.final_value(deg)
+    summary.as_dict()  # every field present
