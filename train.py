@@ -11,11 +11,24 @@
     evaluations.npz, progress.csv, tb/              evaluation log, SB3 logger, TensorBoard
     config.json, run_info.json                      the resolved config; command, versions, times
 
-Seeds: training env i starts from reset seed ``seed + i`` (SB3's convention; keep seed + n_envs
-below 500_000) and then continues its own random stream; the periodic evaluation uses the fixed
-seeds ``500_000 ..`` on the default task (no shaping). Ctrl-C or SIGTERM saves
-``interrupted_model.zip`` (+ statistics) before exiting; ``--resume <checkpoint.zip>`` continues a
-run with its step count, normalization statistics and optimizer state.
+A fresh run refuses a non-empty run directory. Every file above is written to a temporary file and
+moved into place with os.replace (statistics before their model).
+
+Seeds: training env i starts from reset seed seed + i (SB3's convention) and then continues its own
+random stream; the periodic evaluation uses the fixed seeds 500_000 .. on the default task (no
+shaping). Seed rule: 0 <= seed and seed + n_envs <= 500_000 (the first evaluation seed).
+
+Ctrl-C or SIGTERM saves interrupted_model.zip (+ statistics) before exiting. --resume
+<checkpoint.zip> continues a run with its step count, normalization statistics, optimizer state,
+policy interface (action mode, rate_max, fine_scale) and PPO settings: options that would change
+those are refused; the run length, learning rate, seed, envs and env keywords may be given.
+
+The shipped policy is reproduced in two steps (the second adds the held-out evaluation to the JSON):
+
+    python train.py --export agents/policies/ppo_floating3r.zip && python -m agents.ppo --document
+
+--export merges the run's information into an existing JSON beside the .zip, keeping the entries
+that python -m agents.ppo --document wrote (they describe the previous policy until it is rerun).
 """
 
 from __future__ import annotations
@@ -43,6 +56,16 @@ from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, make_action_wrapper, polic
                         rate_mode, rollout, to_env_action, vecnormalize_path)  # noqa: E402  (torch-free)
 from agents.ppo_hyperparams import hyperparams_for  # noqa: E402
 
+SEED_RULE = "0 <= seed and seed + n_envs <= 500_000 (the first evaluation seed)"
+"""The one statement of the seed limit (module docstring, --seed's help, :func:`resolve`)."""
+assert EVAL_SEED_START == 500_000, "update SEED_RULE, the docstring and the help texts"
+
+INTERFACE_OPTIONS = ("action_mode", "rate_max", "fine_scale")
+"""Options fixed by a checkpoint's f3r_interface: with --resume they must agree with it."""
+MODEL_OPTIONS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef",
+                 "max_grad_norm", "net_arch", "activation", "log_std_init", "normalize_obs", "normalize_reward")
+"""PPO / network / normalization options a checkpoint carries: PPO.load ignores them, so --resume refuses them."""
+
 
 @dataclasses.dataclass
 class Config:
@@ -50,16 +73,16 @@ class Config:
 
     env_id: str = dataclasses.field(default="Floating3R-v0", metadata={"help": "Gymnasium env id (key into the hyperparameter file)"})
     exp_name: str = dataclasses.field(default="ppo", metadata={"help": "experiment name, part of the run directory's name"})
-    seed: int = dataclasses.field(default=1, metadata={"help": "the one seed of the run (torch, numpy, random, env resets seed + i, PPO); < 400_000"})
+    seed: int = dataclasses.field(default=1, metadata={"help": "the one seed of the run (torch, numpy, random, env resets seed + i, PPO); " + SEED_RULE})
     total_timesteps: Optional[int] = dataclasses.field(default=None, metadata={"help": "env steps to train for, in total (a resumed run counts its earlier steps)"})
     n_envs: Optional[int] = dataclasses.field(default=None, metadata={"help": "parallel training envs"})
-    vec_env: Optional[str] = dataclasses.field(default=None, metadata={"help": "'dummy' (DummyVecEnv, one process) or 'subproc' (SubprocVecEnv)"})
+    vec_env: Optional[str] = dataclasses.field(default=None, metadata={"help": "dummy (DummyVecEnv, one process) or subproc (SubprocVecEnv)", "choices": ("dummy", "subproc")})
     torch_threads: Optional[int] = dataclasses.field(default=None, metadata={"help": "torch.set_num_threads for the optimizer and policy"})
     n_steps: Optional[int] = dataclasses.field(default=None, metadata={"help": "rollout steps per env per update (PPO n_steps)"})
     batch_size: Optional[int] = dataclasses.field(default=None, metadata={"help": "minibatch size"})
     n_epochs: Optional[int] = dataclasses.field(default=None, metadata={"help": "passes over each rollout"})
     learning_rate: Optional[float] = dataclasses.field(default=None, metadata={"help": "Adam learning rate (initial value if the schedule is linear)"})
-    lr_schedule: Optional[str] = dataclasses.field(default=None, metadata={"help": "'constant' or 'linear' (decays to 0 at total_timesteps)"})
+    lr_schedule: Optional[str] = dataclasses.field(default=None, metadata={"help": "constant or linear (decays to 0 at total_timesteps)", "choices": ("constant", "linear")})
     gamma: Optional[float] = dataclasses.field(default=None, metadata={"help": "discount factor"})
     gae_lambda: Optional[float] = dataclasses.field(default=None, metadata={"help": "GAE lambda"})
     clip_range: Optional[float] = dataclasses.field(default=None, metadata={"help": "PPO clip range"})
@@ -67,9 +90,9 @@ class Config:
     vf_coef: Optional[float] = dataclasses.field(default=None, metadata={"help": "value loss coefficient"})
     max_grad_norm: Optional[float] = dataclasses.field(default=None, metadata={"help": "gradient clipping norm"})
     net_arch: Optional[str] = dataclasses.field(default=None, metadata={"help": "hidden layer sizes of both the policy and value MLPs, e.g. '128,128'"})
-    activation: Optional[str] = dataclasses.field(default=None, metadata={"help": "'tanh' or 'relu'"})
+    activation: Optional[str] = dataclasses.field(default=None, metadata={"help": "tanh or relu", "choices": ("tanh", "relu")})
     log_std_init: Optional[float] = dataclasses.field(default=None, metadata={"help": "initial log std of the Gaussian policy"})
-    action_mode: Optional[str] = dataclasses.field(default=None, metadata={"help": "'torque' (the policy outputs the env's torques, sees the env's observation) or 'rate' (joint-rate commands through a fixed rate loop, plus magnified pointing-error features: agents.ppo.rate_mode)"})
+    action_mode: Optional[str] = dataclasses.field(default=None, metadata={"help": "torque (the policy outputs the env's torques, sees the env's observation) or rate (joint-rate commands through a fixed rate loop, plus magnified pointing-error features: agents.ppo.rate_mode)", "choices": ("torque", "rate")})
     fine_scale: Optional[float] = dataclasses.field(default=None, metadata={"help": "rate mode: scale of the magnified pointing-error features tanh(los_xy / fine_scale) (0: none)"})
     rate_max: Optional[float] = dataclasses.field(default=None, metadata={"help": "rate mode: joint-rate command at |action| = 1 [rad/s]"})
     normalize_obs: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the observations"})
@@ -83,13 +106,14 @@ class Config:
     resume: Optional[str] = dataclasses.field(default=None, metadata={"help": "checkpoint .zip to continue from (its _vecnormalize.pkl beside it)"})
     progress_bar: bool = dataclasses.field(default=True, metadata={"help": "show a progress bar (tqdm + rich)"})
     tensorboard: bool = dataclasses.field(default=True, metadata={"help": "write TensorBoard logs to <run>/tb"})
-    export: Optional[str] = dataclasses.field(default=None, metadata={"help": "also copy the final model (+ statistics, run_info) to this .zip path"})
+    export: Optional[str] = dataclasses.field(default=None, metadata={"help": "also copy the final model (+ statistics) to this .zip path and merge run_info into the .json beside it"})
     verbose: int = dataclasses.field(default=0, metadata={"help": "SB3 verbosity (0, 1, 2)"})
 
 
 def build_parser() -> argparse.ArgumentParser:
     """argparse options made from the fields of :class:`Config`, with their help lines."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__.replace("``", "").replace("::", ":"),
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     hints = typing.get_type_hints(Config)
     for field in dataclasses.fields(Config):
         kind = hints[field.name]
@@ -103,29 +127,146 @@ def build_parser() -> argparse.ArgumentParser:
                                 help=help_text)
         else:
             parser.add_argument(option, dest=field.name, type=base, default=default, help=help_text,
-                                metavar=base.__name__.upper())
+                                choices=field.metadata.get("choices"))
     return parser
 
 
+def _parse_net_arch(value: str) -> list[int]:
+    try:
+        sizes = [int(x) for x in str(value).split(",") if x.strip()]
+    except ValueError:
+        sizes = []
+    if not sizes or min(sizes) < 1:
+        raise SystemExit(f"--net-arch must be comma-separated positive layer sizes, e.g. '128,128'; got {value!r}")
+    return sizes
+
+
+def _parse_env_kwargs(value: str) -> dict[str, Any]:
+    try:
+        kwargs = json.loads(value)
+    except json.JSONDecodeError as error:
+        raise SystemExit(f"--env-kwargs must be a JSON object, e.g. '{{\"precision_weight\": 1.0}}'; "
+                         f"got {value!r} ({error})") from None
+    if not isinstance(kwargs, dict):
+        raise SystemExit(f"--env-kwargs must be a JSON object (a dict), got {value!r}")
+    return kwargs
+
+
 def resolve(config: Config) -> dict[str, Any]:
-    """The hyperparameter file's entry for the env, overridden by every option given."""
-    params = hyperparams_for(config.env_id)
+    """The hyperparameter file's entry for the env, overridden by every option given, validated
+    (``SystemExit`` with the reason for an invalid value, before anything is written)."""
+    try:
+        params = hyperparams_for(config.env_id)
+    except KeyError as error:
+        raise SystemExit(f"--env-id: {error.args[0]}") from None
     for key in list(params):
         value = getattr(config, key, None)
         if value is None:
             continue
         if key == "net_arch":
-            value = [int(x) for x in str(value).split(",") if x.strip()]
+            value = _parse_net_arch(value)
         elif key == "env_kwargs":
-            value = json.loads(value)
+            value = _parse_env_kwargs(value)
         params[key] = value
-    if params["vec_env"] not in ("dummy", "subproc"):
-        raise SystemExit(f"--vec-env must be 'dummy' or 'subproc', got {params['vec_env']!r}")
-    if params["action_mode"] not in ("torque", "rate"):
-        raise SystemExit(f"--action-mode must be 'torque' or 'rate', got {params['action_mode']!r}")
-    if params["lr_schedule"] not in ("constant", "linear"):
-        raise SystemExit(f"--lr-schedule must be 'constant' or 'linear', got {params['lr_schedule']!r}")
+    for field in dataclasses.fields(Config):
+        choices = field.metadata.get("choices")
+        if choices and field.name in params and params[field.name] not in choices:
+            raise SystemExit(f"--{field.name.replace('_', '-')} must be one of {', '.join(choices)}; "
+                             f"got {params[field.name]!r}")
+    n_envs = int(params["n_envs"])
+    if n_envs < 1:
+        raise SystemExit(f"--n-envs must be at least 1, got {n_envs}")
+    if not (0 <= config.seed and config.seed + n_envs <= EVAL_SEED_START):
+        raise SystemExit(f"--seed {config.seed} with {n_envs} envs breaks the seed rule: {SEED_RULE}")
     return params
+
+
+def _write_atomic(path: Path, write) -> None:
+    """``write(tmp)`` to ``<name>.tmp`` beside ``path``, then os.replace it onto ``path`` (the
+    temporary file is removed if the write fails or is interrupted): ``path`` is never half-written.
+    ``write`` may also be a str, written as text."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        if isinstance(write, str):
+            tmp.write_text(write)
+        else:
+            write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _to_file(save, *args, **kwargs):
+    """A ``write(tmp)`` for :func:`_write_atomic` calling ``save(file_object, *args, **kwargs)``
+    (numpy appends no suffix to a file object)."""
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
+            save(f, *args, **kwargs)
+    return write
+
+
+def _write_json(path: Path, data: Any) -> None:
+    _write_atomic(path, json.dumps(data, indent=2) + "\n")
+
+
+def checkpoint_interface(path: str | Path) -> dict[str, Any]:
+    """The policy interface (``f3r_interface``) saved in a model zip, read without building the
+    model; TORQUE_MODE for a zip that has none (as PPOAgent reads it)."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data = load_from_zip_file(path, device="cpu", load_data=True)[0] or {}
+    return data.get("f3r_interface") or TORQUE_MODE
+
+
+def _check_resume_options(config: Config, interface: dict[str, Any]) -> None:
+    """Explicit options that a checkpoint fixes: the interface ones must agree with it, the PPO ones
+    are refused (PPO.load would silently ignore them)."""
+    given = [name for name in MODEL_OPTIONS if getattr(config, name) is not None]
+    if given:
+        raise SystemExit(f"--resume {config.resume}: {', '.join('--' + g.replace('_', '-') for g in given)} "
+                         "cannot be changed on resume (the checkpoint carries its PPO, network and normalization "
+                         "settings); leave them out")
+    mode = interface.get("mode", "torque")
+    wrong = []
+    if config.action_mode is not None and config.action_mode != mode:
+        wrong.append(f"--action-mode {config.action_mode} (checkpoint: {mode})")
+    if config.rate_max is not None and not (mode == "rate" and all(
+            abs(r - config.rate_max) <= 1e-9 * max(1.0, abs(r)) for r in interface["rate_max"])):
+        wrong.append(f"--rate-max {config.rate_max} (checkpoint: {interface.get('rate_max')})")
+    if config.fine_scale is not None and not (
+            abs(float(interface.get("fine_scale") or 0.0) - config.fine_scale) <= 1e-12):
+        wrong.append(f"--fine-scale {config.fine_scale} (checkpoint: {interface.get('fine_scale')})")
+    if wrong:
+        raise SystemExit(f"--resume {config.resume}: the checkpoint was trained through another interface: "
+                         f"{'; '.join(wrong)}; leave these options out to continue with the checkpoint's")
+
+
+def _loaded_params(model, venv, interface: dict[str, Any]) -> dict[str, Any]:
+    """The values a loaded model actually trains with (they replace the file's in config.json)."""
+    kwargs = model.policy_kwargs or {}
+    arch = kwargs.get("net_arch")
+    if isinstance(arch, dict):
+        arch = arch.get("pi")
+    activation = kwargs.get("activation_fn")
+    actual = {"n_steps": model.n_steps, "batch_size": model.batch_size, "n_epochs": model.n_epochs,
+              "gamma": model.gamma, "gae_lambda": model.gae_lambda, "clip_range": float(model.clip_range(1.0)),
+              "ent_coef": model.ent_coef, "vf_coef": model.vf_coef, "max_grad_norm": model.max_grad_norm,
+              "net_arch": list(arch) if arch is not None else None,
+              "activation": getattr(activation, "__name__", str(activation)).lower() if activation else None,
+              "log_std_init": kwargs.get("log_std_init"), "ortho_init": kwargs.get("ortho_init"),
+              "action_mode": interface.get("mode", "torque")}
+    if interface.get("mode") == "rate":
+        actual["rate_max"] = interface["rate_max"][0] if len(set(interface["rate_max"])) == 1 else interface["rate_max"]
+        actual["fine_scale"] = interface.get("fine_scale")
+    norm = model.get_vec_normalize_env()
+    actual["normalize_obs"] = bool(norm is not None and norm.norm_obs)
+    actual["normalize_reward"] = bool(norm is not None and norm.norm_reward)
+    if norm is not None:
+        actual["clip_obs"] = norm.clip_obs
+    return actual
 
 
 def _save_atomic(model, path: Path) -> None:
@@ -133,6 +274,7 @@ def _save_atomic(model, path: Path) -> None:
     both go to ``<name>.tmp`` files first (removed if the write is interrupted), then the
     statistics and last the model are moved into place with os.replace, so a model file on disk
     always has its statistics beside it."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp_model = path.with_name(path.name + ".tmp")  # SB3 appends .zip only to a suffix-less path
     venv = model.get_vec_normalize_env()
@@ -151,7 +293,7 @@ def _save_atomic(model, path: Path) -> None:
 
 
 def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
-    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback
 
     class CheckpointCallback(BaseCallback):
         """Model + statistics every ``freq`` env steps, atomically, as ``ppo_<steps>_steps.zip``."""
@@ -172,26 +314,31 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
     class FirstActionsCallback(BaseCallback):
         """Records the first rollout step's actions (the reproducibility test compares them)."""
 
+        def __init__(self):
+            super().__init__()
+            # a resume into the same run directory keeps the original run's first actions
+            self.done = bool(config.resume) and (run_dir / "first_actions.npy").exists()
+
         def _on_step(self) -> bool:
-            if not (run_dir / "first_actions.npy").exists():
-                np.save(run_dir / "first_actions.npy", np.asarray(self.locals["actions"]))
+            if not self.done:
+                self.done = True
+                actions = np.asarray(self.locals["actions"])
+                _write_atomic(run_dir / "first_actions.npy", _to_file(np.save, actions))
             return True
 
-    class PointingEvalCallback(EvalCallback):
-        """EvalCallback on fixed seeds that logs the pointing error and success rate, not only the
-        return. Episodes run in lockstep on plain envs of the default task (no reward shaping),
-        the policy seeing observations through the training VecNormalize statistics."""
+    class PointingEvalCallback(BaseCallback):
+        """Evaluation on fixed seeds every ``eval_freq`` env steps, logging the pointing error and
+        success rate, not only the return; keeps best_model.zip (success, then median error).
+        Episodes run in lockstep on plain envs of the default task (no reward shaping), the policy
+        seeing observations through the training VecNormalize statistics."""
 
         def __init__(self, eval_freq: int, seeds: list[int]):
-            from stable_baselines3.common.env_util import make_vec_env
-
+            super().__init__()
             import f3r_env  # noqa: F401
-
-            # The parent needs an eval env; the episodes themselves run on self.envs.
-            super().__init__(make_vec_env(config.env_id, n_envs=1), eval_freq=eval_freq, verbose=0,
-                             n_eval_episodes=len(seeds), best_model_save_path=None, log_path=None)
             from agents.ppo import _make_env
 
+            self.eval_freq = eval_freq
+            self.last_mean_reward = -np.inf
             self.seeds = seeds
             self.envs = [_make_env(config.env_id, None) for _ in seeds]
             self.history: dict[str, list] = {"timesteps": [], "success_rate": [], "median_error_deg": [],
@@ -206,6 +353,13 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
             if path.exists():  # resumed into the same run directory
                 data = np.load(path)
                 self.history = {k: list(data[k]) for k in self.history}
+                # the best so far, so that best_model.zip is replaced only by a better evaluation
+                keys = [self._key(s, e) for s, e in zip(self.history["success_rate"], self.history["median_error_deg"])]
+                self.best_key = max(keys) if keys else None
+
+        @staticmethod
+        def _key(success_rate: float, median_error_deg: float) -> tuple[float, float]:
+            return (float(success_rate), -float(median_error_deg))
 
         def evaluate(self):
             venv = self.model.get_vec_normalize_env()
@@ -233,16 +387,15 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
             h["mean_return"].append(summary.mean_return)
             h["errors_deg"].append(summary.final_error_deg)
             h["returns"].append(summary.returns)
-            tmp = run_dir / "evaluations.npz.tmp"
-            with open(tmp, "wb") as f:  # a file object: np.savez appends no suffix
-                np.savez(f, **{k: np.array(v) for k, v in h.items()})
-            os.replace(tmp, run_dir / "evaluations.npz")
+            arrays = {k: np.array(v) for k, v in h.items()}
+            # a file object: np.savez appends no suffix
+            _write_atomic(run_dir / "evaluations.npz", _to_file(np.savez, **arrays))
             self.logger.record("eval/success_rate", summary.success_rate)
             self.logger.record("eval/median_pointing_error_deg", summary.median_final_error_deg)
             self.logger.record("eval/mean_pointing_error_deg", float(np.mean(summary.final_error_deg)))
             self.logger.record("eval/mean_reward", summary.mean_return)
             self.last_mean_reward = summary.mean_return
-            key = (summary.success_rate, -summary.median_final_error_deg)
+            key = self._key(summary.success_rate, summary.median_final_error_deg)
             if self.best_key is None or key > self.best_key:
                 self.best_key = key
                 _save_atomic(self.model, run_dir / "best_model.zip")
@@ -298,12 +451,21 @@ def train(config: Config) -> Path:
 
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     run_dir = Path(config.run_dir) if config.run_dir else Path(config.runs_dir) / f"{config.env_id}__{config.exp_name}__{config.seed}__{stamp}"
+    if not config.resume and run_dir.is_dir() and any(run_dir.iterdir()):
+        raise SystemExit(f"run directory {run_dir} is not empty (an earlier run's files would mix with this one's): "
+                         "give a new --run-dir, or --resume <checkpoint.zip> to continue a run in it")
+
+    if config.resume:
+        if not Path(config.resume).is_file():
+            raise SystemExit(f"--resume {config.resume}: no such checkpoint file")
+        action_mode = checkpoint_interface(config.resume)  # the checkpoint's, not the options' interface
+        _check_resume_options(config, action_mode)
+    else:
+        action_mode = (rate_mode(rate_max=[params["rate_max"]] * 3, fine_scale=params["fine_scale"])
+                       if params["action_mode"] == "rate" else TORQUE_MODE)
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.json").write_text(json.dumps({"config": dataclasses.asdict(config), "resolved": params}, indent=2) + "\n")
 
     vec_cls = SubprocVecEnv if params["vec_env"] == "subproc" else DummyVecEnv
-    action_mode = (rate_mode(rate_max=[params["rate_max"]] * 3, fine_scale=params["fine_scale"])
-                   if params["action_mode"] == "rate" else TORQUE_MODE)
     venv = make_vec_env(config.env_id, n_envs=int(params["n_envs"]), seed=config.seed,
                         vec_env_cls=vec_cls, env_kwargs=params["env_kwargs"],
                         wrapper_class=make_action_wrapper(action_mode))
@@ -339,8 +501,9 @@ def train(config: Config) -> Path:
                     seed=config.seed, device="cpu", verbose=config.verbose)
     if config.resume:
         model.set_random_seed(config.seed)
-        action_mode = getattr(model, "f3r_interface", action_mode)
+        params.update(_loaded_params(model, venv, action_mode))  # what the loaded model trains with
     model.f3r_interface = action_mode  # saved in the zip; PPOAgent reads it back
+    _write_json(run_dir / "config.json", {"config": dataclasses.asdict(config), "resolved": params})
     formats = ["csv"] + (["tensorboard"] if config.tensorboard else []) + (["stdout"] if config.verbose else [])
     model.set_logger(_logger(run_dir, formats))
     start_steps = model.num_timesteps
@@ -380,21 +543,41 @@ def train(config: Config) -> Path:
         data = np.load(evals)
         info["last_eval"] = {"timesteps": int(data["timesteps"][-1]), "success_rate": float(data["success_rate"][-1]),
                              "median_error_deg": float(data["median_error_deg"][-1])}
-    (run_dir / "run_info.json").write_text(json.dumps(info, indent=2) + "\n")
+    _write_json(run_dir / "run_info.json", info)
     if config.export and not interrupted:
-        import shutil
-
-        export = Path(config.export)
-        export.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(run_dir / name, export)
-        if vecnormalize_path(run_dir / name).exists():
-            shutil.copyfile(vecnormalize_path(run_dir / name), vecnormalize_path(export))
-        shutil.copyfile(run_dir / "run_info.json", export.with_suffix(".json"))
+        _export(run_dir / name, info, Path(config.export))
     print(f"{'interrupted' if interrupted else 'finished'}: {model.num_timesteps} steps, "
           f"{info['steps_per_s']} steps/s, {info['wall_time_s']} s; run directory {run_dir}")
     if interrupted:
         raise SystemExit(130)
     return run_dir
+
+
+def _export(model_path: Path, info: dict[str, Any], export: Path) -> None:
+    """The model and its statistics copied to ``export`` (statistics first, the model last, each
+    atomically) and ``info`` merged into the JSON beside it: entries that ``python -m agents.ppo
+    --document`` added there (held_out, check, ...) are kept."""
+    import shutil
+
+    norm = vecnormalize_path(model_path)
+    if norm.exists():
+        _write_atomic(vecnormalize_path(export), lambda tmp: shutil.copyfile(norm, tmp))
+    else:
+        vecnormalize_path(export).unlink(missing_ok=True)  # no stale statistics beside the new model
+    document = export.with_suffix(".json")
+    merged: dict[str, Any] = {}
+    if document.exists():
+        try:
+            merged = json.loads(document.read_text())
+        except json.JSONDecodeError:
+            merged = {}
+    kept = sorted(set(merged) - set(info))
+    merged.update(info)
+    _write_json(document, merged)
+    _write_atomic(export, lambda tmp: shutil.copyfile(model_path, tmp))
+    if kept:
+        print(f"exported to {export}; kept {', '.join(kept)} in {document}: they describe the previous policy "
+              "until 'python -m agents.ppo --document' is rerun")
 
 
 def _logger(run_dir: Path, formats: list[str]):

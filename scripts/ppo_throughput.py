@@ -6,7 +6,8 @@
 
 Each setting runs ``train.py`` in its own subprocess (fresh torch thread pool) without evaluation,
 checkpoints, TensorBoard or progress bar, and reads steps/s from its ``run_info.json``. The
-remaining hyperparameters are the file's defaults. On a shared machine the figures move with the
+remaining hyperparameters are the file's defaults; the first setting is the file's default
+(agents/ppo_hyperparams.py), marked ``"default": true`` in the output. On a shared machine the figures move with the
 other load: run it when the machine is quiet and compare settings within one run.
 """
 
@@ -22,6 +23,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 GRID = [
+    {"n_envs": 16, "vec_env": "dummy", "torch_threads": 1, "n_steps": 128, "batch_size": 512},
     {"n_envs": 8, "vec_env": "dummy", "torch_threads": 1, "n_steps": 256, "batch_size": 256},
     {"n_envs": 8, "vec_env": "dummy", "torch_threads": 2, "n_steps": 256, "batch_size": 256},
     {"n_envs": 8, "vec_env": "subproc", "torch_threads": 1, "n_steps": 256, "batch_size": 256},
@@ -33,6 +35,27 @@ GRID = [
 ]
 
 
+def _is_default(setting: dict) -> bool:
+    """Whether ``setting`` is the hyperparameter file's entry for Floating3R-v0 (values compared as text)."""
+    sys.path.insert(0, str(ROOT))
+    from agents.ppo_hyperparams import hyperparams_for
+
+    params = hyperparams_for("Floating3R-v0")
+    return all(str(params[k]) == str(v) for k, v in setting.items())
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    """``text`` to ``path`` via ``<name>.tmp`` and os.replace (never a half-written file)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 def measure(setting: dict, steps: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         args = [sys.executable, str(ROOT / "train.py"), "--run-dir", tmp, "--total-timesteps", str(steps),
@@ -41,7 +64,7 @@ def measure(setting: dict, steps: int) -> dict:
             args += ["--" + key.replace("_", "-"), str(value)]
         subprocess.run(args, cwd=ROOT, check=True, capture_output=True, env={**os.environ})
         info = json.loads((Path(tmp) / "run_info.json").read_text())
-    return {**setting, "steps_per_s": info["steps_per_s"], "learn_time_s": info["learn_time_s"]}
+    return {**setting, "default": _is_default(setting), "steps_per_s": info["steps_per_s"], "learn_time_s": info["learn_time_s"]}
 
 
 def main() -> None:
@@ -62,8 +85,7 @@ def main() -> None:
         print("  ".join(f"{k}={v}" for k, v in result.items()), flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+        _write_atomic(Path(args.json), json.dumps(results, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,13 @@
 """train.py in a subprocess with tiny budgets: it writes a model that loads and acts, the same seed
-gives the same run, --resume carries the step count over, SIGTERM saves before exiting."""
+gives the same run, --resume carries the step count and the checkpoint's interface and PPO settings
+over (refusing options that contradict them), SIGTERM saves before exiting, invalid options and a
+non-empty run directory are refused with a message; in-process: the evaluation's best-so-far
+survives a resume, --export keeps the policy JSON's other entries."""
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import signal
@@ -11,6 +15,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -18,14 +23,31 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 ROOT = Path(__file__).resolve().parent.parent
-TINY = ["--n-envs", "2", "--n-steps", "128", "--batch-size", "128", "--n-epochs", "2",
-        "--net-arch", "32,32", "--no-progress-bar", "--no-tensorboard"]
+sys.path.insert(0, str(ROOT))
+MODEL = ["--n-steps", "128", "--batch-size", "128", "--n-epochs", "2", "--net-arch", "32,32"]  # refused with --resume
+TINY = ["--n-envs", "2", "--no-progress-bar", "--no-tensorboard"]
+
+
+def _run(run_dir: Path, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *args],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
 
 
 def _train(run_dir: Path, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONHASHSEED": "0"}
-    return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *args],
-                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout, check=True)
+    """A run that must succeed; the tiny PPO settings only for a fresh run (--resume refuses them)."""
+    result = _run(run_dir, *([] if "--resume" in args else MODEL), *args, timeout=timeout)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return result
+
+
+def _refused(result: subprocess.CompletedProcess, *words: str) -> str:
+    """A clear refusal: non-zero exit, no traceback, the message naming ``words``."""
+    assert result.returncode != 0
+    assert "Traceback" not in result.stderr, result.stderr[-3000:]
+    for word in words:
+        assert word in result.stderr, (word, result.stderr[-3000:])
+    return result.stderr
 
 
 def _losses(run_dir: Path) -> list[dict[str, str]]:
@@ -38,22 +60,25 @@ def _losses(run_dir: Path) -> list[dict[str, str]]:
 def test_help_documents_every_option():
     out = subprocess.run([sys.executable, str(ROOT / "train.py"), "--help"], cwd=ROOT, capture_output=True,
                          text=True, check=True, timeout=60).stdout
-    import dataclasses
+    from train import SEED_RULE, Config
 
-    sys.path.insert(0, str(ROOT))
-    from train import Config
+    def squeeze(text: str) -> str:  # argparse re-wraps at spaces and after hyphens
+        return "".join(text.split())
 
+    text = squeeze(out)
     for field in dataclasses.fields(Config):
-        assert "--" + field.name.replace("_", "-") in out
-        assert field.metadata["help"].split()[0] in out
+        assert "--" + field.name.replace("_", "-") in text
+        assert squeeze(field.metadata["help"]) in text, field.name
+        for choice in field.metadata.get("choices", ()):
+            assert choice in text
+    assert "``" not in out and not {"STR", "INT", "FLOAT"} & set(out.split())
+    assert text.count(squeeze(SEED_RULE)) == 2  # the docstring and --seed's help, the same words
 
 
 def test_tiny_run_writes_a_model_that_loads_and_acts(tmp_path):
     run = tmp_path / "run"
-    start = time.perf_counter()
     _train(run, "--total-timesteps", "1024", "--eval-freq", "512", "--n-eval-episodes", "2",
            "--checkpoint-freq", "512")
-    assert time.perf_counter() - start < 60
     for name in ("final_model.zip", "final_model_vecnormalize.pkl", "run_info.json", "config.json",
                  "evaluations.npz", "checkpoints/ppo_512_steps.zip", "checkpoints/ppo_512_steps_vecnormalize.pkl"):
         assert (run / name).exists(), name
@@ -93,11 +118,21 @@ def test_same_seed_same_first_actions_and_losses(tmp_path):
     assert losses[0] != losses[2]
 
 
-def test_resume_carries_the_step_count(tmp_path):
-    first, second = tmp_path / "first", tmp_path / "second"
-    _train(first, "--total-timesteps", "512", "--eval-freq", "0", "--checkpoint-freq", "256")
-    checkpoint = first / "checkpoints" / "ppo_512_steps.zip"
-    assert checkpoint.exists()
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    """A 512-step run through a non-default interface (rate_max 2.0, fine_scale 0.02)."""
+    first = tmp_path_factory.mktemp("first") / "run"
+    _train(first, "--total-timesteps", "512", "--eval-freq", "0", "--checkpoint-freq", "256",
+           "--rate-max", "2.0", "--fine-scale", "0.02")
+    path = first / "checkpoints" / "ppo_512_steps.zip"
+    assert path.exists()
+    return path
+
+
+def test_resume_carries_the_step_count_interface_and_ppo_settings(checkpoint, tmp_path):
+    from train import checkpoint_interface
+
+    second = tmp_path / "second"
     _train(second, "--total-timesteps", "1024", "--eval-freq", "256", "--n-eval-episodes", "1",
            "--checkpoint-freq", "0", "--resume", str(checkpoint))
     info = json.loads((second / "run_info.json").read_text())
@@ -106,11 +141,134 @@ def test_resume_carries_the_step_count(tmp_path):
     with open(second / "progress.csv") as f:
         steps = [int(float(r["time/total_timesteps"])) for r in csv.DictReader(f) if r.get("time/total_timesteps")]
     assert steps and min(steps) > 512 and max(steps) == 1024
+    # trained on through the checkpoint's interface, not the hyperparameter file's (2.5 rad/s, 0.01)
+    interface = checkpoint_interface(second / "final_model.zip")
+    assert interface["rate_max"] == [2.0] * 3 and interface["fine_scale"] == 0.02
+    # config.json records what the loaded model trains with, not the file's values
+    resolved = json.loads((second / "config.json").read_text())["resolved"]
+    assert (resolved["n_steps"], resolved["batch_size"], resolved["n_epochs"], resolved["net_arch"]) == (128, 128, 2, [32, 32])
+    assert (resolved["rate_max"], resolved["fine_scale"], resolved["activation"]) == (2.0, 0.02, "tanh")
+
+
+@pytest.mark.parametrize("options, words", [
+    (["--rate-max", "2.5"], ["--rate-max 2.5", "interface"]),
+    (["--fine-scale", "0.01"], ["--fine-scale 0.01", "interface"]),
+    (["--action-mode", "torque"], ["--action-mode torque", "interface"]),
+    (["--n-steps", "64", "--net-arch", "16,16"], ["--n-steps", "--net-arch", "cannot be changed on resume"]),
+    (["--no-normalize-reward"], ["--normalize-reward", "cannot be changed on resume"]),
+], ids=["rate-max", "fine-scale", "action-mode", "ppo-options", "normalization"])
+def test_resume_refuses_options_the_checkpoint_contradicts(checkpoint, tmp_path, options, words):
+    run = tmp_path / "resumed"
+    _refused(_run(run, "--total-timesteps", "1024", "--resume", str(checkpoint), *options), *words)
+    assert not run.exists()
+
+
+def test_resume_accepts_options_equal_to_the_checkpoints_interface(checkpoint, tmp_path):
+    _train(tmp_path / "resumed", "--total-timesteps", "768", "--eval-freq", "0", "--checkpoint-freq", "0",
+           "--resume", str(checkpoint), "--rate-max", "2.0", "--fine-scale", "0.02", "--action-mode", "rate")
+
+
+@pytest.mark.parametrize("options, words", [
+    (["--activation", "gelu"], ["invalid choice", "gelu"]),
+    (["--vec-env", "threads"], ["invalid choice"]),
+    (["--net-arch", "64,x"], ["--net-arch", "64,x"]),
+    (["--env-kwargs", "{precision_weight: 1}"], ["--env-kwargs", "JSON"]),
+    (["--env-kwargs", "[1, 2]"], ["--env-kwargs", "dict"]),
+    (["--seed", "-1"], ["seed rule"]),
+    (["--seed", "499999"], ["seed rule"]),
+], ids=["activation", "vec-env", "net-arch", "env-kwargs-json", "env-kwargs-list", "negative-seed", "seed-too-big"])
+def test_invalid_options_are_refused_before_the_run_directory_exists(tmp_path, options, words):
+    run = tmp_path / "run"
+    _refused(_run(run, "--total-timesteps", "256", *options), *words)
+    assert not run.exists()
+
+
+def test_resolve_validates_values_and_the_seed_rule():
+    from agents.ppo import EVAL_SEED_START
+    from train import Config, resolve
+
+    with pytest.raises(SystemExit, match="activation"):
+        resolve(Config(activation="gelu"))  # Config bypasses argparse's choices
+    with pytest.raises(SystemExit, match="lr-schedule"):
+        resolve(Config(lr_schedule="cosine"))
+    assert resolve(Config(seed=0, n_envs=4))["n_envs"] == 4
+    assert resolve(Config(seed=EVAL_SEED_START - 4, n_envs=4))  # seeds up to 499_999: allowed
+    with pytest.raises(SystemExit, match="seed rule"):
+        resolve(Config(seed=EVAL_SEED_START - 3, n_envs=4))
+
+
+def test_a_fresh_run_refuses_a_non_empty_run_directory(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "evaluations.npz").write_bytes(b"an earlier run's")
+    _refused(_run(run, "--total-timesteps", "256"), "not empty", "--resume")
+    assert [p.name for p in run.iterdir()] == ["evaluations.npz"]
+
+
+class _FakeModel:
+    """What PointingEvalCallback uses of a PPO model, recording best-model saves."""
+
+    def __init__(self, num_timesteps: int):
+        self.num_timesteps, self.saved = num_timesteps, []
+        self.logger = SimpleNamespace(record=lambda *a, **k: None, dump=lambda *a, **k: None)
+
+    def get_vec_normalize_env(self):
+        return None
+
+    def save(self, path):
+        self.saved.append(Path(path).name)
+        Path(path).write_bytes(b"model")
+
+
+def test_a_resume_into_the_same_directory_keeps_the_best_so_far(tmp_path):
+    from train import Config, _make_callbacks, resolve
+
+    config = Config(eval_freq=100, n_eval_episodes=1, checkpoint_freq=0)
+    # the earlier run's history: its best evaluation was 100 % at a median of 0.05 deg
+    np.savez(tmp_path / "evaluations.npz", timesteps=np.array([100, 200]), success_rate=np.array([0.5, 1.0]),
+             median_error_deg=np.array([0.9, 0.05]), mean_error_deg=np.array([0.9, 0.05]),
+             mean_return=np.array([-200.0, -100.0]), errors_deg=np.array([[0.9], [0.05]]),
+             returns=np.array([[-200.0], [-100.0]]))
+    evaluation = _make_callbacks(config, resolve(config), tmp_path)[-1]
+    evaluation.model = model = _FakeModel(200)
+    evaluation._init_callback()
+    assert evaluation.best_key == (1.0, -0.05)
+
+    def summary(success_rate, median):
+        return SimpleNamespace(success_rate=success_rate, median_final_error_deg=median, final_error_deg=[median],
+                               mean_return=-100.0, returns=[-100.0])
+
+    for steps, result, best in ((300, summary(1.0, 0.08), False), (400, summary(1.0, 0.03), True)):
+        evaluation.evaluate = lambda result=result: result
+        evaluation.num_timesteps = model.num_timesteps = steps
+        evaluation._on_step()
+        assert ("best_model.zip.tmp" in model.saved) == best, steps
+    assert list(np.load(tmp_path / "evaluations.npz")["timesteps"]) == [100, 200, 300, 400]
+
+
+def test_export_keeps_the_documented_entries_and_writes_the_model_last(tmp_path):
+    from agents.ppo import vecnormalize_path
+    from train import _export
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "final_model.zip").write_bytes(b"new model")
+    vecnormalize_path(run / "final_model.zip").write_bytes(b"new statistics")
+    export = tmp_path / "policies" / "ppo_floating3r.zip"
+    export.parent.mkdir()
+    export.with_suffix(".json").write_text(json.dumps({"held_out": {"success_rate": 1.0}, "check": [1, 2],
+                                                       "command": "old", "wall_time_s": 1.0}))
+    _export(run / "final_model.zip", {"command": "python train.py", "wall_time_s": 216.0}, export)
+    assert export.read_bytes() == b"new model"
+    assert vecnormalize_path(export).read_bytes() == b"new statistics"
+    assert json.loads(export.with_suffix(".json").read_text()) == {
+        "held_out": {"success_rate": 1.0}, "check": [1, 2], "command": "python train.py", "wall_time_s": 216.0}
+    assert not list(export.parent.glob("*.tmp"))
 
 
 def test_sigterm_saves_the_model(tmp_path):
     run = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run), *TINY,
+    proc = subprocess.Popen([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run), *TINY, *MODEL,
                              "--total-timesteps", "10000000", "--eval-freq", "0", "--checkpoint-freq", "0"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
