@@ -23,13 +23,15 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 ROOT = Path(__file__).resolve().parent.parent
-TINY = ["--n-envs", "2", "--n-steps", "64", "--batch-size", "128", "--n-epochs", "1", "--net-arch", "16,16",
-        "--no-progress-bar", "--no-tensorboard", "--eval-freq", "0"]
+MODEL = ["--n-steps", "64", "--batch-size", "128", "--n-epochs", "1", "--net-arch", "16,16"]  # refused with --resume
+TINY = ["--n-envs", "2", "--no-progress-bar", "--no-tensorboard", "--eval-freq", "0"]
 ENV = {**os.environ, "PYTHONHASHSEED": "0", "OMP_NUM_THREADS": "1"}
 
 
 def _train(run_dir: Path, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *args],
+    """train.py with the tiny settings (the PPO ones only for a fresh run: --resume refuses them)."""
+    model = [] if "--resume" in args else MODEL
+    return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *model, *args],
                           cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=timeout)
 
 
@@ -40,7 +42,7 @@ def _checkpoints(run: Path) -> list[Path]:
 
 def _interrupt(run: Path, signum: int, checkpoints: int = 2) -> subprocess.CompletedProcess:
     """Start a long run, wait for ``checkpoints`` checkpoints, then send ``signum``."""
-    proc = subprocess.Popen([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run), *TINY,
+    proc = subprocess.Popen([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run), *TINY, *MODEL,
                              "--total-timesteps", "10000000", "--checkpoint-freq", "256"],
                             cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -100,6 +102,7 @@ def interrupted(tmp_path_factory):
     return runs
 
 
+# Guards: SIGINT / SIGTERM mid-run exit 130 leaving whole checkpoints, statistics and run_info.
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_mid_run_leaves_the_checkpoints_and_statistics_intact(interrupted, signum):
     run, result = interrupted[signum]
@@ -117,6 +120,7 @@ def test_a_signal_mid_run_leaves_the_checkpoints_and_statistics_intact(interrupt
     _assert_no_half_written_files(run)
 
 
+# Guards: --resume from what an interrupted run left continues its step count and statistics.
 @pytest.mark.parametrize("signum, source", [(signal.SIGINT, "interrupted"), (signal.SIGTERM, "checkpoint")],
                          ids=["SIGINT-interrupted-model", "SIGTERM-last-checkpoint"])
 def test_resume_continues_from_what_the_interrupted_run_left(interrupted, signum, source, tmp_path):
@@ -169,53 +173,23 @@ def _save_atomic():
     return _save_atomic
 
 
-def test_an_interrupted_checkpoint_write_never_replaces_the_previous_file(tmp_path):
+# Guards: a model or statistics write interrupted half-way leaves the directory as it was (no
+# temporary file, no .zip a loader could pick up, no model without its statistics, the old file intact).
+@pytest.mark.parametrize("fail_on", ["model", "stats"])
+@pytest.mark.parametrize("previous", [False, True], ids=["fresh", "over-a-previous-file"])
+def test_an_interrupted_checkpoint_write_leaves_the_directory_as_it_was(tmp_path, fail_on, previous):
     save_atomic = _save_atomic()
     path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
     path.parent.mkdir()
-    path.write_bytes(b"the good old model")
+    if previous:
+        path.write_bytes(b"the good old model")
+    before = {p.name: p.read_bytes() for p in path.parent.iterdir()}
     with pytest.raises(KeyboardInterrupt):
-        save_atomic(_InterruptedWhileSaving("model"), path)
-    assert path.read_bytes() == b"the good old model"  # write, then rename: the old file is untouched
+        save_atomic(_InterruptedWhileSaving(fail_on), path)
+    assert {p.name: p.read_bytes() for p in path.parent.iterdir()} == before
 
 
-# Fixed in train.py (was a strict xfail): finding (issue 8): train._save_atomic writes the temporary
-# model as '<name>.zip.tmp.zip' and leaves it behind when interrupted (no cleanup), so a half-written
-# file ending in .zip sits in checkpoints/ where a loader globbing *.zip (or sorting checkpoints by
-# name) picks it up; suggested: temporary name '<name>.zip.tmp' (SB3 appends .zip only to a suffix-
-# less path) or save to an open file object, and unlink the temporary file in an except BaseException
-# block
-def test_an_interrupted_checkpoint_write_leaves_no_zip_a_loader_could_pick_up(tmp_path):
-    save_atomic = _save_atomic()
-    path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
-    path.parent.mkdir()
-    with pytest.raises(KeyboardInterrupt):
-        save_atomic(_InterruptedWhileSaving("model"), path)
-    assert sorted(p.name for p in path.parent.glob("*.zip")) == []
-    assert not list(path.parent.iterdir())
-
-
-# Fixed in train.py (was a strict xfail): finding (issue 8): if the statistics write of a checkpoint
-# is interrupted, the model .zip is in place without its _vecnormalize.pkl, and train.py --resume then
-# silently trains on without any VecNormalize (train.py: `VecNormalize.load(...) if norm.exists() else
-# venv`), feeding raw observations to a policy trained on normalized ones; suggested: write the
-# statistics first and the model last (the model's presence then implies its statistics), and make
-# --resume exit with an error when the resolved config normalizes but the statistics file is missing
-def test_an_interrupted_statistics_write_leaves_no_model_without_its_statistics(tmp_path):
-    save_atomic = _save_atomic()
-    path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
-    path.parent.mkdir()
-    with pytest.raises(KeyboardInterrupt):
-        save_atomic(_InterruptedWhileSaving("stats"), path)
-    from agents.ppo import vecnormalize_path
-
-    assert path.exists() == vecnormalize_path(path).exists()
-
-
-# Fixed in train.py (was a strict xfail): finding (issue 8): train.py --resume from a model whose
-# _vecnormalize.pkl is missing exits 0 having trained without any VecNormalize (the policy was trained
-# on normalized observations); suggested: SystemExit naming the missing statistics file when the
-# resolved config normalizes
+# Guards: --resume refuses a model without its statistics instead of training on raw observations.
 def test_resume_refuses_a_checkpoint_whose_statistics_are_missing(interrupted, tmp_path):
     import shutil
 
@@ -227,9 +201,7 @@ def test_resume_refuses_a_checkpoint_whose_statistics_are_missing(interrupted, t
     assert result.returncode != 0 and "vecnormalize" in result.stderr.lower()
 
 
-# Fixed in train.py (was a strict xfail): finding (issue 8, minor): train._logger appends the
-# TensorBoard output unconditionally, so --no-tensorboard still creates <run>/tb and writes event
-# files (the resumed runs above have them); suggested: add it only when 'tensorboard' is in formats
+# Guards: --no-tensorboard writes no <run>/tb.
 def test_no_tensorboard_writes_no_tensorboard_files(tmp_path):
     sys.path.insert(0, str(ROOT))
     from train import _logger
