@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 from pathlib import Path
 
 import matplotlib
@@ -55,7 +56,13 @@ def main() -> None:
     fig.suptitle(f"PPO on Floating3R-v0: {args.run.name} ({len(errors[0])} evaluation episodes, seeds 500000+)")
     fig.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out, dpi=110)
+    tmp = args.out.with_name(args.out.name + ".tmp")  # then os.replace: never a half-written figure
+    try:
+        fig.savefig(tmp, dpi=110, format=args.out.suffix.lstrip(".") or "png")
+        os.replace(tmp, args.out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     print(f"wrote {args.out}")
 
 
