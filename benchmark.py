@@ -19,7 +19,7 @@ for the episodes concerned; the rest of the benchmark still runs and is written.
 Seeds: episode ``i`` of scenario number ``k`` (in :data:`SCENARIOS` order) uses seed
 ``base_seed + 100_000 k + i``, ``base_seed`` = 1_000_000: disjoint from PPO training and its
 periodic evaluation (< 1_000_000) and from the classical controllers' tuning seeds
-(10_000-19_999). Every agent sees the same episodes.
+(10_000-10_999). Every agent sees the same episodes.
 
 Metrics are defined in :mod:`f3r_env.metrics`.
 """
@@ -626,12 +626,12 @@ def run_benchmark(config: Config) -> dict[str, Any]:
 
 DEFINITIONS = {
     "success_rate": "fraction of episodes whose pointing angle stays below 0.5 deg over the final 1 s "
-                    "(failed or diverged episodes count as unsuccessful)",
+                    "(the 50 samples with t > t_end - 1 s; failed or diverged episodes count as unsuccessful)",
     "final_error": "pointing angle (optical axis to line of sight, f3r_env.geometry.pointing_angle) at the "
                    "end of the episode [deg]; median and 95th percentile over episodes",
     "settling_time": "earliest time from which the pointing angle stays below 0.5 deg to the end [s]; "
                      "infinite (n.s., not settled) if the final angle is not below 0.5 deg",
-    "rms_tracking": "RMS of the pointing angle over the final 5 s of the episode [deg]",
+    "rms_tracking": "RMS of the pointing angle over the final 5 s of the episode (t > t_end - 5 s) [deg]",
     "effort": "control effort: integral of |tau|^2 dt over the episode [N^2 m^2 s]",
     "peak_torque": "largest absolute joint torque over the episode [N m]",
     "base_rate": "largest change of the base's angular velocity (earth frame) from its initial value "
