@@ -18,15 +18,16 @@ __all__ = ["HYPERPARAMS", "hyperparams_for"]
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "Floating3R-v0": {
         # -- budget and parallelism ---------------------------------------------------------
-        "total_timesteps": 1_000_000,   # measured: 208 s at 4.9k steps/s (quiet), 291-382 s with 8 x 256 (limit 15 min);
+        "total_timesteps": 1_000_000,   # measured: 216 s wall at 4683 steps/s (the shipped run: agents/policies/
+                                        # ppo_floating3r.json), 291-382 s with 8 x 256 (limit 15 min);
                                         # a 400k run already held 20/20 eval episodes below 0.5 deg
-        "n_envs": 16,                   # measured (scripts/ppo_throughput.py): 16 envs +19 % steps/s over 8
+        "n_envs": 16,                   # measured (scripts/ppo_throughput.py, results/ppo/throughput.json): 16 envs +10 % steps/s over 8
         "vec_env": "dummy",             # measured: DummyVecEnv faster than SubprocVecEnv on 2 cores
         "torch_threads": 1,             # measured: 2 threads no faster when quiet, 16x slower when the other core is busy
         # -- PPO (SB3 names) ----------------------------------------------------------------
-        "n_steps": 128,                 # sb3's 2048-step rollout, as 16 x 128 (throughput: scripts/ppo_throughput.py)
-        "batch_size": 512,              # measured: 64 (sb3 default) ~0.55x the steps/s of 256, 512 +17 %;
-                                        # 16 x 128 / 512 vs 8 x 256 / 256 over 1M steps: 208 s vs 291 s wall,
+        "n_steps": 128,                 # measured (with n_envs, batch_size): 16 x 128 = sb3's 2048 steps per rollout
+        "batch_size": 512,              # measured (results/ppo/throughput.json): 64 (sb3 default) 0.52x the steps/s of 256, 512 +9 %;
+                                        # 16 x 128 / 512 vs 8 x 256 / 256 over 1M steps: 216 s vs 291 s wall,
                                         # eval median 0.037 vs 0.052 deg, both 100 % success
         "n_epochs": 10,                 # sb3 default / zoo MuJoCo
         "learning_rate": 3e-4,          # sb3 default (zoo MuJoCo: 3e-4 .. 1e-4)
