@@ -23,7 +23,7 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
                                         # a 400k run already held 20/20 eval episodes below 0.5 deg
         "n_envs": 16,                   # measured (scripts/ppo_throughput.py, results/ppo/throughput.json): 16 envs +10 % steps/s over 8
         "vec_env": "dummy",             # measured: DummyVecEnv faster than SubprocVecEnv on 2 cores
-        "torch_threads": 1,             # measured: 2 threads no faster when quiet, 16x slower when the other core is busy
+        "torch_threads": 1,             # measured: a second thread gains nothing (results/ppo/throughput.json)
         # -- PPO (SB3 names) ----------------------------------------------------------------
         "n_steps": 128,                 # measured (with n_envs, batch_size): 16 x 128 = sb3's 2048 steps per rollout
         "batch_size": 512,              # measured (results/ppo/throughput.json): 64 (sb3 default) 0.52x the steps/s of 256, 512 +9 %;
