@@ -55,8 +55,8 @@
   </asset>
 
   <worldbody>
-    <!-- No shadows: in software (headless EGL) rendering they cost about 10x the rest of a frame
-         (scripts/speed.py), and there is no ground for them to fall on. -->
+    <!-- No shadows: in software (headless EGL) rendering they make a frame 4x (480x480) to 20x
+         (84x84) slower (scripts/speed.py), and there is no ground for them to fall on. -->
     <light name="sun" directional="true" pos="0 0 5" dir="0 -0.3 -1" diffuse="0.6 0.6 0.6" castshadow="false"/>
 
     <!-- External camera: always aimed at the base, wherever it floats. -->
