@@ -217,9 +217,16 @@ class EvalSummary:
             "median_steady_error_deg": self.median_steady_error_deg,
             "mean_return": self.mean_return,
             "median_settle_time_s": float(np.median(self.settle_time_s)),
-            "p90_settle_time_s": float(np.percentile(self.settle_time_s, 90)),
+            "p90_settle_time_s": _percentile_with_inf(self.settle_time_s, 90),
             "diverged": int(np.sum(self.diverged)),
         }
+
+
+def _percentile_with_inf(values: np.ndarray, q: float) -> float:
+    """``np.percentile`` where values may be inf (never settled): inf, not NaN, when it lands there."""
+    with np.errstate(invalid="ignore"):
+        value = float(np.percentile(values, q))
+    return math.inf if math.isnan(value) else value
 
 
 def summarize(seeds: Sequence[int], angles: Sequence[Sequence[float]], returns: Sequence[float],
