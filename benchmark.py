@@ -39,7 +39,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import traceback
 import zlib
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -56,6 +55,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from f3r_env import metrics  # noqa: E402  (after the environment variables above)
+from f3r_env.machine import machine_info  # noqa: E402
 
 __all__ = ["ScenarioSpec", "SCENARIOS", "DEFAULT_AGENTS", "BASE_SEED", "SEED_BLOCK", "Config",
            "run_benchmark", "main"]
@@ -533,15 +533,9 @@ def aggregate(label: str, spec: ScenarioSpec, episodes: list[dict[str, Any]], bo
 
 
 def _machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{os.cpu_count()}-core CPU ({cpu}), {platform.system()} {platform.release()}, Python {platform.python_version()}"
+    info = machine_info()
+    return (f"{info['cores']}-core CPU ({info['cpu']}), {platform.system()} {platform.release()}, "
+            f"Python {platform.python_version()}")
 
 
 def _git_commit() -> str | None:

@@ -55,6 +55,7 @@ if str(ROOT) not in sys.path:
 from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, make_action_wrapper, policy_observation,  # noqa: E402
                         rate_mode, rollout, to_env_action, vecnormalize_path)  # noqa: E402  (torch-free)
 from agents.ppo_hyperparams import hyperparams_for  # noqa: E402
+from f3r_env.machine import machine_info  # noqa: E402
 
 SEED_RULE = "0 <= seed and seed + n_envs <= 500_000 (the first evaluation seed)"
 """The one statement of the seed limit (module docstring, --seed's help, :func:`resolve`)."""
@@ -419,18 +420,6 @@ def _versions() -> dict[str, str]:
             "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__, "numpy": np.__version__}
 
 
-def _machine() -> dict[str, Any]:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "platform": platform.platform()}
-
-
 def train(config: Config) -> Path:
     """Run one training; returns the run directory."""
     params = resolve(config)
@@ -535,7 +524,7 @@ def train(config: Config) -> Path:
         "start_timesteps": start_steps, "num_timesteps": model.num_timesteps, "interrupted": interrupted,
         "wall_time_s": round(time.time() - started, 1), "learn_time_s": round(learn_seconds, 1),
         "steps_per_s": round(steps_done / learn_seconds, 1) if learn_seconds > 0 else None,
-        "date": _dt.datetime.now().isoformat(timespec="seconds"), "versions": _versions(), "machine": _machine(),
+        "date": _dt.datetime.now().isoformat(timespec="seconds"), "versions": _versions(), "machine": machine_info(),
         "hyperparameters": params, "model": name,
     }
     evals = run_dir / "evaluations.npz"

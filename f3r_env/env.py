@@ -15,7 +15,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from f3r_env import geometry
-from f3r_env.model import (ACTUATORS, CAMERA_SITE, EYE_CAMERA, EXTERNAL_CAMERA, JOINTS, TARGET_MARKER,
+from f3r_env.model import (CAMERA_SITE, EYE_CAMERA, EXTERNAL_CAMERA, JOINTS, TARGET_MARKER,
                            XML_PATH, build_model)
 from f3r_env.params import InitialState, Params, Scenario, _scalar, _vector, scenario
 

@@ -704,7 +704,7 @@ def _summary(results: dict[str, Any]) -> list[tuple[str, str, str, bool]]:
         rows.append((f"{ex['scenario']} open loop {ex['duration']:g} s: error1, error2 at t=0 (env)",
                      f"{ex['mujoco_initial'][0]:.5f}, {ex['mujoco_initial'][1]:.5f}",
                      f"{ex['worked'][0]:.5f}, {ex['worked'][1]:.5f}", ex["max_deviation_from_worked"] <= 5e-6))
-        rows.append((f"  change over time; env vs reference", f"{_fmt(ex['max_change_over_time'])}; {_fmt(ex['max_mujoco_reference_difference'])}",
+        rows.append(("  change over time; env vs reference", f"{_fmt(ex['max_change_over_time'])}; {_fmt(ex['max_mujoco_reference_difference'])}",
                      "<= 1e-9; <= 1e-9", ex["max_change_over_time"] <= 1e-9 and ex["max_mujoco_reference_difference"] <= 1e-9))
     return rows
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from f3r_env import InitialState, Params
-from f3r_env.geometry import seed_link_transform, seed_T04, seed_TE0, xyz_angles_to_matrix
+from f3r_env.geometry import seed_link_transform, seed_T04, seed_TE0
 from f3r_env.model import CAMERA_SITE, EYE_CAMERA, JOINTS, XML_PATH, build_model
 
 
