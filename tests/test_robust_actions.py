@@ -134,6 +134,21 @@ REFUSED = {
 }
 
 
+# Values that are not real numbers (bool, complex, strings, bytes, datetime, an int beyond float
+# range) are refused too.
+NON_REAL = {
+    "bool array": np.array([True, False, True]),
+    "list of bools": [True, False, True],
+    "complex with an imaginary part": np.array([0.5 + 2.0j, 0.0, 0.0]),
+    "array of numeric strings": np.array(["0.5", "0", "0"]),
+    "list of numeric strings": ["0.5", "0", "0"],
+    "bytes array": np.array([b"0.5", b"0", b"0"]),
+    "datetime64": np.array(["2020-01-01"] * 3, dtype="datetime64[D]"),
+    "python int beyond float range": [10 ** 400, 0, 0],
+}
+REFUSED.update(NON_REAL)
+
+
 @pytest.mark.parametrize("name", list(REFUSED))
 def test_refused_actions_raise_value_error_and_touch_nothing(name):
     a, b = pair()
@@ -174,26 +189,3 @@ def test_a_refused_action_after_divergence_still_raises_or_returns_the_flag():
     except ValueError:
         obs, reward, terminated, _, info = env.step(np.zeros(3))
     assert terminated and info["diverged"] and np.isfinite(obs).all() and math.isfinite(reward)
-
-
-# -- non-real dtypes are refused (issue 8 finding, fixed in 2cc8d58: they used to be accepted) ------
-
-NON_REAL = {
-    "bool array": np.array([True, False, True]),
-    "list of bools": [True, False, True],
-    "complex with an imaginary part": np.array([0.5 + 2.0j, 0.0, 0.0]),
-    "array of numeric strings": np.array(["0.5", "0", "0"]),
-    "list of numeric strings": ["0.5", "0", "0"],
-    "bytes array": np.array([b"0.5", b"0", b"0"]),
-    "datetime64": np.array(["2020-01-01"] * 3, dtype="datetime64[D]"),
-    "python int beyond float range": [10 ** 400, 0, 0],
-}
-
-
-@pytest.mark.parametrize("name", list(NON_REAL))
-def test_non_real_actions_are_refused_with_value_error(name):
-    a, _ = pair()
-    before = episode_state(a)
-    with pytest.raises(ValueError, match="action"):
-        a.step(NON_REAL[name])
-    assert episode_state(a) == before
