@@ -15,6 +15,7 @@ import pytest
 import f3r_env
 from f3r_env import Params, geometry
 from f3r_env.env import OBSERVATION_NAMES, Floating3REnv
+from _state import full_state  # noqa: E402  (tests/ is on sys.path, as for _bench_agents)
 
 
 def make(**kwargs):
@@ -74,14 +75,6 @@ def test_reward_is_the_sum_of_its_info_terms():
     assert terms == {"reward_pointing", "reward_ctrl", "reward_precision"}
 
 
-def _full_state(env):
-    model, data = env.unwrapped.model, env.unwrapped.data
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state = np.empty(mujoco.mj_stateSize(model, spec))
-    mujoco.mj_getState(model, data, state, spec)
-    return state
-
-
 def test_seeded_reset_reproduces_the_full_state_and_trajectory():
     a, b = make(), make()
     obs_a, _ = a.reset(seed=42)
@@ -89,7 +82,7 @@ def test_seeded_reset_reproduces_the_full_state_and_trajectory():
     b.step(b.action_space.sample())
     obs_b, _ = b.reset(seed=42)
     np.testing.assert_array_equal(obs_a, obs_b)
-    np.testing.assert_array_equal(_full_state(a), _full_state(b))
+    np.testing.assert_array_equal(full_state(a), full_state(b))
     np.testing.assert_array_equal(a.unwrapped.target_position, b.unwrapped.target_position)
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -245,11 +238,11 @@ def test_actions_out_of_range_are_clipped_and_nan_is_refused_untouched():
     obs_b, reward_b, *_ = b.step(np.array([1.0, -1.0, 1.0], dtype=np.float32))
     np.testing.assert_array_equal(obs_a, obs_b)
     assert reward_a == reward_b
-    state = _full_state(a)
+    state = full_state(a)
     for bad in (np.array([np.nan, 0.0, 0.0]), np.zeros(4), np.zeros((3, 1)), "up", [0.1, None, 0.3]):
         with pytest.raises(ValueError, match="action"):
             a.step(bad)
-    np.testing.assert_array_equal(_full_state(a), state)
+    np.testing.assert_array_equal(full_state(a), state)
     obs_list, *_ = a.step([0.1, 0.2, 0.3])  # a list is accepted
     obs_int, *_ = b.step(np.array([0, 0, 0], dtype=np.int64))
     assert obs_list.dtype == obs_int.dtype == np.float32

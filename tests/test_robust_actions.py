@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 
 import gymnasium
-import mujoco
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -15,15 +14,8 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import f3r_env  # noqa: F401
+from _state import full_state  # noqa: E402  (tests/ is on sys.path, as for _bench_agents)
 
-FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
-
-
-def full_state(env) -> np.ndarray:
-    model, data = env.unwrapped.model, env.unwrapped.data
-    state = np.empty(mujoco.mj_stateSize(model, FULL))
-    mujoco.mj_getState(model, data, state, FULL)
-    return state
 
 
 def episode_state(env) -> tuple:

@@ -8,23 +8,15 @@ import copy
 import pickle
 
 import gymnasium
-import mujoco
 import numpy as np
 import pytest
 
 import f3r_env  # noqa: F401
 from f3r_env import Params
+from _state import full_state  # noqa: E402  (tests/ is on sys.path, as for _bench_agents)
 
-FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 KWARGS = dict(params=Params(base_mass=12.0, joint_damping=(0.01, 0.02, 0.0)), target_motion="circular",
               precision_weight=0.5, ctrl_cost_weight=0.02)
-
-
-def full_state(env) -> np.ndarray:
-    u = env.unwrapped
-    state = np.empty(mujoco.mj_stateSize(u.model, FULL))
-    mujoco.mj_getState(u.model, u.data, state, FULL)
-    return state
 
 
 def trajectory(env, seed: int, steps: int = 40, reset: bool = True):
