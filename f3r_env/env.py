@@ -36,9 +36,15 @@ VELOCITY_LIMIT = 1e6
 _RATE_LIMIT = 1e30  # line-of-sight rate bound [1/s]: keeps the float32 observation finite
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
 _SITE = mujoco.mjtObj.mjOBJ_SITE
+# Bound once: the step path calls these every step.
+_kinematics, _com_pos, _com_vel, _object_velocity = (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel,
+                                                     mujoco.mj_objectVelocity)
+_camera_vector, _sight, _sight_rate, _tangents, _pointing_angle, _pointing_cost = (
+    geometry.camera_vector, geometry.sight, geometry.sight_rate, geometry.tangents, geometry.pointing_angle,
+    geometry.pointing_cost)
 _ZERO3 = (0.0, 0.0, 0.0)
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
-                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_obs")
+                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_values")
 
 
 class Floating3REnv(MujocoEnv, utils.EzPickle):
@@ -291,7 +297,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._circle_rate = 0.0
         self._motion = "static"
         self._diverged: str | None = None
-        self._last_obs = np.zeros(18, dtype=np.float32)
+        self._last_values = (0.0,) * 18  # the last finite observation, returned again on divergence
         self._bind_data()
 
     def _bind_data(self) -> None:
@@ -359,22 +365,22 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         model, data = self.model, self.data
         # After mj_step, MjData's frames belong to the start of the last substep: recompute
         # positions and velocities (not accelerations) for the new state.
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_comVel(model, data)
-        mujoco.mj_objectVelocity(model, data, _SITE, self.camera_site_id, self._velocity, 1)
+        _kinematics(model, data)
+        _com_pos(model, data)
+        _com_vel(model, data)
+        _object_velocity(model, data, _SITE, self.camera_site_id, self._velocity, 1)
         w0, w1, w2, v0, v1, v2 = self._velocity.tolist()  # camera's (angular, linear) velocity in {4}
         rotation = self._camera_rot.tolist()
         if self._motion == "static":
             t0 = t1 = t2 = 0.0
-            e1, e2, e3 = geometry.camera_vector(self._camera_pos.tolist(), rotation, self._target)
+            e1, e2, e3 = _camera_vector(self._camera_pos.tolist(), rotation, self._target)
         else:
             target_velocity = self._target_motion_at(data.time)
-            e1, e2, e3 = geometry.camera_vector(self._camera_pos.tolist(), rotation, self._target)
-            t0, t1, t2 = geometry.camera_vector(_ZERO3, rotation, target_velocity)
+            e1, e2, e3 = _camera_vector(self._camera_pos.tolist(), rotation, self._target)
+            t0, t1, t2 = _camera_vector(_ZERO3, rotation, target_velocity)
         # d/dt of R^T (d - p) = R^T d_dot - R^T p_dot - omega x e, all in {4}.
-        u1, u2, u3, norm = geometry.sight(e1, e2, e3)
-        r1, r2, r3 = geometry.sight_rate(u1, u2, u3, norm, t0 - v0 - (w1 * e3 - w2 * e2),
+        u1, u2, u3, norm = _sight(e1, e2, e3)
+        r1, r2, r3 = _sight_rate(u1, u2, u3, norm, t0 - v0 - (w1 * e3 - w2 * e2),
                                          t1 - v1 - (w2 * e1 - w0 * e3), t2 - v2 - (w0 * e2 - w1 * e1))
         q, qv = self._qpos.tolist(), self._qvel.tolist()
         q1, q2, q3 = q[7], q[8], q[9]
@@ -392,7 +398,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     def _get_rew(self, e, u, action_squared: float) -> tuple[float, float, float, float]:
         """(reward, reward_pointing, reward_ctrl, reward_precision) for e [m], the line of sight
         u and the squared norm of the clipped action."""
-        reward_pointing = -self.pointing_weight * geometry.pointing_cost(u)
+        reward_pointing = -self.pointing_weight * _pointing_cost(u)
         reward_ctrl = -self.ctrl_cost_weight * action_squared
         reward_precision = 0.0
         if self.precision_weight:
@@ -401,11 +407,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         return reward_pointing + reward_ctrl + reward_precision, reward_pointing, reward_ctrl, reward_precision
 
     def _info(self, e, reward_terms=(0.0, 0.0, 0.0)) -> dict[str, Any]:
-        error1, error2 = geometry.pointing_errors(e)
+        error1, error2 = _tangents(*e)
         return {
             "error1": error1,
             "error2": error2,
-            "pointing_angle": geometry.pointing_angle(e),
+            "pointing_angle": _pointing_angle(e),
             "target_in_camera": np.array(e),
             "base_angular_velocity": self._qvel[3:6].copy(),
             "time": self.data.time,
@@ -460,13 +466,12 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         values, e, u, healthy = self._observe()
         if not healthy:
             return self._diverge()
-        observation = np.array(values, dtype=np.float32)
-        self._last_obs = observation.copy()  # returned again if the next step diverges
+        self._last_values = values
         reward, *terms = self._get_rew(e, u, a0 * a0 + a1 * a1 + a2 * a2)
         info = self._info(e, terms)
         if self.render_mode == "human":
             self.render()
-        return observation, reward, False, False, info
+        return np.array(values, dtype=np.float32), reward, False, False, info
 
     def _diverge(self):
         self._diverged = self._divergence()
@@ -476,7 +481,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         info = {"diverged": True, "divergence": self._diverged,
                 "reward_pointing": -4.0 * self.pointing_weight, "reward_ctrl": -3.0 * self.ctrl_cost_weight,
                 "reward_precision": -self.precision_weight}
-        return self._last_obs.copy(), self._worst_reward, True, False, info
+        return np.array(self._last_values, dtype=np.float32), self._worst_reward, True, False, info
 
     # -- reset --------------------------------------------------------------------------------
 
@@ -525,9 +530,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
                 "the reset state gives a non-finite observation: initial_state velocities must be finite and "
                 f"far below float32's range (episodes end above VELOCITY_LIMIT = {VELOCITY_LIMIT:g}), and "
                 "target / target_velocity must keep the line-of-sight rate finite")
-        observation = np.array(values, dtype=np.float32)
-        self._last_obs = observation.copy()
-        return observation, e
+        self._last_values = values
+        return np.array(values, dtype=np.float32), e
 
     def _sample_initial_state(self, rng: np.random.Generator) -> InitialState:
         angles = rng.uniform(-self.joint_angle_range, self.joint_angle_range, size=3)

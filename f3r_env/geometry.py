@@ -39,6 +39,7 @@ __all__ = [
     "line_of_sight",
     "line_of_sight_rate",
     "pointing_errors",
+    "tangents",
     "pointing_angle",
     "pointing_cost",
     "seed_link_transform",
@@ -186,7 +187,11 @@ def pointing_errors(e) -> tuple[float, float]:
     everywhere. In the focal plane (e3 = 0) the ratio is taken with ``E3_FLOOR |e|`` (see there),
     and at ``e = 0`` both are 0.
     """
-    e1, e2, e3 = float(e[0]), float(e[1]), float(e[2])
+    return tangents(float(e[0]), float(e[1]), float(e[2]))
+
+
+def tangents(e1: float, e2: float, e3: float) -> tuple[float, float]:
+    """Float core of :func:`pointing_errors`."""
     floor = E3_FLOOR * math.hypot(e1, e2, e3)
     if abs(e3) < floor:
         e3 = math.copysign(floor, e3)

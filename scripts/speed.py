@@ -8,7 +8,10 @@ Usage::
 Everything is measured in one run, side by side. The step overhead is the env's ``step`` (as
 ``gymnasium.make`` returns it, wrappers included) minus a raw ``mujoco.mj_step(m, d, frame_skip)``
 loop on the same model: the two are timed in alternating blocks of steps and the overhead is the
-median of the per-block differences. Single-process timings use this process's CPU time
+median of the per-block differences. The raw loop starts from the env's reset state and replays
+the env's actions (writing ``data.ctrl`` before each ``mj_step``), so both integrate the same
+trajectory: with a constant control instead, Reacher's arm runs into its joint limit and its raw
+physics costs far more than the env's, which would hide most of Reacher's overhead. Single-process timings use this process's CPU time
 (``time.process_time``), so other jobs on a shared machine do not inflate them; the vector-env
 throughputs, which span processes, are wall-clock. Absolute times are for the machine the script
 ran on; compare ratios.
@@ -57,13 +60,14 @@ def step_overhead(env_id: str, blocks: int, block_steps: int, seed: int = 0) -> 
     for block in range(blocks):
         env.reset(seed=seed + block)
         mujoco.mj_copyData(raw_data, model, unwrapped.data)
-        raw_data.ctrl[:] = actions[0]
         start = clock()
         for action in actions:
             env.step(action)
         env_time = (clock() - start) / block_steps
+        raw_ctrl = raw_data.ctrl
         start = clock()
-        for _ in range(block_steps):
+        for action in actions:
+            raw_ctrl[:] = action
             mujoco.mj_step(model, raw_data, frame_skip)
         raw_time = (clock() - start) / block_steps
         env_times.append(env_time)
@@ -114,6 +118,48 @@ def step_parts(repeats: int) -> dict[str, float]:
             samples.append((clock() - start) / 200)
         result[name] = _median_us(samples)
     return result
+
+
+def step_attribution(blocks: int, block_steps: int, seed: int = 0) -> dict[str, float]:
+    """Where the step's overhead goes *inside* the step, where the parts run slower than alone (the
+    physics between them evicts the interpreter's caches): the wrapped env's overhead over the raw
+    loop, in interleaved blocks, as it is and with the observation (its MuJoCo calls included) or
+    the ``info`` dict replaced by a constant. The differences are the in-step cost of each."""
+    env = gymnasium.make("Floating3R-v0")
+    unwrapped = env.unwrapped
+    model = unwrapped.model
+    actions = np.random.default_rng(seed).uniform(-1, 1, (block_steps, 3)).astype(np.float32)
+    observe, info = unwrapped._observe, unwrapped._info
+    raw_data = mujoco.MjData(model)
+    variants = ("as is", "constant observation", "constant info")
+    overheads: dict[str, list[float]] = {name: [] for name in variants}
+    for block in range(blocks):
+        env.reset(seed=seed + block)
+        mujoco.mj_copyData(raw_data, model, unwrapped.data)
+        raw_ctrl = raw_data.ctrl
+        start = clock()
+        for action in actions:
+            raw_ctrl[:] = action
+            mujoco.mj_step(model, raw_data, unwrapped.frame_skip)
+        raw_time = (clock() - start) / block_steps
+        for name in variants:
+            env.reset(seed=seed + block)
+            if name == "constant observation":
+                fixed = observe()
+                unwrapped._observe = lambda fixed=fixed: fixed
+            elif name == "constant info":
+                unwrapped._info = lambda e, terms=None: {}
+            start = clock()
+            for action in actions:
+                env.step(action)
+            overheads[name].append((clock() - start) / block_steps - raw_time)
+            unwrapped._observe, unwrapped._info = observe, info
+    env.close()
+    total = _median_us(overheads["as is"])
+    observation = total - _median_us(overheads["constant observation"])
+    info_cost = total - _median_us(overheads["constant info"])
+    return {"overhead": total, "observation (MuJoCo calls + Python)": observation, "info dict": info_cost,
+            "the rest (wrappers, action check, observation array, reward)": total - observation - info_cost}
 
 
 def render_cost(size: int, repeats: int, camera: str = "eye", shadows: bool = False) -> float:
@@ -223,6 +269,7 @@ def main(argv=None) -> dict:
                        "overhead_ratio_vs_reacher": floating["overhead_us"] / reacher["overhead_us"]}
     results["reset_us"] = reset_cost(repeats)
     results["step_parts_us"] = step_parts(max(5, repeats // 5))
+    results["step_attribution_us"] = step_attribution(blocks, block_steps)
     results["render_us"] = {f"eye {s}x{s}": render_cost(s, max(5, repeats // 4)) for s in (84, 480)}
     results["render_us"].update({f"eye {s}x{s}, shadows on": render_cost(s, max(5, repeats // 4), shadows=True)
                                  for s in (84, 480)})
@@ -243,6 +290,8 @@ def main(argv=None) -> dict:
     lines.append(f"| overhead ratio (Floating3R / Reacher) | {results['step']['overhead_ratio_vs_reacher']:.2f} | 1 |")
     lines += ["", "| step part (each timed alone), µs | value |", "|---|---|"]
     lines += [f"| {k} | {v:.2f} |" for k, v in results["step_parts_us"].items()]
+    lines += ["", "| overhead inside the step (interleaved blocks), µs | value |", "|---|---|"]
+    lines += [f"| {k} | {v:.2f} |" for k, v in results["step_attribution_us"].items()]
     lines += ["", "| other | value |", "|---|---|", f"| reset, µs | {results['reset_us']:.1f} |"]
     lines += [f"| render {k}, µs | {v:.0f} |" for k, v in results["render_us"].items()]
     lines += [f"| {k}.predict, µs | {v:.1f} |" for k, v in results["predict_us"].items()]

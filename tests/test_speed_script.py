@@ -23,6 +23,11 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
     assert set(figures["step_parts_us"]) == {"observation (MuJoCo calls + Python)", "of which the 4 MuJoCo calls",
                                              "info dict", "reward"}
     assert all(v > 0 for v in figures["step_parts_us"].values())
+    attribution = figures["step_attribution_us"]
+    assert set(attribution) == {"overhead", "observation (MuJoCo calls + Python)", "info dict",
+                                "the rest (wrappers, action check, observation array, reward)"}
+    assert all(math.isfinite(v) for v in attribution.values())
+    assert attribution["observation (MuJoCo calls + Python)"] > 0  # its 4 MuJoCo calls alone cost > 1 µs
     assert {"seed-pd", "pointing"} <= set(figures["predict_us"])
     assert len(figures["vector_env_steps_per_s"]) == 12
     assert all(v > 0 for v in figures["vector_env_steps_per_s"].values())
