@@ -42,6 +42,7 @@ _kinematics, _com_pos, _com_vel, _object_velocity = (mujoco.mj_kinematics, mujoc
 _camera_vector, _sight, _sight_rate, _tangents, _pointing_angle, _pointing_cost = (
     geometry.camera_vector, geometry.sight, geometry.sight_rate, geometry.tangents, geometry.pointing_angle,
     geometry.pointing_cost)
+_sin, _cos = math.sin, math.cos
 _ZERO3 = (0.0, 0.0, 0.0)
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
                   "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_values")
@@ -302,7 +303,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     def _bind_data(self) -> None:
         data = self.data
-        self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
+        self._qvel, self._ctrl = data.qvel, data.ctrl
+        self._joint_angles, self._base_omega = data.qpos[7:10], data.qvel[3:6]
         self._camera_pos = data.site_xpos[self.camera_site_id]
         self._camera_rot = data.site_xmat[self.camera_site_id]
 
@@ -382,10 +384,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         u1, u2, u3, norm = _sight(e1, e2, e3)
         r1, r2, r3 = _sight_rate(u1, u2, u3, norm, t0 - v0 - (w1 * e3 - w2 * e2),
                                          t1 - v1 - (w2 * e1 - w0 * e3), t2 - v2 - (w0 * e2 - w1 * e1))
-        q, qv = self._qpos.tolist(), self._qvel.tolist()
-        q1, q2, q3 = q[7], q[8], q[9]
-        values = (u1, u2, u3, r1, r2, r3, math.sin(q1), math.sin(q2), math.sin(q3),
-                  math.cos(q1), math.cos(q2), math.cos(q3), qv[6], qv[7], qv[8], qv[3], qv[4], qv[5])
+        q1, q2, q3 = self._joint_angles.tolist()
+        qv = self._qvel.tolist()
+        values = (u1, u2, u3, r1, r2, r3, _sin(q1), _sin(q2), _sin(q3),
+                  _cos(q1), _cos(q2), _cos(q3), qv[6], qv[7], qv[8], qv[3], qv[4], qv[5])
         # A NaN or inf anywhere in qpos reaches e, one in qvel the sum; the bounds keep every
         # observation element far inside float32's range.
         healthy = (math.isfinite(e1 + e2 + e3 + sum(qv)) and abs(r1) + abs(r2) + abs(r3) < _RATE_LIMIT
@@ -413,7 +415,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             "error2": error2,
             "pointing_angle": _pointing_angle(e),
             "target_in_camera": np.array(e),
-            "base_angular_velocity": self._qvel[3:6].copy(),
+            "base_angular_velocity": self._base_omega.copy(),
             "time": self.data.time,
             "diverged": False,
             "reward_pointing": reward_terms[0],
