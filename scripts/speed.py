@@ -124,14 +124,35 @@ def step_attribution(blocks: int, block_steps: int, seed: int = 0) -> dict[str, 
     """Where the step's overhead goes *inside* the step, where the parts run slower than alone (the
     physics between them evicts the interpreter's caches): the wrapped env's overhead over the raw
     loop, in interleaved blocks, as it is and with the observation (its MuJoCo calls included) or
-    the ``info`` dict replaced by a constant. The differences are the in-step cost of each."""
+    the ``info`` dict replaced by a constant; the differences are the in-step cost of each. Also
+    the floor: the overhead of a step that only writes the control, steps and returns a copied
+    constant observation and an empty ``info``, through the same wrappers, with and without the
+    four MuJoCo calls that any observation of the new state needs."""
     env = gymnasium.make("Floating3R-v0")
     unwrapped = env.unwrapped
     model = unwrapped.model
     actions = np.random.default_rng(seed).uniform(-1, 1, (block_steps, 3)).astype(np.float32)
     observe, info = unwrapped._observe, unwrapped._info
+    data, frame_skip, site = unwrapped.data, unwrapped.frame_skip, unwrapped.camera_site_id
+    constant = np.zeros(18, dtype=np.float32)
+    velocity = np.zeros(6)
+
+    def floor_step(action):  # the least a step can do: write the control, step, return fresh values
+        data.ctrl[:] = action
+        mujoco.mj_step(model, data, frame_skip)
+        return constant.copy(), 0.0, False, False, {}
+
+    def floor_step_with_kinematics(action):  # ... plus the 4 MuJoCo calls the observation needs
+        data.ctrl[:] = action
+        mujoco.mj_step(model, data, frame_skip)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_comVel(model, data)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site, velocity, 1)
+        return constant.copy(), 0.0, False, False, {}
+
     raw_data = mujoco.MjData(model)
-    variants = ("as is", "constant observation", "constant info")
+    variants = ("as is", "constant observation", "constant info", "floor", "floor with kinematics")
     overheads: dict[str, list[float]] = {name: [] for name in variants}
     for block in range(blocks):
         env.reset(seed=seed + block)
@@ -149,17 +170,24 @@ def step_attribution(blocks: int, block_steps: int, seed: int = 0) -> dict[str, 
                 unwrapped._observe = lambda fixed=fixed: fixed
             elif name == "constant info":
                 unwrapped._info = lambda e, terms=None: {}
+            elif name == "floor":
+                unwrapped.step = floor_step  # the wrappers call env.step: the instance attribute wins
+            elif name == "floor with kinematics":
+                unwrapped.step = floor_step_with_kinematics
             start = clock()
             for action in actions:
                 env.step(action)
             overheads[name].append((clock() - start) / block_steps - raw_time)
             unwrapped._observe, unwrapped._info = observe, info
+            unwrapped.__dict__.pop("step", None)
     env.close()
     total = _median_us(overheads["as is"])
     observation = total - _median_us(overheads["constant observation"])
     info_cost = total - _median_us(overheads["constant info"])
     return {"overhead": total, "observation (MuJoCo calls + Python)": observation, "info dict": info_cost,
-            "the rest (wrappers, action check, observation array, reward)": total - observation - info_cost}
+            "the rest (wrappers, action check, observation array, reward)": total - observation - info_cost,
+            "floor: wrappers + ctrl write + a constant observation and empty info": _median_us(overheads["floor"]),
+            "floor + the observation's 4 MuJoCo calls": _median_us(overheads["floor with kinematics"])}
 
 
 def render_cost(size: int, repeats: int, camera: str = "eye", shadows: bool = False) -> float:

@@ -25,7 +25,9 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
     assert all(v > 0 for v in figures["step_parts_us"].values())
     attribution = figures["step_attribution_us"]
     assert set(attribution) == {"overhead", "observation (MuJoCo calls + Python)", "info dict",
-                                "the rest (wrappers, action check, observation array, reward)"}
+                                "the rest (wrappers, action check, observation array, reward)",
+                                "floor: wrappers + ctrl write + a constant observation and empty info",
+                                "floor + the observation's 4 MuJoCo calls"}
     assert all(math.isfinite(v) for v in attribution.values())
     assert attribution["observation (MuJoCo calls + Python)"] > 0  # its 4 MuJoCo calls alone cost > 1 µs
     assert {"seed-pd", "pointing"} <= set(figures["predict_us"])
