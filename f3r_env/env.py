@@ -15,6 +15,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from f3r_env import geometry
+from f3r_env.kernel import KERNELS, VELOCITY_LIMIT, make_kernel
 from f3r_env.model import (CAMERA_SITE, EYE_CAMERA, EXTERNAL_CAMERA, JOINTS, TARGET_MARKER,
                            XML_PATH, build_model)
 from f3r_env.params import InitialState, Params, Scenario, _scalar, _vector, scenario
@@ -31,21 +32,10 @@ OBSERVATION_NAMES = (
     "theta1_rate", "theta2_rate", "theta3_rate",
     "base_omega_x", "base_omega_y", "base_omega_z",
 )
-VELOCITY_LIMIT = 1e6
-"""[m/s or rad/s] A generalized velocity beyond this ends the episode as diverged."""
-_RATE_LIMIT = 1e30  # line-of-sight rate bound [1/s]: keeps the float32 observation finite
-_FLOAT32_MAX = float(np.finfo(np.float32).max)
-_SITE = mujoco.mjtObj.mjOBJ_SITE
-# Bound once: the step path calls these every step.
-_kinematics, _com_pos, _com_vel, _object_velocity = (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel,
-                                                     mujoco.mj_objectVelocity)
-_camera_vector, _sight, _sight_rate, _tangents, _pointing_angle, _pointing_cost = (
-    geometry.camera_vector, geometry.sight, geometry.sight_rate, geometry.tangents, geometry.pointing_angle,
-    geometry.pointing_cost)
-_sin, _cos = math.sin, math.cos
 _ZERO3 = (0.0, 0.0, 0.0)
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
-                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_last_values")
+                  "_circle_radius", "_circle_rate", "_motion", "_diverged")
+_KERNEL_BUFFERS = ("_target_state", "_observation", "_latest")
 
 
 class Floating3REnv(MujocoEnv, utils.EzPickle):
@@ -195,6 +185,12 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     | width | int | 480 | image width [px] |
     | height | int | 480 | image height [px] |
     | camera_name | str | 'eye' | 'eye' (the seed's camera) or 'external' |
+    | kernel | str | 'auto' | the step's implementation: 'compiled', 'python' or 'auto' (compiled where built) |
+
+    The step's work (physics, kinematics, observation, the quantities of reward and ``info``) is
+    done by a kernel (``f3r_env.kernel``): the compiled one, built at install where a C compiler
+    is present, or the Python one, which defines it; both give the same results
+    (``env.unwrapped.kernel_name`` says which one runs).
 
     ## Version History
 
@@ -225,13 +221,14 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         width: int = 480,
         height: int = 480,
         camera_name: str = EYE_CAMERA,
+        kernel: str = "auto",
     ):
         utils.EzPickle.__init__(
             self, params, sim_dt, ctrl_dt, pointing_weight, ctrl_cost_weight, precision_weight,
             precision_scale_deg, target_motion,
             target_angular_speed, target_circle_angle, target_distance_range,
             max_initial_pointing_error_deg, joint_angle_range, joint_rate_std,
-            base_angular_velocity_std, marker_distance, render_mode, width, height, camera_name,
+            base_angular_velocity_std, marker_distance, render_mode, width, height, camera_name, kernel,
         )
         if params is None:
             params = Params()
@@ -270,6 +267,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self.marker_distance = _scalar("marker_distance", marker_distance, low=0.0, low_inclusive=False)
         if camera_name not in (EYE_CAMERA, EXTERNAL_CAMERA):
             raise ValueError(f"camera_name must be {EYE_CAMERA!r} or {EXTERNAL_CAMERA!r}, got {camera_name!r}")
+        if kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.ctrl_dt)}
@@ -289,7 +288,6 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         if [model.joint(j).qposadr[0] for j in JOINTS] != [7, 8, 9]:
             raise RuntimeError("floating3r.xml: expected the joints at qpos 7..9 after the free joint")
         self._worst_reward = -4.0 * self.pointing_weight - 3.0 * self.ctrl_cost_weight - self.precision_weight
-        self._velocity = np.zeros(6)  # mj_objectVelocity output: (angular, linear) in {4}
         self._target = [0.0, 0.0, 0.0]
         self._target_start = (0.0, 0.0, 0.0)
         self._target_velocity = (0.0, 0.0, 0.0)
@@ -298,13 +296,16 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._circle_rate = 0.0
         self._motion = "static"
         self._diverged: str | None = None
-        self._last_values = (0.0,) * 18  # the last finite observation, returned again on divergence
-        self._bind_data()
-
-    def _bind_data(self) -> None:
+        # Shared with the kernel (f3r_env.kernel): the target's position and velocity (earth
+        # frame), the last healthy observation (returned again on divergence) and the last one.
+        self._target_state = np.zeros(6)
+        self._observation = np.zeros(18, dtype=np.float32)
+        self._latest = np.zeros(18, dtype=np.float32)
+        self._kernel = make_kernel(kernel, model, self.data, self.frame_skip, self.camera_site_id,
+                                   self._target_state, self._observation, self._latest)
+        self.kernel_name = self._kernel.name
         data = self.data
-        self._qvel, self._ctrl = data.qvel, data.ctrl
-        self._joint_angles, self._base_omega = data.qpos[7:10], data.qvel[3:6]
+        self._base_omega = data.qvel[3:6]
         self._camera_pos = data.site_xpos[self.camera_site_id]
         self._camera_rot = data.site_xmat[self.camera_site_id]
 
@@ -316,6 +317,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         mujoco.mj_copyData(new.data, new.model, self.data)
         for name in _EPISODE_STATE:
             setattr(new, name, copy.deepcopy(getattr(self, name), memo))
+        for name in _KERNEL_BUFFERS:  # in place: the new kernel holds these arrays
+            getattr(new, name)[:] = getattr(self, name)
         return new
 
     # -- simulation ---------------------------------------------------------------------------
@@ -360,61 +363,30 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         """The seed's e: the target in the camera frame {4} [m], for the current state."""
         return geometry.target_in_camera(self._camera_pos, self._camera_rot, self._target)
 
-    def _observe(self) -> tuple[tuple[float, ...], tuple[float, float, float], tuple[float, float, float], bool]:
-        """Kinematics of the current state, then the observation's 18 values (float64), e [m],
-        the line of sight and whether the state is healthy: finite, every velocity within
-        ``VELOCITY_LIMIT``."""
-        model, data = self.model, self.data
-        # After mj_step, MjData's frames belong to the start of the last substep: recompute
-        # positions and velocities (not accelerations) for the new state.
-        _kinematics(model, data)
-        _com_pos(model, data)
-        _com_vel(model, data)
-        _object_velocity(model, data, _SITE, self.camera_site_id, self._velocity, 1)
-        w0, w1, w2, v0, v1, v2 = self._velocity.tolist()  # camera's (angular, linear) velocity in {4}
-        rotation = self._camera_rot.tolist()
-        if self._motion == "static":
-            t0 = t1 = t2 = 0.0
-            e1, e2, e3 = _camera_vector(self._camera_pos.tolist(), rotation, self._target)
-        else:
-            target_velocity = self._target_motion_at(data.time)
-            e1, e2, e3 = _camera_vector(self._camera_pos.tolist(), rotation, self._target)
-            t0, t1, t2 = _camera_vector(_ZERO3, rotation, target_velocity)
-        # d/dt of R^T (d - p) = R^T d_dot - R^T p_dot - omega x e, all in {4}.
-        u1, u2, u3, norm = _sight(e1, e2, e3)
-        r1, r2, r3 = _sight_rate(u1, u2, u3, norm, t0 - v0 - (w1 * e3 - w2 * e2),
-                                         t1 - v1 - (w2 * e1 - w0 * e3), t2 - v2 - (w0 * e2 - w1 * e1))
-        q1, q2, q3 = self._joint_angles.tolist()
-        qv = self._qvel.tolist()
-        values = (u1, u2, u3, r1, r2, r3, _sin(q1), _sin(q2), _sin(q3),
-                  _cos(q1), _cos(q2), _cos(q3), qv[6], qv[7], qv[8], qv[3], qv[4], qv[5])
-        # A NaN or inf anywhere in qpos reaches e, one in qvel the sum; the bounds keep every
-        # observation element far inside float32's range.
-        healthy = (math.isfinite(e1 + e2 + e3 + sum(qv)) and abs(r1) + abs(r2) + abs(r3) < _RATE_LIMIT
-                   and -VELOCITY_LIMIT <= min(qv) and max(qv) <= VELOCITY_LIMIT)
-        return values, (e1, e2, e3), (u1, u2, u3), healthy
-
     def _get_obs(self) -> np.ndarray:
-        return np.array(self._observe()[0], dtype=np.float32)
+        """The observation of the current state (the kernel's kinematics and observation)."""
+        self._kernel.observe(True)
+        return self._latest.copy()
 
-    def _get_rew(self, e, u, action_squared: float) -> tuple[float, float, float, float]:
-        """(reward, reward_pointing, reward_ctrl, reward_precision) for e [m], the line of sight
-        u and the squared norm of the clipped action."""
-        reward_pointing = -self.pointing_weight * _pointing_cost(u)
+    def _get_rew(self, pointing_cost: float, angle: float, action_squared: float) -> tuple[float, float, float, float]:
+        """(reward, reward_pointing, reward_ctrl, reward_precision) for the pointing cost
+        2 (1 - cos(angle)), the pointing angle [rad] and the squared norm of the clipped action."""
+        reward_pointing = -self.pointing_weight * pointing_cost
         reward_ctrl = -self.ctrl_cost_weight * action_squared
         reward_precision = 0.0
         if self.precision_weight:
-            ratio = geometry.pointing_angle(e) / self._precision_scale
+            ratio = angle / self._precision_scale
             reward_precision = self.precision_weight * (math.exp(-ratio * ratio) - 1.0)
         return reward_pointing + reward_ctrl + reward_precision, reward_pointing, reward_ctrl, reward_precision
 
-    def _info(self, e, reward_terms=(0.0, 0.0, 0.0)) -> dict[str, Any]:
-        error1, error2 = _tangents(*e)
+    def _info(self, quantities: tuple[float, ...], reward_terms=(0.0, 0.0, 0.0)) -> dict[str, Any]:
+        """The step's ``info`` from the kernel's quantities (``f3r_env.kernel.QUANTITIES``)."""
+        e1, e2, e3, _, _, _, error1, error2, angle, _ = quantities
         return {
             "error1": error1,
             "error2": error2,
-            "pointing_angle": _pointing_angle(e),
-            "target_in_camera": np.array(e),
+            "pointing_angle": angle,
+            "target_in_camera": np.array((e1, e2, e3)),
             "base_angular_velocity": self._base_omega.copy(),
             "time": self.data.time,
             "diverged": False,
@@ -462,18 +434,21 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
                 raise ValueError
         except (AttributeError, TypeError, ValueError):
             a0, a1, a2 = self._check_action(action)
-        ctrl = self._ctrl
-        ctrl[0], ctrl[1], ctrl[2] = a0, a1, a2
-        mujoco.mj_step(self.model, self.data, self.frame_skip)
-        values, e, u, healthy = self._observe()
-        if not healthy:
+        kernel = self._kernel
+        if self._motion == "static":
+            quantities = kernel.step(a0, a1, a2)
+        else:
+            kernel.advance(a0, a1, a2)
+            velocity = self._target_motion_at(self.data.time)  # moves self._target
+            self._target_state[:] = (*self._target, *velocity)
+            quantities = kernel.observe()
+        if quantities is None:
             return self._diverge()
-        self._last_values = values
-        reward, *terms = self._get_rew(e, u, a0 * a0 + a1 * a1 + a2 * a2)
-        info = self._info(e, terms)
+        reward, *terms = self._get_rew(quantities[9], quantities[8], a0 * a0 + a1 * a1 + a2 * a2)
+        info = self._info(quantities, terms)
         if self.render_mode == "human":
             self.render()
-        return np.array(values, dtype=np.float32), reward, False, False, info
+        return kernel.observation(), reward, False, False, info
 
     def _diverge(self):
         self._diverged = self._divergence()
@@ -483,7 +458,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         info = {"diverged": True, "divergence": self._diverged,
                 "reward_pointing": -4.0 * self.pointing_weight, "reward_ctrl": -3.0 * self.ctrl_cost_weight,
                 "reward_precision": -self.precision_weight}
-        return np.array(self._last_values, dtype=np.float32), self._worst_reward, True, False, info
+        return self._observation.copy(), self._worst_reward, True, False, info
 
     # -- reset --------------------------------------------------------------------------------
 
@@ -491,8 +466,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         super(MujocoEnv, self).reset(seed=seed)  # seeds self.np_random (gymnasium.Env.reset)
         mujoco.mj_resetData(self.model, self.data)
         self._diverged = None
-        observation, e = self._reset_state(options)
-        info = self._info(e)
+        observation, quantities = self._reset_state(options)
+        info = self._info(quantities)
         info["target_position"] = self.target_position
         if self.render_mode == "human":
             self.render()
@@ -501,7 +476,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     def reset_model(self) -> np.ndarray:
         return self._reset_state(None)[0]
 
-    def _reset_state(self, options: Mapping[str, Any] | None) -> tuple[np.ndarray, tuple[float, float, float]]:
+    def _reset_state(self, options: Mapping[str, Any] | None) -> tuple[np.ndarray, tuple[float, ...]]:
         options = dict(options or {})
         unknown = set(options) - set(RESET_OPTIONS)
         if unknown:
@@ -526,14 +501,17 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._target_start = tuple(self._target)
         self._setup_motion(rng, options.get("target_velocity"))
         self._place_marker()
-        values, e, _, healthy = self._observe()
-        if not healthy and not all(abs(v) < _FLOAT32_MAX for v in values):  # NaN fails too
-            raise ValueError(
-                "the reset state gives a non-finite observation: initial_state velocities must be finite and "
-                f"far below float32's range (episodes end above VELOCITY_LIMIT = {VELOCITY_LIMIT:g}), and "
-                "target / target_velocity must keep the line-of-sight rate finite")
-        self._last_values = values
-        return np.array(values, dtype=np.float32), e
+        velocity = self._target_motion_at(self.data.time)  # at t = 0: the start position
+        self._target_state[:] = (*self._target, *velocity)
+        healthy, quantities = self._kernel.observe(True)
+        if not healthy:
+            if not np.isfinite(self._latest).all():
+                raise ValueError(
+                    "the reset state gives a non-finite observation: initial_state velocities must be finite and "
+                    f"far below float32's range (episodes end above VELOCITY_LIMIT = {VELOCITY_LIMIT:g}), and "
+                    "target / target_velocity must keep the line-of-sight rate finite")
+            self._observation[:] = self._latest  # returned again if the first step diverges
+        return self._observation.copy(), quantities
 
     def _sample_initial_state(self, rng: np.random.Generator) -> InitialState:
         angles = rng.uniform(-self.joint_angle_range, self.joint_angle_range, size=3)

@@ -108,7 +108,7 @@ def test_observation_is_fresh_float32_and_no_element_is_constant():
     assert not np.shares_memory(obs, data.qpos) and not np.shares_memory(obs, data.qvel)
     before = obs.copy()
     obs[:] = 99.0  # writing into the returned array changes nothing the env keeps
-    assert np.array_equal(np.array(env.unwrapped._last_values, dtype=np.float32), before)
+    assert np.array_equal(env.unwrapped._observation, before)
     assert not np.shares_memory(env.step(np.zeros(3))[0], obs)
 
 
