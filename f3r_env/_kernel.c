@@ -35,7 +35,7 @@ typedef struct {
     const double *camera_pos, *camera_rot;  /* site_xpos / site_xmat of the camera site: 3 and 9 */
     const double *target;  /* 6: position [m] and velocity [m/s], earth frame */
     float *observation;  /* 18: the last healthy observation */
-    float *latest;  /* 18: the last observation computed, healthy or not */
+    float *latest;  /* 18: the observation of the last observe(True), healthy or not */
     double rate_limit, velocity_limit, rate_distance_floor, e3_floor;
     PyObject *owners;  /* keeps alive whatever owns the memory above */
 } Kernel;
@@ -49,10 +49,11 @@ to_float32(double x)
     return (float)x;
 }
 
-/* Kinematics of the current state, then the observation into `latest` (and into `observation` if the
-   state is healthy) and the 10 quantities into q; returns whether the state is healthy. */
+/* Kinematics of the current state, then the 10 quantities into q and the observation into
+   `observation` if the state is healthy, and with `always` also into `latest`; returns whether the
+   state is healthy. */
 static int
-observe(Kernel *k, double q[N_QUANTITIES])
+observe(Kernel *k, double q[N_QUANTITIES], int always)
 {
     double velocity[6];
     k->kinematics(k->model, k->data);
@@ -115,13 +116,16 @@ observe(Kernel *k, double q[N_QUANTITIES])
     q[8] = atan2(hypot(e1, e2), e3);  /* geometry.pointing_angle */
     q[9] = u3 > 0.0 ? 2.0 * (u1 * u1 + u2 * u2) / (1.0 + u3) : 2.0 * (1.0 - u3);  /* geometry.pointing_cost */
 
+    if (!healthy && !always)
+        return 0;
     const double q7 = k->qpos[7], q8 = k->qpos[8], q9 = k->qpos[9];
     const double values[N_OBS] = {u1, u2, u3, r1, r2, r3, sin(q7), sin(q8), sin(q9), cos(q7), cos(q8), cos(q9),
                                   qv[6], qv[7], qv[8], qv[3], qv[4], qv[5]};
+    float *target = healthy ? k->observation : k->latest;
     for (int i = 0; i < N_OBS; i++)
-        k->latest[i] = to_float32(values[i]);
-    if (healthy)
-        memcpy(k->observation, k->latest, sizeof(float) * N_OBS);
+        target[i] = to_float32(values[i]);
+    if (healthy && always)
+        memcpy(k->latest, k->observation, sizeof(float) * N_OBS);
     return healthy;
 }
 
@@ -154,7 +158,7 @@ kernel_observe(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
     if (always < 0)
         return NULL;
     double q[N_QUANTITIES];
-    const int healthy = observe(k, q);
+    const int healthy = observe(k, q, always);
     if (!always) {
         if (!healthy)
             Py_RETURN_NONE;
@@ -211,7 +215,7 @@ kernel_step(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     advance(k, action);
     double q[N_QUANTITIES];
-    if (!observe(k, q))
+    if (!observe(k, q, 0))
         Py_RETURN_NONE;
     return quantities_tuple(q);
 }

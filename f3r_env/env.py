@@ -565,11 +565,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     def _place_marker(self) -> None:
         """Put the visual marker on the true line of sight, ``marker_distance`` from the camera."""
-        sight = np.array(self._target) - self._camera_pos
-        norm = float(np.linalg.norm(sight))
-        if norm == 0.0:
-            sight, norm = self._camera_rot.reshape(3, 3)[:, 2].copy(), 1.0
-        self.data.mocap_pos[self._marker] = self._camera_pos + self.marker_distance * sight / norm
+        d0, d1, d2 = (np.array(self._target) - self._camera_pos).tolist()
+        u1, u2, u3, norm = geometry.sight(d0, d1, d2)  # earth frame; no overflow for far targets
+        direction = np.array((u1, u2, u3)) if norm else self._camera_rot.reshape(3, 3)[:, 2]
+        self.data.mocap_pos[self._marker] = self._camera_pos + self.marker_distance * direction
 
     def render(self):
         self._place_marker()

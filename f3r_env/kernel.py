@@ -22,7 +22,7 @@ The interface (:class:`PythonKernel` documents each method):
 * the buffers belong to the env and are shared with the kernel: ``target`` (float64, 6: the
   target's position [m] and velocity [m/s] in the earth frame, written by the env),
   ``observation`` (float32, 18: the last healthy observation) and ``latest`` (float32, 18: the
-  last observation computed, healthy or not).
+  observation of the last ``observe(True)``, healthy or not; beyond float32's range, +-inf).
 
 Healthy: the state is finite, every generalized velocity is within ``VELOCITY_LIMIT`` and the
 line-of-sight rate below ``RATE_LIMIT``, which keeps every observation element far inside
@@ -98,9 +98,9 @@ class PythonKernel:
         return self.observe()
 
     def observe(self, always: bool = False):
-        """Kinematics of the current state, then the observation into ``latest`` (and into
-        ``observation`` if the state is healthy). Returns the :data:`QUANTITIES` if healthy, else
-        None; with ``always``, ``(healthy, quantities)``."""
+        """Kinematics of the current state, then the observation into ``observation`` if the state
+        is healthy. Returns the :data:`QUANTITIES` if healthy, else None; with ``always``,
+        ``(healthy, quantities)``, and the observation also into ``latest``, healthy or not."""
         model, data = self._model, self._data
         _kinematics(model, data)
         _com_pos(model, data)
@@ -126,14 +126,12 @@ class PythonKernel:
         quantities = (e1, e2, e3, u1, u2, u3, error1, error2, _pointing_angle((e1, e2, e3)),
                       _pointing_cost((u1, u2, u3)))
         if healthy:
+            self._observation[:] = values
+        if not always:
+            return quantities if healthy else None
+        with np.errstate(over="ignore", invalid="ignore"):  # beyond float32: inf, as the C kernel
             self._latest[:] = values
-            self._observation[:] = self._latest
-        else:
-            with np.errstate(over="ignore", invalid="ignore"):  # beyond float32: inf, as the C kernel
-                self._latest[:] = values
-        if always:
-            return healthy, quantities
-        return quantities if healthy else None
+        return healthy, quantities
 
 
 class _CompiledKernel:

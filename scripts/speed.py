@@ -47,9 +47,9 @@ def _median_us(samples: list[float]) -> float:
     return 1e6 * statistics.median(samples)
 
 
-def step_overhead(env_id: str, blocks: int, block_steps: int, seed: int = 0) -> dict[str, float]:
+def step_overhead(env_id: str, blocks: int, block_steps: int, seed: int = 0, **env_kwargs) -> dict[str, float]:
     """Median per-step time of the env (wrapped) and of the raw mj_step loop, and their difference."""
-    env = gymnasium.make(env_id)
+    env = gymnasium.make(env_id, **env_kwargs)
     unwrapped = env.unwrapped
     model, frame_skip = unwrapped.model, unwrapped.frame_skip
     rng = np.random.default_rng(seed)
@@ -89,16 +89,17 @@ def reset_cost(repeats: int) -> float:
     return _median_us(samples)
 
 
-def step_parts(repeats: int) -> dict[str, float]:
+def step_parts(repeats: int, kernel: str) -> dict[str, float]:
     """Median µs of the parts of one step, each timed alone in a loop on a mid-episode state."""
-    env = gymnasium.make("Floating3R-v0")
+    env = gymnasium.make("Floating3R-v0", kernel=kernel)
     unwrapped = env.unwrapped
     env.reset(seed=0)
     for _ in range(10):
         env.step(env.action_space.sample())
     model, data = unwrapped.model, unwrapped.data
     velocity = np.zeros(6)
-    _, e, u, _ = unwrapped._observe()
+    observe = unwrapped._kernel.observe
+    quantities = observe()
 
     def mujoco_calls():
         mujoco.mj_kinematics(model, data)
@@ -106,8 +107,10 @@ def step_parts(repeats: int) -> dict[str, float]:
         mujoco.mj_comVel(model, data)
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, unwrapped.camera_site_id, velocity, 1)
 
-    parts = {"observation (MuJoCo calls + Python)": unwrapped._observe, "of which the 4 MuJoCo calls": mujoco_calls,
-             "info dict": lambda: unwrapped._info(e), "reward": lambda: unwrapped._get_rew(e, u, 0.1)}
+    parts = {"observation (kernel.observe: MuJoCo calls + the rest)": observe,
+             "the 4 MuJoCo calls through the Python bindings": mujoco_calls,
+             "info dict": lambda: unwrapped._info(quantities),
+             "reward": lambda: unwrapped._get_rew(quantities[9], quantities[8], 0.1)}
     result = {}
     for name, part in parts.items():
         samples = []
@@ -120,20 +123,28 @@ def step_parts(repeats: int) -> dict[str, float]:
     return result
 
 
-def step_attribution(blocks: int, block_steps: int, seed: int = 0) -> dict[str, float]:
+ATTRIBUTION = ("overhead", "observation (MuJoCo calls + the rest)", "info dict",
+               "the rest (wrappers, action check, observation copy, reward)",
+               "floor: wrappers + ctrl write + a constant observation and empty info",
+               "floor + the observation's 4 MuJoCo calls (Python bindings)")
+
+
+def step_attribution(blocks: int, block_steps: int, kernel: str, seed: int = 0) -> dict[str, float]:
     """Where the step's overhead goes *inside* the step, where the parts run slower than alone (the
     physics between them evicts the interpreter's caches): the wrapped env's overhead over the raw
-    loop, in interleaved blocks, as it is and with the observation (its MuJoCo calls included) or
-    the ``info`` dict replaced by a constant; the differences are the in-step cost of each. Also
-    the floor: the overhead of a step that only writes the control, steps and returns a copied
-    constant observation and an empty ``info``, through the same wrappers, with and without the
-    four MuJoCo calls that any observation of the new state needs."""
-    env = gymnasium.make("Floating3R-v0")
+    loop, in interleaved blocks, as it is, with the kernel's observation left out (its ``step``
+    only advancing the physics and returning the quantities of the block's first state) and with the
+    ``info`` dict replaced by a constant; the differences are the in-step cost of each. Also the
+    floor: the overhead of a step that only writes the control, steps and returns a copied constant
+    observation and an empty ``info``, through the same wrappers, with and without the four MuJoCo
+    calls that any observation of the new state needs, made through the Python bindings."""
+    env = gymnasium.make("Floating3R-v0", kernel=kernel)
     unwrapped = env.unwrapped
-    model = unwrapped.model
+    model, data, frame_skip, site = unwrapped.model, unwrapped.data, unwrapped.frame_skip, unwrapped.camera_site_id
+    kernel_object = unwrapped._kernel
+    kernel_step = kernel_object.step
     actions = np.random.default_rng(seed).uniform(-1, 1, (block_steps, 3)).astype(np.float32)
-    observe, info = unwrapped._observe, unwrapped._info
-    data, frame_skip, site = unwrapped.data, unwrapped.frame_skip, unwrapped.camera_site_id
+    info = unwrapped._info
     constant = np.zeros(18, dtype=np.float32)
     velocity = np.zeros(6)
 
@@ -152,24 +163,24 @@ def step_attribution(blocks: int, block_steps: int, seed: int = 0) -> dict[str, 
         return constant.copy(), 0.0, False, False, {}
 
     raw_data = mujoco.MjData(model)
-    variants = ("as is", "constant observation", "constant info", "floor", "floor with kinematics")
+    variants = ("as is", "no observation", "constant info", "floor", "floor with kinematics")
     overheads: dict[str, list[float]] = {name: [] for name in variants}
     for block in range(blocks):
         env.reset(seed=seed + block)
-        mujoco.mj_copyData(raw_data, model, unwrapped.data)
+        mujoco.mj_copyData(raw_data, model, data)
         raw_ctrl = raw_data.ctrl
         start = clock()
         for action in actions:
             raw_ctrl[:] = action
-            mujoco.mj_step(model, raw_data, unwrapped.frame_skip)
+            mujoco.mj_step(model, raw_data, frame_skip)
         raw_time = (clock() - start) / block_steps
         for name in variants:
             env.reset(seed=seed + block)
-            if name == "constant observation":
-                fixed = observe()
-                unwrapped._observe = lambda fixed=fixed: fixed
+            if name == "no observation":
+                fixed, advance = kernel_object.observe(), kernel_object.advance
+                kernel_object.step = lambda a0, a1, a2, fixed=fixed: advance(a0, a1, a2) or fixed
             elif name == "constant info":
-                unwrapped._info = lambda e, terms=None: {}
+                unwrapped._info = lambda quantities, terms=None: {}
             elif name == "floor":
                 unwrapped.step = floor_step  # the wrappers call env.step: the instance attribute wins
             elif name == "floor with kinematics":
@@ -178,16 +189,15 @@ def step_attribution(blocks: int, block_steps: int, seed: int = 0) -> dict[str, 
             for action in actions:
                 env.step(action)
             overheads[name].append((clock() - start) / block_steps - raw_time)
-            unwrapped._observe, unwrapped._info = observe, info
+            unwrapped._info = info
             unwrapped.__dict__.pop("step", None)
+            kernel_object.step = kernel_step
     env.close()
     total = _median_us(overheads["as is"])
-    observation = total - _median_us(overheads["constant observation"])
+    observation = total - _median_us(overheads["no observation"])
     info_cost = total - _median_us(overheads["constant info"])
-    return {"overhead": total, "observation (MuJoCo calls + Python)": observation, "info dict": info_cost,
-            "the rest (wrappers, action check, observation array, reward)": total - observation - info_cost,
-            "floor: wrappers + ctrl write + a constant observation and empty info": _median_us(overheads["floor"]),
-            "floor + the observation's 4 MuJoCo calls": _median_us(overheads["floor with kinematics"])}
+    return dict(zip(ATTRIBUTION, (total, observation, info_cost, total - observation - info_cost,
+                                  _median_us(overheads["floor"]), _median_us(overheads["floor with kinematics"]))))
 
 
 def render_cost(size: int, repeats: int, camera: str = "eye", shadows: bool = False) -> float:
@@ -291,13 +301,17 @@ def main(argv=None) -> dict:
     results: dict = {"machine": f"{platform.machine()}, {os.cpu_count()} CPUs, {platform.platform()}",
                      "python": platform.python_version(), "mujoco": mujoco.__version__,
                      "gymnasium": gymnasium.__version__, "quick": args.quick}
-    floating = step_overhead("Floating3R-v0", blocks, block_steps)
+    kernels = {"auto": gymnasium.make("Floating3R-v0").unwrapped.kernel_name, "python": "python"}
+    results["kernels"] = kernels
+    floating = {kind: step_overhead("Floating3R-v0", blocks, block_steps, kernel=kind) for kind in kernels}
     reacher = step_overhead("Reacher-v5", blocks, block_steps)
-    results["step"] = {"Floating3R-v0": floating, "Reacher-v5": reacher,
-                       "overhead_ratio_vs_reacher": floating["overhead_us"] / reacher["overhead_us"]}
+    results["step"] = {"Floating3R-v0": floating["auto"], "Floating3R-v0, python kernel": floating["python"],
+                       "Reacher-v5": reacher,
+                       "overhead_ratio_vs_reacher": floating["auto"]["overhead_us"] / reacher["overhead_us"],
+                       "overhead_ratio_python_kernel_vs_reacher": floating["python"]["overhead_us"] / reacher["overhead_us"]}
     results["reset_us"] = reset_cost(repeats)
-    results["step_parts_us"] = step_parts(max(5, repeats // 5))
-    results["step_attribution_us"] = step_attribution(blocks, block_steps)
+    results["step_parts_us"] = {kind: step_parts(max(5, repeats // 5), kind) for kind in kernels}
+    results["step_attribution_us"] = {kind: step_attribution(blocks, block_steps, kind) for kind in kernels}
     results["render_us"] = {f"eye {s}x{s}": render_cost(s, max(5, repeats // 4)) for s in (84, 480)}
     results["render_us"].update({f"eye {s}x{s}, shadows on": render_cost(s, max(5, repeats // 4), shadows=True)
                                  for s in (84, 480)})
@@ -306,20 +320,24 @@ def main(argv=None) -> dict:
         f"{kind} x{n}": vector_throughput(n, kind, vector_steps)
         for kind in ("gymnasium-sync", "gymnasium-async", "sb3-dummy", "sb3-subproc") for n in (1, 2, 4)}
     # Simulated time per second of this process's CPU time (the step time above), default settings.
-    results["sim_seconds_per_cpu_second"] = gymnasium.make("Floating3R-v0").unwrapped.dt / (floating["env_step_us"] * 1e-6)
+    results["sim_seconds_per_cpu_second"] = (gymnasium.make("Floating3R-v0").unwrapped.dt
+                                             / (floating["auto"]["env_step_us"] * 1e-6))
 
     lines = [f"Machine: {results['machine']}; Python {results['python']}, MuJoCo {results['mujoco']}, "
              f"Gymnasium {results['gymnasium']}.", "",
-             "| measurement | Floating3R-v0 | Reacher-v5 |", "|---|---|---|"]
+             f"| measurement | Floating3R-v0, {kernels['auto']} kernel | Floating3R-v0, python kernel | Reacher-v5 |",
+             "|---|---|---|---|"]
     for key, label in (("env_step_us", "env.step, µs (gymnasium.make, wrappers included)"),
                        ("raw_mj_step_us", "raw mj_step(m, d, frame_skip), µs"),
                        ("overhead_us", "overhead per step, µs"), ("frame_skip", "frame skip")):
-        lines.append(f"| {label} | {floating[key]:.2f} | {reacher[key]:.2f} |")
-    lines.append(f"| overhead ratio (Floating3R / Reacher) | {results['step']['overhead_ratio_vs_reacher']:.2f} | 1 |")
-    lines += ["", "| step part (each timed alone), µs | value |", "|---|---|"]
-    lines += [f"| {k} | {v:.2f} |" for k, v in results["step_parts_us"].items()]
-    lines += ["", "| overhead inside the step (interleaved blocks), µs | value |", "|---|---|"]
-    lines += [f"| {k} | {v:.2f} |" for k, v in results["step_attribution_us"].items()]
+        lines.append(f"| {label} | {floating['auto'][key]:.2f} | {floating['python'][key]:.2f} | {reacher[key]:.2f} |")
+    lines.append(f"| overhead ratio (Floating3R / Reacher) | {results['step']['overhead_ratio_vs_reacher']:.2f} | "
+                 f"{results['step']['overhead_ratio_python_kernel_vs_reacher']:.2f} | 1 |")
+    for title, key in (("step part (each timed alone), µs", "step_parts_us"),
+                       ("overhead inside the step (interleaved blocks), µs", "step_attribution_us")):
+        lines += ["", f"| {title} | {kernels['auto']} kernel | python kernel |", "|---|---|---|"]
+        lines += [f"| {part} | {value:.2f} | {results[key]['python'][part]:.2f} |"
+                  for part, value in results[key]["auto"].items()]
     lines += ["", "| other | value |", "|---|---|", f"| reset, µs | {results['reset_us']:.1f} |"]
     lines += [f"| render {k}, µs | {v:.0f} |" for k, v in results["render_us"].items()]
     lines += [f"| {k}.predict, µs | {v:.1f} |" for k, v in results["predict_us"].items()]
