@@ -11,7 +11,9 @@ loop on the same model: the two are timed in alternating blocks of steps and the
 median of the per-block differences. The raw loop starts from the env's reset state and replays
 the env's actions (writing ``data.ctrl`` before each ``mj_step``), so both integrate the same
 trajectory: with a constant control instead, Reacher's arm runs into its joint limit and its raw
-physics costs far more than the env's, which would hide most of Reacher's overhead. Single-process timings use this process's CPU time
+physics costs far more than the env's, which would hide most of Reacher's overhead.
+Floating3R is measured with each step kernel (``f3r_env.kernel``): the default one (compiled
+where built) and the Python one. Single-process timings use this process's CPU time
 (``time.process_time``), so other jobs on a shared machine do not inflate them; the vector-env
 throughputs, which span processes, are wall-clock. Absolute times are for the machine the script
 ran on; compare ratios.
