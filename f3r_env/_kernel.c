@@ -9,7 +9,9 @@
  * It needs no MuJoCo headers: MuJoCo's functions arrive as addresses (from ctypes, in the very
  * libmujoco the Python bindings loaded), mjModel / mjData as opaque pointers, and the arrays it
  * reads and writes as addresses of the numpy views into mjData that the env holds. Only the
- * functions' signatures are assumed, which MuJoCo keeps stable.
+ * functions' signatures are assumed, which MuJoCo keeps stable. MuJoCo errors (mju_error, e.g. an
+ * exhausted arena) are not expected from this small contact-free model's mj_step; the Python kernel
+ * (kernel="python") runs the same through the bindings, which turn them into exceptions.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -23,6 +25,7 @@ typedef void (*object_velocity_fn)(const void *model, const void *data, int objt
                                    double *result, int flg_local);
 
 enum { N_OBS = 18, N_QUANTITIES = 10 };
+#define KERNEL_INTERFACE 1  /* f3r_env.kernel.COMPILED_INTERFACE: change both with the interface */
 
 typedef struct {
     PyObject_HEAD
@@ -129,6 +132,16 @@ observe(Kernel *k, double q[N_QUANTITIES], int always)
     return healthy;
 }
 
+static int
+check_ready(const Kernel *k)
+{
+    if (k->step == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "Kernel used before __init__");
+        return -1;
+    }
+    return 0;
+}
+
 static PyObject *
 quantities_tuple(const double q[N_QUANTITIES])
 {
@@ -154,6 +167,8 @@ kernel_observe(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
         PyErr_SetString(PyExc_TypeError, "observe takes at most 1 argument (always)");
         return NULL;
     }
+    if (check_ready(k) < 0)
+        return NULL;
     const int always = nargs == 1 ? PyObject_IsTrue(args[0]) : 0;
     if (always < 0)
         return NULL;
@@ -171,8 +186,10 @@ kernel_observe(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
 }
 
 static int
-read_action(PyObject *const *args, Py_ssize_t nargs, double action[3])
+read_action(const Kernel *k, PyObject *const *args, Py_ssize_t nargs, double action[3])
 {
+    if (check_ready(k) < 0)
+        return -1;
     if (nargs != 3) {
         PyErr_SetString(PyExc_TypeError, "advance/step take 3 floats (the clipped action)");
         return -1;
@@ -201,7 +218,7 @@ static PyObject *
 kernel_advance(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
 {
     double action[3];
-    if (read_action(args, nargs, action) < 0)
+    if (read_action(k, args, nargs, action) < 0)
         return NULL;
     advance(k, action);
     Py_RETURN_NONE;
@@ -211,7 +228,7 @@ static PyObject *
 kernel_step(Kernel *k, PyObject *const *args, Py_ssize_t nargs)
 {
     double action[3];
-    if (read_action(args, nargs, action) < 0)
+    if (read_action(k, args, nargs, action) < 0)
         return NULL;
     advance(k, action);
     double q[N_QUANTITIES];
@@ -225,6 +242,10 @@ kernel_init(Kernel *k, PyObject *args, PyObject *kwds)
 {
     unsigned long long model, data, fn[5], ctrl, qpos, qvel, camera_pos, camera_rot, target, observation, latest;
     PyObject *owners;
+    if (kwds != NULL && PyDict_GET_SIZE(kwds) > 0) {
+        PyErr_SetString(PyExc_TypeError, "Kernel takes positional arguments only");
+        return -1;
+    }
     if (!PyArg_ParseTuple(args, "KK(KKKKK)iiiKKKKKKKKddddO", &model, &data, &fn[0], &fn[1], &fn[2], &fn[3],
                           &fn[4], &k->frame_skip, &k->site_type, &k->site_id, &ctrl, &qpos, &qvel, &camera_pos,
                           &camera_rot, &target, &observation, &latest, &k->rate_limit, &k->velocity_limit,
@@ -294,7 +315,9 @@ PyInit__kernel(void)
     PyObject *m = PyModule_Create(&module);
     if (m == NULL)
         return NULL;
-    if (PyModule_AddObjectRef(m, "Kernel", (PyObject *)&KernelType) < 0) {
+    /* the Python side refuses a build of another interface (a stale build left in place) */
+    if (PyModule_AddIntConstant(m, "INTERFACE", KERNEL_INTERFACE) < 0
+        || PyModule_AddObjectRef(m, "Kernel", (PyObject *)&KernelType) < 0) {
         Py_DECREF(m);
         return NULL;
     }

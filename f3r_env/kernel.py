@@ -50,6 +50,8 @@ seed's errors (:func:`f3r_env.geometry.tangents`), the pointing angle [rad] and 
 2 (1 - cos(angle)) (:func:`f3r_env.geometry.pointing_cost`)."""
 
 KERNELS = ("auto", "compiled", "python")
+COMPILED_INTERFACE = 1
+"""The interface version ``_kernel.c`` must report (its ``KERNEL_INTERFACE``)."""
 VELOCITY_LIMIT = 1e6
 """[m/s or rad/s] A generalized velocity beyond this is an unhealthy (diverged) state."""
 RATE_LIMIT = 1e30
@@ -174,9 +176,14 @@ def _mujoco_library() -> ctypes.CDLL:
 def compiled_kernel_error() -> str | None:
     """Why the compiled kernel cannot be used here (None if it can)."""
     try:
-        from f3r_env import _kernel  # noqa: F401
+        from f3r_env import _kernel
     except ImportError as error:
         return f"f3r_env._kernel is not built ({error}); install the package with a C compiler present"
+    if getattr(_kernel, "INTERFACE", None) != COMPILED_INTERFACE:
+        return (f"f3r_env._kernel ({_kernel.__file__}) is a build of another interface "
+                f"({getattr(_kernel, 'INTERFACE', None)}, expected {COMPILED_INTERFACE}): reinstall the package")
+    if not (hasattr(mujoco.MjModel, "_address") and hasattr(mujoco.MjData, "_address")):
+        return f"mujoco {mujoco.__version__} does not expose MjModel/MjData addresses (_address)"
     try:
         _mujoco_library()
     except OSError as error:

@@ -165,3 +165,24 @@ def test_a_deep_copy_has_its_own_compiled_kernel_and_buffers():
     for _ in range(5):  # the copy's kernel points at the copy's own MjData and buffers
         result = twin.step(action)
     assert np.isfinite(result[0]).all() and not result[2]
+
+
+@needs_compiled
+def test_a_stale_build_of_another_interface_is_refused(monkeypatch):
+    from f3r_env import _kernel
+
+    monkeypatch.setattr(_kernel, "INTERFACE", _kernel.INTERFACE + 1)
+    assert "another interface" in compiled_kernel_error()
+    assert Floating3REnv().kernel_name == "python"  # "auto" falls back
+    with pytest.raises(ValueError, match="another interface"):
+        Floating3REnv(kernel="compiled")
+
+
+@needs_compiled
+def test_an_uninitialised_compiled_kernel_raises_instead_of_crashing():
+    from f3r_env import _kernel
+
+    bare = _kernel.Kernel.__new__(_kernel.Kernel)
+    for call in (lambda: bare.step(0.0, 0.0, 0.0), lambda: bare.advance(0.0, 0.0, 0.0), bare.observe):
+        with pytest.raises(RuntimeError, match="before __init__"):
+            call()
