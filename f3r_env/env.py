@@ -297,7 +297,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._motion = "static"
         self._diverged: str | None = None
         # Shared with the kernel (f3r_env.kernel): the target's position and velocity (earth
-        # frame), the last healthy observation (returned again on divergence) and the last one.
+        # frame), the last healthy observation (returned again on divergence) and the one of the
+        # last observe(True), healthy or not (what reset checks).
         self._target_state = np.zeros(6)
         self._observation = np.zeros(18, dtype=np.float32)
         self._latest = np.zeros(18, dtype=np.float32)
