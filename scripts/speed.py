@@ -251,6 +251,24 @@ def agent_costs(steps: int) -> dict[str, float]:
     return costs
 
 
+def simulated_time_rate(steps: int, seed: int = 0) -> dict[str, float]:
+    """Simulated seconds per wall-clock second and per CPU second of one default env
+    (``gymnasium.make("Floating3R-v0")``, random actions, reset at each episode's end)."""
+    env = gymnasium.make("Floating3R-v0")
+    env.action_space.seed(seed)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    env.reset(seed=seed)
+    wall, cpu = time.perf_counter(), clock()
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    wall, cpu = time.perf_counter() - wall, clock() - cpu
+    simulated = steps * env.unwrapped.dt
+    env.close()
+    return {"per_wall_second": simulated / wall, "per_cpu_second": simulated / cpu}
+
+
 def _make_env():
     import f3r_env  # noqa: F401  (registers the id in a subprocess)
 
@@ -321,9 +339,7 @@ def main(argv=None) -> dict:
     results["vector_env_steps_per_s"] = {
         f"{kind} x{n}": vector_throughput(n, kind, vector_steps)
         for kind in ("gymnasium-sync", "gymnasium-async", "sb3-dummy", "sb3-subproc") for n in (1, 2, 4)}
-    # Simulated time per second of this process's CPU time (the step time above), default settings.
-    results["sim_seconds_per_cpu_second"] = (gymnasium.make("Floating3R-v0").unwrapped.dt
-                                             / (floating["auto"]["env_step_us"] * 1e-6))
+    results["simulated_seconds"] = simulated_time_rate(1000 if args.quick else 20_000)
 
     lines = [f"Machine: {results['machine']}; Python {results['python']}, MuJoCo {results['mujoco']}, "
              f"Gymnasium {results['gymnasium']}.", "",
@@ -343,7 +359,9 @@ def main(argv=None) -> dict:
     lines += ["", "| other | value |", "|---|---|", f"| reset, µs | {results['reset_us']:.1f} |"]
     lines += [f"| render {k}, µs | {v:.0f} |" for k, v in results["render_us"].items()]
     lines += [f"| {k}.predict, µs | {v:.1f} |" for k, v in results["predict_us"].items()]
-    lines += [f"| simulated s per CPU s (default settings) | {results['sim_seconds_per_cpu_second']:.0f} |"]
+    lines += [f"| simulated s per wall-clock s (default env, random actions) | "
+              f"{results['simulated_seconds']['per_wall_second']:.0f} |",
+              f"| simulated s per CPU s (the same run) | {results['simulated_seconds']['per_cpu_second']:.0f} |"]
     lines += ["", "| vector env | env steps/s |", "|---|---|"]
     lines += [f"| {k} | {v:.0f} |" for k, v in results["vector_env_steps_per_s"].items()]
     table = "\n".join(lines)

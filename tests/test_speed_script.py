@@ -38,6 +38,6 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
     assert {"seed-pd", "pointing"} <= set(figures["predict_us"])
     assert len(figures["vector_env_steps_per_s"]) == 12
     assert all(v > 0 for v in figures["vector_env_steps_per_s"].values())
-    assert figures["sim_seconds_per_cpu_second"] > 1
+    assert figures["simulated_seconds"]["per_wall_second"] > 1 and figures["simulated_seconds"]["per_cpu_second"] > 1
     table = (tmp_path / "speed.md").read_text()
     assert "overhead per step" in table and table.strip() in result.stdout
