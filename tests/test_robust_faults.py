@@ -76,10 +76,11 @@ def assert_reset_recovers(env) -> None:
         assert info["time"] == pytest.approx(u.dt)
 
 
+@pytest.mark.parametrize("kernel", ["auto", "python"])  # auto: the compiled kernel where built
 @pytest.mark.parametrize("name", list(RECIPES))
-def test_forced_divergence_is_flagged_finite_and_reset_recovers(name):
+def test_forced_divergence_is_flagged_finite_and_reset_recovers(name, kernel):
     try:
-        env = gymnasium.make("Floating3R-v0", **RECIPES[name])
+        env = gymnasium.make("Floating3R-v0", kernel=kernel, **RECIPES[name])
     except ValueError as error:  # springs/dampers beyond RK4's stability region may be refused up front
         assert name.startswith("stiff") and ("joint_stiffness" in str(error) or "joint_damping" in str(error))
         return
@@ -104,8 +105,9 @@ def test_a_fault_injected_mid_episode_is_flagged_on_the_next_step():
     assert_reset_recovers(env)
 
 
-def test_an_initial_state_mujoco_rejects_is_flagged_on_the_first_step():
-    env = gymnasium.make("Floating3R-v0")
+@pytest.mark.parametrize("kernel", ["auto", "python"])
+def test_an_initial_state_mujoco_rejects_is_flagged_on_the_first_step(kernel):
+    env = gymnasium.make("Floating3R-v0", kernel=kernel)
     steps, result, last_finite = drive(env, options=HUGE_START)
     assert steps == 1
     assert_diverged(env, result, last_finite)
