@@ -15,7 +15,6 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
-#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -42,15 +41,6 @@ typedef struct {
     double rate_limit, velocity_limit, rate_distance_floor, e3_floor;
     PyObject *owners;  /* keeps alive whatever owns the memory above */
 } Kernel;
-
-/* float32 of a double as numpy casts it: +-inf beyond float32's range (a C cast would be undefined there) */
-static float
-to_float32(double x)
-{
-    if (x > FLT_MAX || x < -FLT_MAX)
-        return x > 0 ? INFINITY : -INFINITY;
-    return (float)x;
-}
 
 /* Kinematics of the current state, then the 10 quantities into q and the observation into
    `observation` if the state is healthy, and with `always` also into `latest`; returns whether the
@@ -124,9 +114,10 @@ observe(Kernel *k, double q[N_QUANTITIES], int always)
     const double q7 = k->qpos[7], q8 = k->qpos[8], q9 = k->qpos[9];
     const double values[N_OBS] = {u1, u2, u3, r1, r2, r3, sin(q7), sin(q8), sin(q9), cos(q7), cos(q8), cos(q9),
                                   qv[6], qv[7], qv[8], qv[3], qv[4], qv[5]};
-    float *target = healthy ? k->observation : k->latest;
+    /* IEC 60559 conversion (C Annex F): rounds to nearest, +-inf beyond float32's range, as numpy's cast */
+    float *destination = healthy ? k->observation : k->latest;
     for (int i = 0; i < N_OBS; i++)
-        target[i] = to_float32(values[i]);
+        destination[i] = (float)values[i];
     if (healthy && always)
         memcpy(k->latest, k->observation, sizeof(float) * N_OBS);
     return healthy;
