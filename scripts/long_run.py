@@ -15,6 +15,8 @@ It prints a table, and writes ``results/long_run.json`` (atomically: temporary f
 with every sample plus the growth after warm-up: last sample minus the first sample at or after
 ``--warmup`` steps, and a least-squares slope in MiB per 10^6 steps.
 
+Needs the ``dev`` extra (``pip install -e ".[dev]"``: psutil).
+
 Usage::
 
     nice -n 10 python scripts/long_run.py                 # 10^6 steps, ~5-10 min on a shared core

@@ -1,5 +1,8 @@
 """Speed benchmark: Floating3R's step against its own physics, with Gymnasium's Reacher-v5 as anchor.
 
+Needs the ``train`` extra for the SB3 vector envs and the PPO agent (Reacher-v5 comes with
+``gymnasium[mujoco]``, a core dependency).
+
 Usage::
 
     python scripts/speed.py                 # prints a table, writes results/speed.json and .md
