@@ -18,10 +18,10 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory):
     source = tmp_path_factory.mktemp("source")
-    for name in ("pyproject.toml", "README.md"):
+    for name in ("pyproject.toml", "setup.py", "README.md"):
         shutil.copy(ROOT / name, source / name)
-    for name in ("f3r_env", "agents", "assets"):
-        shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("f3r_env", "agents", "assets"):  # without the editable install's in-place build
+        shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.pyd"))
     dist = tmp_path_factory.mktemp("dist")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
                     str(dist), str(source)], check=True, capture_output=True)
@@ -29,10 +29,20 @@ def wheel(tmp_path_factory):
     return path
 
 
+def _has_c_compiler() -> bool:
+    return shutil.which((sysconfig.get_config_var("CC") or "cc").split()[0]) is not None
+
+
 def test_wheel_contains_the_model_xml(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     assert "f3r_env/assets/floating3r.xml" in names
     assert "f3r_env/env.py" in names and "agents/base.py" in names
+
+
+@pytest.mark.skipif(not _has_c_compiler(), reason="no C compiler: the wheel is built without the kernel")
+def test_wheel_contains_the_compiled_kernel(wheel):
+    names = zipfile.ZipFile(wheel).namelist()
+    assert any(name.startswith("f3r_env/_kernel.") and name.endswith((".so", ".pyd")) for name in names), names
 
 
 def test_wheel_in_a_fresh_venv_makes_and_steps_the_env_from_outside_the_repo(wheel, tmp_path):
@@ -57,12 +67,12 @@ def test_wheel_in_a_fresh_venv_makes_and_steps_the_env_from_outside_the_repo(whe
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         assert env.render().shape == (64, 64, 3)
         assert "torch" not in sys.modules
-        print("ok", obs.shape)
+        print("ok", obs.shape, env.unwrapped.kernel_name)
     """)
     result = subprocess.run([str(python), "-c", code], capture_output=True, text=True, cwd=tmp_path,
                             env={"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin"})
     assert result.returncode == 0, result.stderr
-    assert result.stdout.split() == ["ok", "(18,)"]
+    assert result.stdout.split() == ["ok", "(18,)", "compiled" if _has_c_compiler() else "python"]
 
 
 def test_importing_the_packages_does_not_import_torch():
