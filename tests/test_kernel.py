@@ -186,3 +186,26 @@ def test_an_uninitialised_compiled_kernel_raises_instead_of_crashing():
     for call in (lambda: bare.step(0.0, 0.0, 0.0), lambda: bare.advance(0.0, 0.0, 0.0), bare.observe):
         with pytest.raises(RuntimeError, match="before __init__"):
             call()
+
+
+@needs_compiled
+def test_envs_stepped_in_threads_match_sequential_runs():
+    """The compiled kernel releases the GIL inside mj_step: envs stepped concurrently from threads
+    give exactly what they give one after another."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def episode(seed):
+        env = gymnasium.make("Floating3R-v0", kernel="compiled")
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        observations = [obs]
+        for _ in range(200):
+            observations.append(env.step(rng.uniform(-1, 1, 3).astype(np.float32))[0])
+        return np.array(observations)
+
+    seeds = list(range(40, 44))
+    sequential = [episode(seed) for seed in seeds]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = list(pool.map(episode, seeds))
+    for a, b in zip(sequential, threaded):
+        np.testing.assert_array_equal(a, b)
