@@ -3,7 +3,8 @@
  *
  * This is a transcription of the Python kernel in f3r_env/kernel.py (which is the definition,
  * built on the float cores of f3r_env/geometry.py); tests/test_kernel.py checks that the two agree
- * to the last bits on random and edge-case states. It is optional: without a C compiler the package
+ * on random and edge-case states: float32 observations within 1 ulp, quantities within 8 ulp (the
+ * norms round differently in Python's math.hypot and C's hypot). It is optional: without a C compiler the package
  * installs without it and the env runs the Python kernel.
  *
  * It needs no MuJoCo headers: MuJoCo's functions arrive as addresses (from ctypes, in the very

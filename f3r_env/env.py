@@ -15,7 +15,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from f3r_env import geometry
-from f3r_env.kernel import KERNELS, VELOCITY_LIMIT, make_kernel
+from f3r_env.kernel import KERNELS, RATE_LIMIT, VELOCITY_LIMIT, make_kernel
 from f3r_env.model import (CAMERA_SITE, EYE_CAMERA, EXTERNAL_CAMERA, JOINTS, TARGET_MARKER,
                            XML_PATH, build_model)
 from f3r_env.params import InitialState, Params, Scenario, _scalar, _vector, scenario
@@ -32,8 +32,7 @@ OBSERVATION_NAMES = (
     "theta1_rate", "theta2_rate", "theta3_rate",
     "base_omega_x", "base_omega_y", "base_omega_z",
 )
-_ZERO3 = (0.0, 0.0, 0.0)
-_EPISODE_STATE = ("_np_random", "_np_random_seed", "_target", "_target_start", "_target_velocity", "_circle_axes",
+_EPISODE_STATE = ("_np_random", "_np_random_seed", "_target_start", "_target_velocity", "_circle_axes",
                   "_circle_radius", "_circle_rate", "_motion", "_diverged")
 _KERNEL_BUFFERS = ("_target_state", "_observation", "_latest")
 
@@ -142,7 +141,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     Truncation by the time limit set at registration: 500 steps of 0.02 s = 10 s. Termination
     only on numerical divergence: a NaN or inf in the state, a generalized velocity beyond
-    ``VELOCITY_LIMIT`` = 1e6 m/s or rad/s, or a line-of-sight rate of 1e30 1/s or more (a target
+    ``VELOCITY_LIMIT`` = 1e6 m/s or rad/s, or a line-of-sight rate of 1e30 1/s or more (as |r1| + |r2| + |r3|; a target
     receding at an absurd speed). MuJoCo's automatic reset is disabled in the model, so a bad
     state is never silently replaced. Then ``info["diverged"]`` is True, ``info["divergence"]``
     says why, the observation is the last finite one, the reward is the worst possible
@@ -281,14 +280,15 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
 
         # Ids, constants and views into MjData cached once; nothing on the step path looks a
-        # name up or allocates more than the returned observation and info.
+        # name up, and it allocates little beyond the returned observation and info.
         model = self.model
         self.camera_site_id = model.site(CAMERA_SITE).id
         self._marker = model.body(TARGET_MARKER).mocapid[0]
         if [model.joint(j).qposadr[0] for j in JOINTS] != [7, 8, 9]:
             raise RuntimeError("floating3r.xml: expected the joints at qpos 7..9 after the free joint")
-        self._worst_reward = -4.0 * self.pointing_weight - 3.0 * self.ctrl_cost_weight - self.precision_weight
-        self._target = [0.0, 0.0, 0.0]
+        # The worst reward terms: the pointing cost at its bound 4, every action at +-1, no precision.
+        self._worst_terms = (-4.0 * self.pointing_weight, -3.0 * self.ctrl_cost_weight, -self.precision_weight)
+        self._worst_reward = sum(self._worst_terms)
         self._target_start = (0.0, 0.0, 0.0)
         self._target_velocity = (0.0, 0.0, 0.0)
         self._circle_axes = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
@@ -297,7 +297,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._motion = "static"
         self._diverged: str | None = None
         # Shared with the kernel (f3r_env.kernel): the target's position and velocity (earth
-        # frame), the last healthy observation (returned again on divergence) and the one of the
+        # frame, the one record of where the target is), the last healthy observation (returned again on divergence) and the one of the
         # last observe(True), healthy or not (what reset checks).
         self._target_state = np.zeros(6)
         self._observation = np.zeros(18, dtype=np.float32)
@@ -330,47 +330,37 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
 
-    def _target_motion_at(self, time: float) -> tuple[float, float, float]:
-        """Move the target to its position at ``time`` [s]; return its velocity [m/s] (earth frame)."""
+    def _move_target(self, time: float) -> None:
+        """Put the target's position and velocity at ``time`` [s] (earth frame) into ``_target_state``."""
         if self._motion == "linear":
             s0, s1, s2 = self._target_start
             v0, v1, v2 = self._target_velocity
-            self._target = [s0 + v0 * time, s1 + v1 * time, s2 + v2 * time]
-            return self._target_velocity
-        if self._motion == "circular":
+            self._target_state[:] = (s0 + v0 * time, s1 + v1 * time, s2 + v2 * time, v0, v1, v2)
+        elif self._motion == "circular":
             phase = self._circle_rate * time
             c, s = math.cos(phase) - 1.0, math.sin(phase)
             (a0, a1, a2), (b0, b1, b2) = self._circle_axes
             radius, (s0, s1, s2) = self._circle_radius, self._target_start
-            self._target = [s0 + radius * (c * a0 + s * b0), s1 + radius * (c * a1 + s * b1),
-                            s2 + radius * (c * a2 + s * b2)]
-            speed, c, s = radius * self._circle_rate, -s, c + 1.0  # d/dt of (cos - 1, sin)
-            return speed * (c * a0 + s * b0), speed * (c * a1 + s * b1), speed * (c * a2 + s * b2)
-        return _ZERO3
+            speed, dc, ds = radius * self._circle_rate, -s, c + 1.0  # d/dt of (cos - 1, sin)
+            self._target_state[:] = (s0 + radius * (c * a0 + s * b0), s1 + radius * (c * a1 + s * b1),
+                                     s2 + radius * (c * a2 + s * b2), speed * (dc * a0 + ds * b0),
+                                     speed * (dc * a1 + ds * b1), speed * (dc * a2 + ds * b2))
 
     def target_velocity(self) -> np.ndarray:
-        """The target's velocity in the earth frame [m/s] at the current time."""
-        current = list(self._target)
-        velocity = self._target_motion_at(self.data.time)
-        self._target = current
-        return np.array(velocity)
+        """The target's velocity in the earth frame [m/s] at the current time (a copy)."""
+        return self._target_state[3:].copy()
 
     @property
     def target_position(self) -> np.ndarray:
         """The target's position in the earth frame [m] (a copy)."""
-        return np.array(self._target)
+        return self._target_state[:3].copy()
 
     def target_in_camera(self) -> np.ndarray:
         """The seed's e: the target in the camera frame {4} [m], for the current state."""
-        return geometry.target_in_camera(self._camera_pos, self._camera_rot, self._target)
+        return geometry.target_in_camera(self._camera_pos, self._camera_rot, self._target_state[:3])
 
-    def _get_obs(self) -> np.ndarray:
-        """The observation of the current state (the kernel's kinematics and observation)."""
-        self._kernel.observe(True)
-        return self._latest.copy()
-
-    def _get_rew(self, pointing_cost: float, angle: float, action_squared: float) -> tuple[float, float, float, float]:
-        """(reward, reward_pointing, reward_ctrl, reward_precision) for the pointing cost
+    def _get_rew(self, pointing_cost: float, angle: float, action_squared: float) -> tuple[float, tuple[float, ...]]:
+        """(reward, (reward_pointing, reward_ctrl, reward_precision)) for the pointing cost
         2 (1 - cos(angle)), the pointing angle [rad] and the squared norm of the clipped action."""
         reward_pointing = -self.pointing_weight * pointing_cost
         reward_ctrl = -self.ctrl_cost_weight * action_squared
@@ -378,7 +368,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         if self.precision_weight:
             ratio = angle / self._precision_scale
             reward_precision = self.precision_weight * (math.exp(-ratio * ratio) - 1.0)
-        return reward_pointing + reward_ctrl + reward_precision, reward_pointing, reward_ctrl, reward_precision
+        return (reward_pointing + reward_ctrl + reward_precision,
+                (reward_pointing, reward_ctrl, reward_precision))
 
     def _info(self, quantities: tuple[float, ...], reward_terms=(0.0, 0.0, 0.0)) -> dict[str, Any]:
         """The step's ``info`` from the kernel's quantities (``f3r_env.kernel.QUANTITIES``)."""
@@ -422,7 +413,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
                  if int(value) < len(counts) and counts[int(value)]]
         if names:
             return "MuJoCo warning: " + ", ".join(names)
-        return f"a velocity beyond {VELOCITY_LIMIT:g} or a non-finite state"
+        return (f"a velocity beyond {VELOCITY_LIMIT:g}, a line-of-sight rate of {RATE_LIMIT:g} or more "
+                "(|r1| + |r2| + |r3|), or a non-finite state")
 
     def step(self, action):
         if self._diverged is not None:
@@ -440,12 +432,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             quantities = kernel.step(a0, a1, a2)
         else:
             kernel.advance(a0, a1, a2)
-            velocity = self._target_motion_at(self.data.time)  # moves self._target
-            self._target_state[:] = (*self._target, *velocity)
+            self._move_target(self.data.time)
             quantities = kernel.observe()
         if quantities is None:
             return self._diverge()
-        reward, *terms = self._get_rew(quantities[9], quantities[8], a0 * a0 + a1 * a1 + a2 * a2)
+        reward, terms = self._get_rew(quantities[9], quantities[8], a0 * a0 + a1 * a1 + a2 * a2)
         info = self._info(quantities, terms)
         if self.render_mode == "human":
             self.render()
@@ -456,9 +447,9 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         return self._diverged_result()
 
     def _diverged_result(self):
+        pointing, ctrl, precision = self._worst_terms
         info = {"diverged": True, "divergence": self._diverged,
-                "reward_pointing": -4.0 * self.pointing_weight, "reward_ctrl": -3.0 * self.ctrl_cost_weight,
-                "reward_precision": -self.precision_weight}
+                "reward_pointing": pointing, "reward_ctrl": ctrl, "reward_precision": precision}
         return self._observation.copy(), self._worst_reward, True, False, info
 
     # -- reset --------------------------------------------------------------------------------
@@ -498,12 +489,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             target = np.array(_vector("target", options["target"], 3))
         if target is None:
             target = self._sample_target(rng)
-        self._target = [float(x) for x in target]
-        self._target_start = tuple(self._target)
+        self._target_start = tuple(float(x) for x in target)
+        self._target_state[:] = (*self._target_start, 0.0, 0.0, 0.0)
         self._setup_motion(rng, options.get("target_velocity"))
+        self._move_target(self.data.time)  # at t = 0: the start position, and the velocity
         self._place_marker()
-        velocity = self._target_motion_at(self.data.time)  # at t = 0: the start position
-        self._target_state[:] = (*self._target, *velocity)
         healthy, quantities = self._kernel.observe(True)
         if not healthy:
             if not np.isfinite(self._latest).all():
@@ -566,7 +556,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     def _place_marker(self) -> None:
         """Put the visual marker on the true line of sight, ``marker_distance`` from the camera."""
-        d0, d1, d2 = (np.array(self._target) - self._camera_pos).tolist()
+        d0, d1, d2 = (self._target_state[:3] - self._camera_pos).tolist()
         u1, u2, u3, norm = geometry.sight(d0, d1, d2)  # earth frame; no overflow for far targets
         direction = np.array((u1, u2, u3)) if norm else self._camera_rot.reshape(3, 3)[:, 2]
         self.data.mocap_pos[self._marker] = self._camera_pos + self.marker_distance * direction

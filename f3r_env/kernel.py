@@ -11,8 +11,8 @@ Two implementations of one interface:
 * the compiled kernel ``f3r_env._kernel`` (``_kernel.c``), a transcription of it in C that does a
   whole step in one call. It is built when the package is installed on a machine with a C
   compiler and is optional: without it the env runs :class:`PythonKernel`, with the same results.
-  ``tests/test_kernel.py`` checks that the two give the same float32 observations and the same
-  quantities to a few units in the last place (Python's ``math.hypot`` and C's ``hypot`` round
+  ``tests/test_kernel.py`` checks that the two give float32 observations within 1 ulp (equal in
+  practice) and quantities within a few units in the last place (Python's ``math.hypot`` and C's ``hypot`` round
   differently).
 
 The interface (:class:`PythonKernel` documents each method):
@@ -32,6 +32,7 @@ float32's range.
 from __future__ import annotations
 
 import ctypes
+import functools
 import math
 import os
 from pathlib import Path
@@ -55,7 +56,8 @@ COMPILED_INTERFACE = 1
 VELOCITY_LIMIT = 1e6
 """[m/s or rad/s] A generalized velocity beyond this is an unhealthy (diverged) state."""
 RATE_LIMIT = 1e30
-"""[1/s] A line-of-sight rate of this or more is an unhealthy state (a target receding absurdly fast)."""
+"""[1/s] A line-of-sight rate of this or more (as |r1| + |r2| + |r3|) is an unhealthy state (a
+target receding absurdly fast)."""
 
 _SITE = int(mujoco.mjtObj.mjOBJ_SITE)
 _ZERO3 = (0.0, 0.0, 0.0)
@@ -161,6 +163,7 @@ class _CompiledKernel:
         self.observation = observation.copy
 
 
+@functools.lru_cache(maxsize=None)
 def _mujoco_library() -> ctypes.CDLL:
     """The MuJoCo shared library that the ``mujoco`` package loaded (the same handle, so the same
     functions and global state: loading a library already loaded returns it)."""

@@ -28,8 +28,8 @@ Sample times are compared with a tolerance of 1e-9 s (times accumulate by repeat
 the step), so a sample at ``time[-1] - hold`` up to rounding is outside the window.
 
 This is the single definition of these metrics: the benchmark (``benchmark.py``), the PPO
-evaluation (``agents.ppo``) and the classical agents' evaluation and tuning
-(``agents.evaluation``, ``agents.pointing``) all call these functions with these constants.
+evaluation (``agents.ppo``) and the classical controller's tuning (``agents.pointing``) all call
+these functions with these constants.
 
 This module imports only numpy.
 """
@@ -192,7 +192,6 @@ def bootstrap_ci(values, statistic: Callable[[np.ndarray], float] = np.median, c
     samples = values[rng.integers(0, values.size, size=(n_resamples, values.size))]
     with np.errstate(invalid="ignore"):  # inf - inf in interpolation between two infinite samples
         stats = np.asarray(statistic(samples, axis=1), dtype=float)
-        stats = np.sort(stats)
         alpha = (1.0 - confidence) / 2.0
         # 'lower'/'higher' quantiles (no interpolation): exact with infinite statistics too.
         low = np.quantile(stats, alpha, method="lower")

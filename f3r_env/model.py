@@ -123,7 +123,7 @@ def check_joint_stability(model: mujoco.MjModel, params: Params, configurations:
     worst, worst_z = 0.0, 0.0
     for k in range(configurations):
         data.qpos[:] = model.qpos0
-        data.qpos[nv - 2:] = rng.uniform(-np.pi, np.pi, 3) if k else 0.0
+        data.qpos[7:10] = rng.uniform(-np.pi, np.pi, 3) if k else 0.0  # the joints, after the free joint
         mujoco.mj_forward(model, data)
         mujoco.mj_fullM(model, data, mass)
         inverse = np.linalg.inv(mass)

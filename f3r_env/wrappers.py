@@ -104,4 +104,6 @@ class NominalModelView:
         return self
 
     def __getattr__(self, name: str):
+        if name == "_base":  # not set yet (copy, pickle): no endless recursion through __getattr__
+            raise AttributeError(name)
         return getattr(self._base, name)

@@ -52,6 +52,32 @@ def _median_us(samples: list[float]) -> float:
     return 1e6 * statistics.median(samples)
 
 
+def _per_step_time(step, actions) -> float:
+    """CPU seconds per call of ``step(action)`` over ``actions``."""
+    start = clock()
+    for action in actions:
+        step(action)
+    return (clock() - start) / len(actions)
+
+
+def _raw_step_time(model, data, actions, frame_skip: int) -> float:
+    """CPU seconds per raw ``mj_step(model, data, frame_skip)``, replaying ``actions`` into ``ctrl``."""
+    ctrl = data.ctrl
+    start = clock()
+    for action in actions:  # inline, not through _per_step_time: no Python call added to the physics
+        ctrl[:] = action
+        mujoco.mj_step(model, data, frame_skip)
+    return (clock() - start) / len(actions)
+
+
+def _observation_mujoco_calls(model, data, site_id: int, velocity: np.ndarray) -> None:
+    """The four MuJoCo calls an observation of the new state needs, through the Python bindings."""
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_comVel(model, data)
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site_id, velocity, 1)
+
+
 def step_overhead(env_id: str, blocks: int, block_steps: int, seed: int = 0, **env_kwargs) -> dict[str, float]:
     """Median per-step time of the env (wrapped) and of the raw mj_step loop, and their difference."""
     env = gymnasium.make(env_id, **env_kwargs)
@@ -65,16 +91,8 @@ def step_overhead(env_id: str, blocks: int, block_steps: int, seed: int = 0, **e
     for block in range(blocks):
         env.reset(seed=seed + block)
         mujoco.mj_copyData(raw_data, model, unwrapped.data)
-        start = clock()
-        for action in actions:
-            env.step(action)
-        env_time = (clock() - start) / block_steps
-        raw_ctrl = raw_data.ctrl
-        start = clock()
-        for action in actions:
-            raw_ctrl[:] = action
-            mujoco.mj_step(model, raw_data, frame_skip)
-        raw_time = (clock() - start) / block_steps
+        env_time = _per_step_time(env.step, actions)
+        raw_time = _raw_step_time(model, raw_data, actions, frame_skip)
         env_times.append(env_time)
         raw_times.append(raw_time)
         differences.append(env_time - raw_time)
@@ -106,14 +124,9 @@ def step_parts(repeats: int, kernel: str) -> dict[str, float]:
     observe = unwrapped._kernel.observe
     quantities = observe()
 
-    def mujoco_calls():
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_comVel(model, data)
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, unwrapped.camera_site_id, velocity, 1)
-
     parts = {"observation (kernel.observe: MuJoCo calls + the rest)": observe,
-             "the 4 MuJoCo calls through the Python bindings": mujoco_calls,
+             "the 4 MuJoCo calls through the Python bindings":
+                 lambda: _observation_mujoco_calls(model, data, unwrapped.camera_site_id, velocity),
              "info dict": lambda: unwrapped._info(quantities),
              "reward": lambda: unwrapped._get_rew(quantities[9], quantities[8], 0.1)}
     result = {}
@@ -161,10 +174,7 @@ def step_attribution(blocks: int, block_steps: int, kernel: str, seed: int = 0) 
     def floor_step_with_kinematics(action):  # ... plus the 4 MuJoCo calls the observation needs
         data.ctrl[:] = action
         mujoco.mj_step(model, data, frame_skip)
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_comVel(model, data)
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site, velocity, 1)
+        _observation_mujoco_calls(model, data, site, velocity)
         return constant.copy(), 0.0, False, False, {}
 
     raw_data = mujoco.MjData(model)
@@ -173,12 +183,7 @@ def step_attribution(blocks: int, block_steps: int, kernel: str, seed: int = 0) 
     for block in range(blocks):
         env.reset(seed=seed + block)
         mujoco.mj_copyData(raw_data, model, data)
-        raw_ctrl = raw_data.ctrl
-        start = clock()
-        for action in actions:
-            raw_ctrl[:] = action
-            mujoco.mj_step(model, raw_data, frame_skip)
-        raw_time = (clock() - start) / block_steps
+        raw_time = _raw_step_time(model, raw_data, actions, frame_skip)
         for name in variants:
             env.reset(seed=seed + block)
             if name == "no observation":
@@ -190,10 +195,7 @@ def step_attribution(blocks: int, block_steps: int, kernel: str, seed: int = 0) 
                 unwrapped.step = floor_step  # the wrappers call env.step: the instance attribute wins
             elif name == "floor with kinematics":
                 unwrapped.step = floor_step_with_kinematics
-            start = clock()
-            for action in actions:
-                env.step(action)
-            overheads[name].append((clock() - start) / block_steps - raw_time)
+            overheads[name].append(_per_step_time(env.step, actions) - raw_time)
             unwrapped._info = info
             unwrapped.__dict__.pop("step", None)
             kernel_object.step = kernel_step

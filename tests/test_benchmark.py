@@ -1,5 +1,6 @@
 """benchmark.py: a tiny run writes the report and figures, reproducibly; failures are reported, not fatal."""
 
+import copy
 import json
 import os
 import subprocess
@@ -230,6 +231,8 @@ def test_nominal_model_view_shows_the_nominal_model_and_the_true_state():
     assert view.model.body("base").mass[0] == pytest.approx(20.0) and env.unwrapped.model.body("base").mass[0] == 23.0
     assert view.data is env.unwrapped.data and view.camera_site_id == env.unwrapped.camera_site_id
     np.testing.assert_array_equal(view.target_position, env.unwrapped.target_position)
+    shallow = copy.copy(view)  # used to recurse forever in __getattr__ while _base was unset
+    assert shallow.model is view.model and shallow.data is env.unwrapped.data
 
 
 def test_parse_agents_and_scenarios():
@@ -274,16 +277,23 @@ def test_a_worker_that_dies_is_reported_and_the_report_still_written(tmp_path):
     assert "| acquisition | dies |" in (tmp_path / "benchmark.md").read_text()
 
 
+def _committed_text(relative: str) -> str:
+    """The file as committed (``git show HEAD:...``), so that rerunning the benchmark, which
+    rewrites results/, does not change what the README is checked against; the file itself
+    outside a git checkout."""
+    result = subprocess.run(["git", "show", f"HEAD:{relative}"], cwd=ROOT, capture_output=True, text=True)
+    return result.stdout if result.returncode == 0 else (ROOT / relative).read_text()
+
+
 def test_readme_shows_the_committed_benchmark_report():
     """The README's benchmark tables are the committed results/benchmark.md's, from one real run."""
     readme = (ROOT / "README.md").read_text()
     start, end = readme.find("<!-- benchmark:start -->"), readme.find("<!-- benchmark:end -->")
-    report_md = ROOT / "results" / "benchmark.md"
-    if start < 0 or not report_md.exists():
+    if start < 0 or not (ROOT / "results" / "benchmark.md").exists():
         pytest.skip("no benchmark section or no committed report")
     section = readme[start:end]
-    report = report_md.read_text()
-    data = json.loads((ROOT / "results" / "benchmark.json").read_text())
+    report = _committed_text("results/benchmark.md")
+    data = json.loads(_committed_text("results/benchmark.json"))
     glance = report.split("## At a glance")[1].split("\n\n", 1)[1].split("\n## ")[0].strip()
     accuracy = report.split("## Pointing accuracy")[1].split("\n\n", 1)[1].split("\n## ")[0].strip()
     assert glance in section and accuracy in section

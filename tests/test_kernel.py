@@ -55,7 +55,9 @@ def _assert_same_quantities(a, b):
     assert len(a) == len(b) == len(QUANTITIES)
     for name, x, y in zip(QUANTITIES, a, b):
         assert math.isfinite(x) == math.isfinite(y), name
-        if x != y:
+        if math.isnan(x) or math.isnan(y):
+            assert math.isnan(x) and math.isnan(y), (name, x, y)
+        elif x != y:
             assert abs(x - y) <= MAX_ULP * np.spacing(max(abs(x), abs(y))), (name, x, y)
 
 
@@ -127,7 +129,9 @@ def test_kernels_agree_on_edge_case_targets(name):
 @needs_compiled
 @pytest.mark.parametrize("state", ["huge joint rate", "NaN joint angle"])
 def test_kernels_agree_on_unhealthy_states(state):
-    """An unhealthy state: both kernels say so (None), both keep the last healthy observation."""
+    """An unhealthy state: both kernels say so (None), give the same quantities and observation
+    with observe(True), and keep the same last healthy observation."""
+    results = {}
     for kind in ("compiled", "python"):
         env = Floating3REnv(kernel=kind)
         env.reset(seed=1)
@@ -138,10 +142,15 @@ def test_kernels_agree_on_unhealthy_states(state):
             env.data.qpos[8] = np.nan
         assert env._kernel.observe() is None
         healthy, quantities = env._kernel.observe(True)
-        assert not healthy and len(quantities) == len(QUANTITIES)
+        assert not healthy
         np.testing.assert_array_equal(env._kernel.observation(), kept)
-        if state == "huge joint rate":
-            assert env._latest[12] == np.float32(1e7)  # observe(True) writes what it saw
+        results[kind] = (kept, quantities, env._latest.copy())
+    (kept_c, quantities_c, latest_c), (kept_p, quantities_p, latest_p) = results["compiled"], results["python"]
+    np.testing.assert_array_equal(kept_c, kept_p)
+    _assert_same_quantities(quantities_c, quantities_p)
+    np.testing.assert_array_max_ulp(latest_c, latest_p, maxulp=1)  # NaN in the same places, too
+    if state == "huge joint rate":
+        assert latest_c[12] == np.float32(1e7)  # observe(True) writes what it saw
 
 
 @needs_compiled

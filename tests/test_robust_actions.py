@@ -20,7 +20,7 @@ from _state import full_state  # noqa: E402  (tests/ is on sys.path, as for _ben
 
 def episode_state(env) -> tuple:
     u = env.unwrapped
-    return (full_state(env).tobytes(), tuple(u._target), u._observation.tobytes(), u._diverged,
+    return (full_state(env).tobytes(), u._target_state.tobytes(), u._observation.tobytes(), u._diverged,
             repr(u.np_random.bit_generator.state), env._elapsed_steps)
 
 

@@ -14,7 +14,7 @@ import pytest
 
 import f3r_env  # noqa: F401
 from f3r_env import Params
-from f3r_env.env import Floating3REnv
+from f3r_env.env import VELOCITY_LIMIT, Floating3REnv
 
 TINY_LINKS = dict(link_inertias=((1e-9,) * 3,) * 3, link_masses=(1e-6,) * 3)
 
@@ -24,8 +24,6 @@ RECIPES = {
     "tiny link inertia and mass": dict(params=Params(**TINY_LINKS)),
     "sim_dt 0.5 s": dict(sim_dt=0.5, ctrl_dt=0.5),
     "sim_dt 0.1 s, ctrl_dt 0.2 s": dict(sim_dt=0.1, ctrl_dt=0.2),
-    "stiff joint springs": dict(params=Params(joint_stiffness=(1e4, 1e4, 1e4))),
-    "stiff joint dampers": dict(params=Params(joint_damping=(100.0, 100.0, 100.0))),
     "moving target, circular, huge timestep": dict(sim_dt=0.5, ctrl_dt=0.5, target_motion="circular"),
 }
 HUGE_START = {"initial_state": np.r_[np.zeros(12), 1e12, 0.0, 0.0, 0.0, 0.0, 0.0]}
@@ -79,17 +77,13 @@ def assert_reset_recovers(env) -> None:
 @pytest.mark.parametrize("kernel", ["auto", "python"])  # auto: the compiled kernel where built
 @pytest.mark.parametrize("name", list(RECIPES))
 def test_forced_divergence_is_flagged_finite_and_reset_recovers(name, kernel):
-    try:
-        env = gymnasium.make("Floating3R-v0", kernel=kernel, **RECIPES[name])
-    except ValueError as error:  # springs/dampers beyond RK4's stability region may be refused up front
-        assert name.startswith("stiff") and ("joint_stiffness" in str(error) or "joint_damping" in str(error))
-        return
+    env = gymnasium.make("Floating3R-v0", kernel=kernel, **RECIPES[name])
     steps, result, last_finite = drive(env)
     if name == "tiny link inertia and mass":
         assert steps <= 5  # diverges at once: a point-mass arm makes A(q) singular
     assert_diverged(env, result, last_finite)
     assert_reset_recovers(env)
-    if name.startswith(("huge gear", "tiny", "stiff")):
+    if name.startswith(("huge gear", "tiny")):
         steps_again, result_again, _ = drive(env, seed=5)  # and it diverges again, just as cleanly
         assert result_again[4]["diverged"]
 
@@ -101,7 +95,7 @@ def test_a_fault_injected_mid_episode_is_flagged_on_the_next_step():
     steps, result, last_finite = drive(env, steps=10)
     env.unwrapped.data.qvel[6] = 1e12
     result = env.step(np.zeros(3))
-    assert_diverged(env, result, last_finite=result[0])
+    assert_diverged(env, result, last_finite)  # the observation from before the fault
     assert_reset_recovers(env)
 
 
@@ -120,13 +114,16 @@ def test_divergence_is_independent_across_envs():
     good.reset(seed=2)
     twin.reset(seed=2)
     bad.reset(seed=2)
+    goods, twins = [], []
     for k in range(20):
-        bad.step(np.ones(3))
-        a = good.step(np.full(3, 0.5))
+        last_bad = bad.step(np.ones(3))
+        goods.append(good.step(np.full(3, 0.5)))
     for k in range(20):
-        b = twin.step(np.full(3, 0.5))
-    np.testing.assert_array_equal(a[0], b[0])
-    assert a[1] == b[1] and not a[4]["diverged"]
+        twins.append(twin.step(np.full(3, 0.5)))
+    assert last_bad[4]["diverged"]
+    for a, b in zip(goods, twins):
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1] == b[1] and not a[4]["diverged"]
 
 
 # -- issue 8 findings fixed in 2cc8d58: a float64-finite state beyond float32 used to reach the
@@ -140,18 +137,15 @@ def test_an_in_range_timestep_of_one_second_never_returns_inf():
     assert_diverged(env, result, last_finite)
 
 
-def test_an_unstable_joint_damper_never_returns_inf():
-    params = Params(base_mass=1.0, link_lengths=(1.0, 1.0, 1.0), base_inertia=1.0, joint_damping=(0.0, 0.0, 3.0),
-                    torque_limits=(1.0, 1.0, 1.0),
-                    link_inertias=((0.5, 1.0, 0.5), (0.04065801290061859, 0.04840936367423615, 0.007751350773617561),
-                                   (0.005, 0.01, 0.005)))
-    try:
-        env = Floating3REnv(params=params)  # this exact random sequence reaches 3.8e38 rad/s in one step
-    except ValueError as error:  # refused up front (beyond RK4's stability region): nothing reaches the caller
-        assert "joint_damping" in str(error)
-        return
-    _, result, last_finite = drive(env, steps=100)
-    assert_diverged(env, result, last_finite)
+@pytest.mark.parametrize("params", [Params(joint_stiffness=(1e4, 1e4, 1e4)), Params(joint_damping=(100.0, 100.0, 100.0)),
+                                    Params(base_mass=1.0, link_lengths=(1.0, 1.0, 1.0), base_inertia=1.0,
+                                           joint_damping=(0.0, 0.0, 3.0), torque_limits=(1.0, 1.0, 1.0),
+                                           link_inertias=((0.5, 1.0, 0.5), (0.0407, 0.0484, 0.00775),
+                                                          (0.005, 0.01, 0.005)))])
+def test_springs_and_dampers_beyond_rk4_stability_are_refused_before_they_can_diverge(params):
+    """The last one reached 3.8e38 rad/s in one step before the refusal existed."""
+    with pytest.raises(ValueError, match="too stiff for RK4"):
+        Floating3REnv(params=params)
 
 
 def test_reset_to_a_finite_but_huge_state_never_returns_inf():
@@ -166,24 +160,31 @@ def test_reset_to_a_finite_but_huge_state_never_returns_inf():
     assert np.isfinite(obs).all()
 
 
-def test_a_state_beyond_1e6_ends_the_episode_as_documented():
-    env = gymnasium.make("Floating3R-v0")
-    steps, result, _ = drive(env, action=np.zeros(3),
-                             options={"initial_state": np.r_[np.zeros(12), 1e9, 0.0, 0.0, 0.0, 0.0, 0.0]})
-    assert result[4]["diverged"]
+@pytest.mark.parametrize("kernel", ["auto", "python"])
+def test_a_state_beyond_1e6_ends_the_episode_as_documented(kernel):
+    """A base drift of 2e6 m/s: MuJoCo itself warns of nothing, the env's own bound ends the
+    episode on the first step; 5e5 m/s runs on."""
+    env = gymnasium.make("Floating3R-v0", kernel=kernel)
+    beyond, within = np.zeros(18), np.zeros(18)
+    beyond[9], within[9] = 2e6, 5e5  # x-velocity of the base [m/s]
+    steps, result, last_finite = drive(env, action=np.zeros(3), options={"initial_state": beyond})
+    assert steps == 1 and not env.unwrapped.data.warning.number.any()
+    assert_diverged(env, result, last_finite)
+    assert f"{VELOCITY_LIMIT:g}" in result[4]["divergence"]
+    steps, result, _ = drive(env, steps=20, action=np.zeros(3), options={"initial_state": within})
+    assert steps == 20 and not result[2]
 
 
 def test_a_target_flying_off_to_infinity_ends_as_a_non_finite_state():
-    """The env's own non-finite branch: the target's position overflows to inf at t = 1.8 s
-    (1e308 m/s). Fails today already at reset: the line-of-sight rate, 1e308 1/s, is finite in
-    float64 and inf in the float32 observation."""
+    """The env's own non-finite branch: a target 1e300 m away receding at 1e308 m/s overflows to
+    inf after about a second. The same speed 1 m away is refused at reset: its line-of-sight rate,
+    1e308 1/s, is finite in float64 and inf in the float32 observation."""
     env = gymnasium.make("Floating3R-v0")
-    try:
-        steps, result, last_finite = drive(env, action=np.zeros(3),
-                                           options={"target": [1.0, 0.0, 0.0], "target_velocity": [1e308, 0.0, 0.0]})
-    except ValueError as error:  # refusing the target velocity at reset is fine too
-        assert "target_velocity" in str(error)
-        return
-    assert 85 <= steps <= 95
+    env.reset(seed=0)  # past Gymnasium's passive checker, which inspects the first reset's result
+    with pytest.raises(ValueError, match="target_velocity"):
+        env.reset(seed=0, options={"target": [1.0, 0.0, 0.0], "target_velocity": [1e308, 0.0, 0.0]})
+    steps, result, last_finite = drive(env, action=np.zeros(3),
+                                       options={"target": [1e300, 0.0, 0.0], "target_velocity": [1e308, 0.0, 0.0]})
+    assert 40 <= steps <= 100
     assert_diverged(env, result, last_finite)
     assert "non-finite" in result[4]["divergence"]
