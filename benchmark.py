@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
+from concurrent.futures.process import BrokenProcessPool
 import dataclasses
 import datetime
 import json
@@ -443,8 +444,18 @@ def _failed_task(task: dict[str, Any], message: str) -> dict[str, Any]:
                                  for s in task["seeds"]]}
 
 
+def _run_isolated(task: dict[str, Any], context) -> dict[str, Any]:
+    """One task in a worker process of its own: if that process dies, only this task fails."""
+    with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
+        try:
+            return pool.submit(run_task, task).result()
+        except Exception as error:  # noqa: BLE001  (BrokenProcessPool: the task killed its worker)
+            return _failed_task(task, f"worker failed: {_describe(error)}")
+
+
 def _execute(tasks: list[dict[str, Any]], workers: int, progress: bool) -> list[dict[str, Any]]:
-    """Run the tasks, in ``workers`` processes; a task whose worker dies is reported as failed.
+    """Run the tasks, in ``workers`` processes; a task whose worker dies is reported as failed,
+    and the tasks that were in flight beside it are run again on their own.
 
     The frame-rendering tasks go last, once every episode is in: a renderer that brings its
     worker down (a missing GL driver can) costs the frame strip only."""
@@ -465,22 +476,30 @@ def _execute(tasks: list[dict[str, Any]], workers: int, progress: bool) -> list[
                 bar.update(len(task["seeds"]))
             return done
         context = multiprocessing.get_context("spawn")  # no state (GL contexts, torch) shared with workers
+        lost: list[dict[str, Any]] = []  # tasks of a pool that a dying worker broke
         with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
             for phase in phases:
                 futures = {}
                 for task in phase:
                     try:
                         futures[pool.submit(run_task, task)] = task
-                    except Exception as error:  # noqa: BLE001  (a pool broken in the previous phase)
-                        done.append(_failed_task(task, f"worker failed: {_describe(error)}"))
-                        bar.update(len(task["seeds"]))
+                    except BrokenProcessPool:  # broken in the previous phase
+                        lost.append(task)
                 for future in concurrent.futures.as_completed(futures):
                     task = futures[future]
                     try:
                         done.append(future.result())
-                    except Exception as error:  # noqa: BLE001  (a worker that died: BrokenProcessPool)
-                        done.append(_failed_task(task, f"worker failed: {_describe(error)}"))
+                    except BrokenProcessPool:
+                        lost.append(task)
+                        continue
+                    except Exception as error:  # noqa: BLE001
+                        done.append(_failed_task(task, f"task failed: {_describe(error)}"))
                     bar.update(len(task["seeds"]))
+        # A dying worker takes every task in flight in its pool down with it: run each of those
+        # again in a process of its own, so only the task that kills its process fails.
+        for task in lost:
+            done.append(_run_isolated(task, context))
+            bar.update(len(task["seeds"]))
         return done
     finally:
         bar.close()

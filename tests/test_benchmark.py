@@ -257,10 +257,10 @@ def test_every_default_agent_is_reported_even_when_missing(tmp_path):
     assert report["agents"]["missing"]["load_error"]
     assert _rows(report)[("missing", "seed-example-2")]["status"] == "failed"
     assert "**missing** not available" in (tmp_path / "benchmark.md").read_text()
-    for label in benchmark.DEFAULT_AGENTS:  # present ones ran; absent ones say why
+    for label in benchmark.DEFAULT_AGENTS:  # all present here (the policy ships, SB3 is installed): all ran
         info = report["agents"][label]
-        assert info["loaded"] != bool(info["load_error"])
-        assert _rows(report)[(label, "seed-example-2")]["status"] == ("ok" if info["loaded"] else "failed")
+        assert info["loaded"] and not info["load_error"], info
+        assert _rows(report)[(label, "seed-example-2")]["status"] == "ok"
 
 
 def test_a_worker_that_dies_is_reported_and_the_report_still_written(tmp_path):
@@ -274,6 +274,8 @@ def test_a_worker_that_dies_is_reported_and_the_report_still_written(tmp_path):
     rows = _rows(report)
     assert rows[("dies", "acquisition")]["status"] == "failed"
     assert any("worker failed" in e for e in rows[("dies", "acquisition")]["errors"])
+    assert rows[("zero", "acquisition")]["status"] == rows[("zero", "seed-example-2")]["status"] == "ok"
+    assert ("dies", "seed-example-2") in rows  # reported either way, whether it died there too
     assert "| acquisition | dies |" in (tmp_path / "benchmark.md").read_text()
 
 

@@ -123,7 +123,7 @@ def test_target_at_1_mm_and_at_1e6_m(env, distance, angle_deg):
     obs, info = reset_with_target_in_camera(env, distance * direction, state)
     assert_finite_and_bounded(env, obs, info)
     assert np.linalg.norm(info["target_in_camera"]) == pytest.approx(distance, rel=1e-9)
-    assert info["pointing_angle"] == pytest.approx(angle, abs=1e-9 if distance < 1 else 1e-9)
+    assert info["pointing_angle"] == pytest.approx(angle, abs=1e-9)
     np.testing.assert_allclose(obs[0:3], direction, atol=1e-6)
     if 0.0 < angle_deg < 90.0:  # in front: the seed's tangents
         assert info["error1"] == pytest.approx(direction[0] / direction[2], rel=1e-6)
@@ -156,7 +156,7 @@ EDGE_TARGETS = {
 def test_the_ppo_policy_is_included_when_it_ships():
     names = [name for name, _ in _agents()]
     assert names[:2] == ["seed-pd", "pointing"]
-    assert ("ppo" in names) == DEFAULT_POLICY.exists()
+    assert DEFAULT_POLICY.exists() and "ppo" in names  # the policy ships: its edge cases must run
 
 
 @pytest.mark.parametrize("target", list(EDGE_TARGETS))

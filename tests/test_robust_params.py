@@ -75,12 +75,9 @@ def rk4_spring_damper_gain(params: Params, sim_dt: float = 0.005, configurations
     ``d/dt (q, v) = [[0, I], [-M(q)^-1 K, -M(q)^-1 C]] (q, v)``, with the timestep inflated by
     ``margin``, over a few joint configurations (M depends on q). > 1 means MuJoCo's explicit
     RK4 integration of the joint springs/dampers is unstable at this sim_dt."""
-    from f3r_env.model import build_model
+    from f3r_env.model import build_spec
 
-    try:
-        model = build_model(params, sim_dt=sim_dt)
-    except ValueError:  # a model builder that itself refuses unstable springs/dampers
-        return math.inf
+    model = build_spec(params, sim_dt=sim_dt).compile()  # not build_model: it refuses what is measured here
     data = mujoco.MjData(model)
     rng = np.random.default_rng(0)
     stiffness = np.diag([0.0] * 6 + list(params.joint_stiffness))
@@ -279,16 +276,24 @@ UNSTABLE = Params(base_mass=1.0, link_lengths=(1.0, 1.0, 1.0), base_inertia=1.0,
 def test_damping_beyond_the_rk4_bound_diverges_and_is_flagged(damping, diverges):
     """The bound is sharp: dt * eig(M^-1 C) = 2.71 steps 4 s quietly, 2.81 diverges (RK4's
     real-axis limit is 2.785); the env flags the divergence, no NaN or inf reaches the caller."""
+    from f3r_env.model import build_spec
+
     params = UNSTABLE.replace(joint_damping=(0.0, 0.0, damping))
     assert (rk4_spring_damper_gain(params, margin=1.0) > 1.0) == diverges
     if diverges:
-        try:
-            env = Floating3REnv(params=params)
-        except ValueError as error:  # refusing it at construction is the better answer
-            assert "joint_damping" in str(error)
-            return
-    else:
-        env = Floating3REnv(params=params)
+        # MuJoCo itself, on the model the env would have built, blows up within 4 s ...
+        model = build_spec(params, sim_dt=0.005).compile()
+        data = mujoco.MjData(model)
+        data.qvel[8] = 1.0
+        with np.errstate(all="ignore"):
+            for _ in range(800):
+                mujoco.mj_step(model, data)
+        assert not (np.isfinite(data.qvel).all() and np.abs(data.qvel).max() < 1e6)
+        # ... and the env refuses the parameters up front instead
+        with pytest.raises(ValueError, match="joint_damping"):
+            Floating3REnv(params=params)
+        return
+    env = Floating3REnv(params=params)
     env.reset(seed=0, options={"initial_state": np.r_[np.zeros(15), 0.0, 0.0, 1.0]})
     terminated = False
     for _ in range(200):

@@ -199,12 +199,15 @@ def test_resume_refuses_a_checkpoint_whose_statistics_are_missing(interrupted, t
     result = _train(tmp_path / "resumed", "--total-timesteps", str(_load(_checkpoints(run)[-1])[0].num_timesteps + 256),
                     "--checkpoint-freq", "0", "--resume", str(lonely))
     assert result.returncode != 0 and "vecnormalize" in result.stderr.lower()
+    assert "are missing" in result.stderr and "Traceback" not in result.stderr  # a clear refusal, not a crash
 
 
 # Guards: --no-tensorboard writes no <run>/tb.
-def test_no_tensorboard_writes_no_tensorboard_files(tmp_path):
+def test_no_tensorboard_writes_no_tensorboard_files(interrupted, tmp_path):
+    run, _ = interrupted[signal.SIGINT]  # a train.py run with --no-tensorboard (TINY)
+    assert (run / "checkpoints").exists() and not (run / "tb").exists()
     sys.path.insert(0, str(ROOT))
     from train import _logger
 
-    _logger(tmp_path, ["csv"]).close()
-    assert not (tmp_path / "tb").exists()
+    _logger(tmp_path, ["csv", "tensorboard"]).close()  # control: written when asked for, where looked for
+    assert (tmp_path / "tb").exists()

@@ -34,7 +34,7 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
             "floor + the observation's 4 MuJoCo calls (Python bindings)"]
         assert all(math.isfinite(v) for v in attribution.values())
     # the Python kernel's observation makes 4 MuJoCo calls through the bindings, > 1 µs alone
-    assert figures["step_attribution_us"]["python"]["observation (MuJoCo calls + the rest)"] > 0
+    assert figures["step_attribution_us"]["python"]["observation (MuJoCo calls + the rest)"] > 1.0
     assert {"seed-pd", "pointing"} <= set(figures["predict_us"])
     assert len(figures["vector_env_steps_per_s"]) == 12
     assert all(v > 0 for v in figures["vector_env_steps_per_s"].values())
