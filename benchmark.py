@@ -256,7 +256,7 @@ def run_episode(agent_spec: str, spec: ScenarioSpec, seed: int, frame_times: Seq
 
     times, angles, error1, error2 = [0.0], [info["pointing_angle"]], [info["error1"]], [info["error2"]]
     omegas, torques = [omega_earth()], []
-    frames: list[tuple[float, float, np.ndarray]] = []
+    frames: list[tuple[float, float, np.ndarray, np.ndarray]] = []  # (t [s], angle [deg], eye image, external image)
     wanted = sorted(frame_times or ())
     agent_time = 0.0
     steps = 0

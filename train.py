@@ -52,8 +52,8 @@ ROOT = Path(__file__).resolve().parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, make_action_wrapper, policy_observation,  # noqa: E402
-                        rate_mode, rollout, to_env_action, vecnormalize_path)  # noqa: E402  (torch-free)
+from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, make_action_wrapper, policy_action,  # noqa: E402
+                        rate_mode, rollout, vecnormalize_path)  # noqa: E402  (torch-free)
 from agents.ppo_hyperparams import hyperparams_for  # noqa: E402
 from f3r_env.machine import machine_info  # noqa: E402
 
@@ -61,7 +61,6 @@ SEED_RULE = "0 <= seed and seed + n_envs <= 500_000 (the first evaluation seed)"
 """The one statement of the seed limit (module docstring, --seed's help, :func:`resolve`)."""
 assert EVAL_SEED_START == 500_000, "update SEED_RULE, the docstring and the help texts"
 
-INTERFACE_OPTIONS = ("action_mode", "rate_max", "fine_scale")
 """Options fixed by a checkpoint's f3r_interface: with --resume they must agree with it."""
 MODEL_OPTIONS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef",
                  "max_grad_norm", "net_arch", "activation", "log_std_init", "normalize_obs", "normalize_reward")
@@ -245,7 +244,7 @@ def _check_resume_options(config: Config, interface: dict[str, Any]) -> None:
                          f"{'; '.join(wrong)}; leave these options out to continue with the checkpoint's")
 
 
-def _loaded_params(model, venv, interface: dict[str, Any]) -> dict[str, Any]:
+def _loaded_params(model, interface: dict[str, Any]) -> dict[str, Any]:
     """The values a loaded model actually trains with (they replace the file's in config.json)."""
     kwargs = model.policy_kwargs or {}
     arch = kwargs.get("net_arch")
@@ -293,7 +292,7 @@ def _save_atomic(model, path: Path) -> None:
         raise
 
 
-def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
+def _make_callbacks(config: Config, run_dir: Path):
     from stable_baselines3.common.callbacks import BaseCallback
 
     class CheckpointCallback(BaseCallback):
@@ -335,13 +334,11 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
 
         def __init__(self, eval_freq: int, seeds: list[int]):
             super().__init__()
-            import f3r_env  # noqa: F401
-            from agents.ppo import _make_env
+            from agents.evaluation import make_env
 
             self.eval_freq = eval_freq
-            self.last_mean_reward = -np.inf
             self.seeds = seeds
-            self.envs = [_make_env(config.env_id, None) for _ in seeds]
+            self.envs = [make_env(config.env_id) for _ in seeds]
             self.history: dict[str, list] = {"timesteps": [], "success_rate": [], "median_error_deg": [],
                                              "mean_error_deg": [], "mean_return": [], "errors_deg": [],
                                              "returns": []}
@@ -363,28 +360,22 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
             return (float(success_rate), -float(median_error_deg))
 
         def evaluate(self):
-            venv = self.model.get_vec_normalize_env()
-            policy = self.model.policy
-
-            mode = getattr(self.model, "f3r_interface", None)
-
-            def act(obs):
-                seen = policy_observation(obs, mode)
-                seen = venv.normalize_obs(seen) if venv is not None else seen
-                return to_env_action(policy.predict(seen, deterministic=True)[0], obs, mode)
-
-            return rollout(act, self.seeds, env_id=config.env_id, envs=self.envs)
+            venv, policy = self.model.get_vec_normalize_env(), self.model.policy
+            interface = getattr(self.model, "f3r_interface", None)
+            return rollout(lambda obs: policy_action(policy, venv, interface, obs), self.seeds, env_id=config.env_id,
+                           envs=self.envs)
 
         def _on_step(self) -> bool:
             if not self.eval_freq or self.num_timesteps - self.last < self.eval_freq:
                 return True
             self.last = self.num_timesteps
             summary = self.evaluate()
+            mean_error = float(np.mean(summary.final_error_deg))
             h = self.history
             h["timesteps"].append(self.num_timesteps)
             h["success_rate"].append(summary.success_rate)
             h["median_error_deg"].append(summary.median_final_error_deg)
-            h["mean_error_deg"].append(float(np.mean(summary.final_error_deg)))
+            h["mean_error_deg"].append(mean_error)
             h["mean_return"].append(summary.mean_return)
             h["errors_deg"].append(summary.final_error_deg)
             h["returns"].append(summary.returns)
@@ -393,9 +384,8 @@ def _make_callbacks(config: Config, params: dict[str, Any], run_dir: Path):
             _write_atomic(run_dir / "evaluations.npz", _to_file(np.savez, **arrays))
             self.logger.record("eval/success_rate", summary.success_rate)
             self.logger.record("eval/median_pointing_error_deg", summary.median_final_error_deg)
-            self.logger.record("eval/mean_pointing_error_deg", float(np.mean(summary.final_error_deg)))
+            self.logger.record("eval/mean_pointing_error_deg", mean_error)
             self.logger.record("eval/mean_reward", summary.mean_return)
-            self.last_mean_reward = summary.mean_return
             key = self._key(summary.success_rate, summary.median_final_error_deg)
             if self.best_key is None or key > self.best_key:
                 self.best_key = key
@@ -490,7 +480,7 @@ def train(config: Config) -> Path:
                     seed=config.seed, device="cpu", verbose=config.verbose)
     if config.resume:
         model.set_random_seed(config.seed)
-        params.update(_loaded_params(model, venv, action_mode))  # what the loaded model trains with
+        params.update(_loaded_params(model, action_mode))  # what the loaded model trains with
     model.f3r_interface = action_mode  # saved in the zip; PPOAgent reads it back
     _write_json(run_dir / "config.json", {"config": dataclasses.asdict(config), "resolved": params})
     formats = ["csv"] + (["tensorboard"] if config.tensorboard else []) + (["stdout"] if config.verbose else [])
@@ -506,7 +496,7 @@ def train(config: Config) -> Path:
     interrupted = False
     learn_start = time.time()
     try:
-        model.learn(total_timesteps=remaining, callback=_make_callbacks(config, params, run_dir),
+        model.learn(total_timesteps=remaining, callback=_make_callbacks(config, run_dir),
                     reset_num_timesteps=False, progress_bar=config.progress_bar)
     except KeyboardInterrupt:
         interrupted = True

@@ -2,7 +2,7 @@
 
 ``python -m agents.cost [--steps N]`` runs each agent in closed loop on the default env
 (seeds 10_000+, this package's own range) and times only the ``predict`` calls
-(``time.perf_counter_ns``), printing a Markdown table: median and mean us per call. The env's
+(``time.perf_counter``), printing a Markdown table: median and mean us per call. The env's
 own step time is printed for scale. Results depend on the machine; say which when quoting them.
 """
 
@@ -14,31 +14,31 @@ import time
 import numpy as np
 
 
-def measure(agent, steps: int = 2000, seed: int = 10_000) -> tuple[np.ndarray, np.ndarray]:
-    """Per-call predict times and env.step times [us] over ``steps`` closed-loop steps."""
-    import gymnasium
+def measure(agent, steps: int = 2000, seed: int = 10_000,
+            clock=time.perf_counter) -> tuple[np.ndarray, np.ndarray]:
+    """Per-call predict times and env.step times [us] over ``steps`` closed-loop steps, timed by
+    ``clock`` (seconds; wall-clock by default, ``time.process_time`` for this process's CPU time)."""
+    import f3r_env
 
-    import f3r_env  # noqa: F401  (registers Floating3R-v0)
-
-    env = gymnasium.make("Floating3R-v0")
+    env = f3r_env.make_env()
     observation, _ = env.reset(seed=seed)
     agent.reset(env)
-    predict_ns, step_ns = [], []
+    predict_s, step_s = [], []
     episode = 0
     for _ in range(steps):
-        t0 = time.perf_counter_ns()
+        t0 = clock()
         action, _ = agent.predict(observation, deterministic=True)
-        t1 = time.perf_counter_ns()
+        t1 = clock()
         observation, _, terminated, truncated, _ = env.step(action)
-        t2 = time.perf_counter_ns()
-        predict_ns.append(t1 - t0)
-        step_ns.append(t2 - t1)
+        t2 = clock()
+        predict_s.append(t1 - t0)
+        step_s.append(t2 - t1)
         if terminated or truncated:
             episode += 1
             observation, _ = env.reset(seed=seed + episode)
             agent.reset(env)
     env.close()
-    return np.asarray(predict_ns) / 1e3, np.asarray(step_ns) / 1e3
+    return np.asarray(predict_s) * 1e6, np.asarray(step_s) * 1e6
 
 
 def main(argv=None) -> None:

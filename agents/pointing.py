@@ -352,7 +352,8 @@ def main(argv=None) -> None:
           f"the last 1 s, f3r_env.metrics.success) in {int(result['held'].sum())}/{n} episodes; final angle median "
           f"{np.median(result['final_deg']):.2e} deg, max {result['final_deg'].max():.3f} deg; settling time median "
           f"{np.median(result['settling_time']):.2f} s, max {result['settling_time'].max():.2f} s")
-    for motion, seeds in (("linear", range(10_500, 10_520)), ("circular", range(10_500, 10_520))):
+    seeds = range(10_500, 10_520)
+    for motion in ("linear", "circular"):
         result = evaluate(agent, seeds, target_motion=motion)
         print(f"{motion} target (0.1 rad/s), seeds {seeds.start}-{seeds.stop - 1}: success {int(result['held'].sum())}/"
               f"{len(seeds)}; tracking error (RMS over the last 5 s): median {np.median(result['rms_deg']):.2e} deg, "

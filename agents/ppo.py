@@ -103,6 +103,23 @@ def to_env_action(command: np.ndarray, observation: np.ndarray, action_mode: dic
     return np.clip(np.asarray(action_mode["rate_gain"]) * (desired - rates), -1.0, 1.0).astype(np.float32)
 
 
+def normalized_observation(observation: np.ndarray, normalizer, interface: dict[str, Any] | None) -> np.ndarray:
+    """What the policy sees: the interface's extended observation through the VecNormalize
+    statistics ``normalizer`` (None: no normalization), as float32."""
+    observation = policy_observation(observation, interface)
+    if normalizer is None or not normalizer.norm_obs:
+        return observation
+    return normalizer.normalize_obs(observation).astype(np.float32)
+
+
+def policy_action(policy, normalizer, interface: dict[str, Any] | None, observation: np.ndarray,
+                  deterministic: bool = True) -> np.ndarray:
+    """The env action of the SB3 ``policy`` for the raw env ``observation`` (batched or not); what
+    :class:`PPOAgent` and ``train.py``'s periodic evaluation both act with."""
+    command, _ = policy.predict(normalized_observation(observation, normalizer, interface), deterministic=deterministic)
+    return to_env_action(command, observation, interface)
+
+
 def make_action_wrapper(action_mode: dict[str, Any] | None):
     """A ``gymnasium.Wrapper`` class applying :func:`to_env_action` (None for torque mode)."""
     if not action_mode or action_mode.get("mode", "torque") == "torque":
@@ -165,15 +182,11 @@ class PPOAgent(Agent):
 
     def normalize(self, observation: np.ndarray) -> np.ndarray:
         """The observation as the policy saw it in training (extended, normalized and clipped)."""
-        observation = policy_observation(observation, self.interface)
-        if self.obs_normalizer is None or not self.obs_normalizer.norm_obs:
-            return observation
-        return self.obs_normalizer.normalize_obs(observation).astype(np.float32)
+        return normalized_observation(observation, self.obs_normalizer, self.interface)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Action(s) for one observation (18,) or a batch (n, 18); stateless (state is None)."""
-        command, _ = self.model.policy.predict(self.normalize(observation), deterministic=deterministic)
-        return to_env_action(command, observation, self.interface), None
+        return policy_action(self.model.policy, self.obs_normalizer, self.interface, observation, deterministic), None
 
 
 # -- evaluation (torch-free) ----------------------------------------------------------------------

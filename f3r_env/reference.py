@@ -65,7 +65,7 @@ from scipy.integrate import DOP853, solve_ivp
 
 __all__ = [
     "ReferenceParams",
-    "rot_x", "rot_y", "rot_z", "rotation_xyz", "angle_rate_matrix",
+    "rotation_xyz", "angle_rate_matrix",
     "link_rotation", "frames", "velocity_jacobians", "mass_matrix", "kinetic_energy",
     "potential_energy", "total_energy", "generalized_forces", "bias", "accelerations",
     "rhs", "simulate", "solve", "camera_pose", "target_in_camera", "pointing_errors", "momentum",
@@ -136,34 +136,6 @@ class ReferenceParams:
 
 
 # -- rotations (complex-safe: numpy trig only, broadcasting over leading axes) ----------------
-
-
-def _rot(angle, axis: int) -> np.ndarray:
-    angle = np.asarray(angle)
-    c, s = np.cos(angle), np.sin(angle)
-    out = np.zeros(angle.shape + (3, 3), dtype=c.dtype)
-    j, k = [(1, 2), (2, 0), (0, 1)][axis]
-    out[..., axis, axis] = 1.0
-    out[..., j, j] = c
-    out[..., k, k] = c
-    out[..., k, j] = s
-    out[..., j, k] = -s
-    return out
-
-
-def rot_x(angle) -> np.ndarray:
-    """Rotation about x by ``angle`` [rad] (shape (..., 3, 3) for an array of angles)."""
-    return _rot(angle, 0)
-
-
-def rot_y(angle) -> np.ndarray:
-    """Rotation about y by ``angle`` [rad]."""
-    return _rot(angle, 1)
-
-
-def rot_z(angle) -> np.ndarray:
-    """Rotation about z by ``angle`` [rad]."""
-    return _rot(angle, 2)
 
 
 def _matrix(rows) -> np.ndarray:

@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import platform
 import sys
 import time
@@ -43,11 +42,12 @@ import numpy as np
 from f3r_env import geometry
 from f3r_env import reference as ref
 from f3r_env.env import Floating3REnv
+from f3r_env.machine import machine_info
 from f3r_env.model import BASE_BODY, CAMERA_SITE, build_model
 from f3r_env.params import InitialState, Params, scenario
 
 __all__ = [
-    "DEFAULT_OUT", "CASES", "TrajectoryCase", "velocity_map", "mujoco_state", "seed_state",
+    "DEFAULT_OUT", "CASES", "TrajectoryCase", "velocity_map", "mujoco_state",
     "check_mass_matrix", "check_accelerations", "run_env", "run_reference", "trajectory_errors",
     "check_trajectory", "check_convergence", "check_conservation", "check_energy",
     "check_zero_momentum_com", "check_example", "integrator_table", "main",
@@ -88,16 +88,8 @@ def mujoco_state(state18) -> tuple[np.ndarray, np.ndarray]:
     return state.qpos, state.qvel
 
 
-def seed_state(qpos, qvel) -> np.ndarray:
-    """The seed's 18 values of a MuJoCo (qpos, qvel) (beta in [-pi/2, pi/2])."""
-    angles = geometry.quat_to_xyz_angles(qpos[3:7])
-    rates = geometry.base_angular_velocity_to_angle_rates(angles, qvel[3:6])
-    return np.concatenate([qpos[0:3], angles, qpos[7:10], qvel[0:3], rates, qvel[6:9]])
-
-
 def _random_q(rng: np.random.Generator) -> np.ndarray:
-    q = rng.uniform(-1.0, 1.0, 9) * np.array([2, 2, 2, math.pi, 1.4, math.pi, math.pi, math.pi, math.pi])
-    return q
+    return rng.uniform(-1.0, 1.0, 9) * np.array([2, 2, 2, math.pi, 1.4, math.pi, math.pi, math.pi, math.pi])
 
 
 def _random_params(rng: np.random.Generator) -> Params:
@@ -182,7 +174,7 @@ def check_accelerations(n_states: int = 100, seed: int = 1) -> dict[str, Any]:
         _set(model, data, q, dq)
         data.ctrl[:] = action
         mujoco.mj_forward(model, data)
-        h = 1e-30
+        h = ref.COMPLEX_STEP
         t_dot = velocity_map(q[3:6] + 1j * h * dq[3:6]).imag / h  # complex step: dT/dt exactly
         mj = np.linalg.solve(velocity_map(q[3:6]), data.qacc - t_dot @ dq)
         mine = ref.accelerations(q, dq, action * np.array(params.torque_limits), rparams)
@@ -260,10 +252,11 @@ def run_reference(params: Params, state: InitialState, actions: np.ndarray, tol:
     _, states = ref.simulate(rparams, state.to_array(), torques, CTRL_DT, rtol=tol, atol=tol)
     qpos, qvel, cam_pos, cam_rot, errors = [], [], [], [], []
     for s in states:
-        q, dq = s[:9], s[9:]
+        q = s[:9]
         p, r = ref.camera_pose(q, rparams)
-        qpos.append(np.concatenate([q[:3], geometry.xyz_angles_to_quat(q[3:6]), q[6:9]]))
-        qvel.append(velocity_map(q[3:6]) @ dq)
+        state_qpos, state_qvel = mujoco_state(s)
+        qpos.append(state_qpos)
+        qvel.append(state_qvel)
         cam_pos.append(p)
         cam_rot.append(r)
         errors.append(ref.pointing_errors(q, TARGET, rparams))
@@ -776,8 +769,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = _summary(results)
     results["summary"] = [{"check": c.strip(), "measured": m, "required": r, "passed": bool(p)} for c, m, r, p in rows]
     results["all_passed"] = all(p for *_, p in rows)
-    results["machine"] = {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count(),
-                          "mujoco": mujoco.__version__, "numpy": np.__version__}
+    results["machine"] = {**machine_info(), "python": platform.python_version(), "mujoco": mujoco.__version__,
+                          "numpy": np.__version__}
     if not args.no_plots:
         results["figures"] = _plots(args.out, results)
     results["wall_s"] = round(time.perf_counter() - start, 1)

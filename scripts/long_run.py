@@ -19,7 +19,7 @@ Needs the ``dev`` extra (``pip install -e ".[dev]"``: psutil).
 
 Usage::
 
-    nice -n 10 python scripts/long_run.py                 # 10^6 steps, ~5-10 min on a shared core
+    nice -n 10 python scripts/long_run.py                 # 10^6 steps: ~4 min with the compiled kernel, ~11 min without
     python scripts/long_run.py --steps 20000 --interval 2000 --warmup 5000 --output /tmp/lr.json
 """
 
@@ -47,6 +47,7 @@ if str(ROOT) not in sys.path:
 import gymnasium  # noqa: E402
 
 import f3r_env  # noqa: E402,F401
+from f3r_env.machine import machine_info  # noqa: E402
 
 MIB = 1024.0 * 1024.0
 
@@ -135,7 +136,7 @@ def run(steps: int = 1_000_000, interval: int = 50_000, warmup: int = 100_000, s
         "elapsed_s": round(elapsed, 1), "steps_per_s": round(steps / elapsed, 1),
         "growth_after_warmup_mib": growth, "samples": samples,
         "date": _dt.datetime.now().isoformat(timespec="seconds"),
-        "machine": {"python": platform.python_version(), "platform": platform.platform(), "cores": os.cpu_count()},
+        "machine": {**machine_info(), "python": platform.python_version()},
         "command": " ".join(["python", "scripts/long_run.py", *sys.argv[1:]]),
     }
 

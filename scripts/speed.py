@@ -42,7 +42,8 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-import f3r_env  # noqa: E402,F401
+import f3r_env  # noqa: E402  (registers the id; make_env)
+from f3r_env.machine import machine_info  # noqa: E402
 
 
 clock = time.process_time  # CPU time of this process: immune to other jobs taking the cores
@@ -225,7 +226,9 @@ def render_cost(size: int, repeats: int, camera: str = "eye", shadows: bool = Fa
 
 
 def agent_costs(steps: int) -> dict[str, float]:
-    """Median µs per ``predict`` of each default agent, on one episode of the default task."""
+    """Median µs per ``predict`` of each default agent in closed loop on the default task
+    (``agents.cost.measure``, in this process's CPU time)."""
+    from agents.cost import measure
     from agents.pd import SeedPD
     from agents.pointing import PointingController
 
@@ -237,23 +240,7 @@ def agent_costs(steps: int) -> dict[str, float]:
             factories["ppo"] = PPOAgent
     except Exception as error:  # noqa: BLE001 - a missing policy is reported, not fatal
         print(f"PPO agent skipped: {error}", file=sys.stderr)
-    costs = {}
-    for name, factory in factories.items():
-        agent = factory()
-        env = gymnasium.make("Floating3R-v0")
-        observation, _ = env.reset(seed=10_000)
-        agent.reset(env)
-        samples = []
-        for _ in range(steps):
-            start = clock()
-            action, _ = agent.predict(observation, deterministic=True)
-            samples.append(clock() - start)
-            observation, _, terminated, truncated, _ = env.step(action)
-            if terminated or truncated:
-                observation, _ = env.reset()
-                agent.reset(env)
-        costs[name] = _median_us(samples)
-    return costs
+    return {name: float(np.median(measure(factory(), steps, clock=clock)[0])) for name, factory in factories.items()}
 
 
 def simulated_time_rate(steps: int, seed: int = 0) -> dict[str, float]:
@@ -274,15 +261,9 @@ def simulated_time_rate(steps: int, seed: int = 0) -> dict[str, float]:
     return {"per_wall_second": simulated / wall, "per_cpu_second": simulated / cpu}
 
 
-def _make_env():
-    import f3r_env  # noqa: F401  (registers the id in a subprocess)
-
-    return gymnasium.make("Floating3R-v0")
-
-
 def vector_throughput(n_envs: int, kind: str, steps: int) -> float:
     """Env steps per second of ``steps`` vector steps (start-up excluded)."""
-    thunks = [_make_env] * n_envs
+    thunks = [f3r_env.make_env] * n_envs
     if kind == "gymnasium-sync":
         vec = gymnasium.vector.SyncVectorEnv(thunks)
     elif kind == "gymnasium-async":
@@ -323,7 +304,7 @@ def main(argv=None) -> dict:
     repeats = 10 if args.quick else 100
     vector_steps = 100 if args.quick else 1500
 
-    results: dict = {"machine": f"{platform.machine()}, {os.cpu_count()} CPUs, {platform.platform()}",
+    results: dict = {"machine": machine_info(),
                      "python": platform.python_version(), "mujoco": mujoco.__version__,
                      "gymnasium": gymnasium.__version__, "quick": args.quick}
     kernels = {"auto": gymnasium.make("Floating3R-v0").unwrapped.kernel_name, "python": "python"}
@@ -346,7 +327,8 @@ def main(argv=None) -> dict:
         for kind in ("gymnasium-sync", "gymnasium-async", "sb3-dummy", "sb3-subproc") for n in (1, 2, 4)}
     results["simulated_seconds"] = simulated_time_rate(1000 if args.quick else 20_000)
 
-    lines = [f"Machine: {results['machine']}; Python {results['python']}, MuJoCo {results['mujoco']}, "
+    machine = results["machine"]
+    lines = [f"Machine: {machine['cpu']}, {machine['cores']} CPUs, {machine['platform']}; Python {results['python']}, MuJoCo {results['mujoco']}, "
              f"Gymnasium {results['gymnasium']}.", "",
              f"| measurement | Floating3R-v0, {kernels['auto']} kernel | Floating3R-v0, python kernel | Reacher-v5 |",
              "|---|---|---|---|"]

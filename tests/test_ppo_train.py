@@ -221,7 +221,7 @@ class _FakeModel:
 
 
 def test_a_resume_into_the_same_directory_keeps_the_best_so_far(tmp_path):
-    from train import Config, _make_callbacks, resolve
+    from train import Config, _make_callbacks
 
     config = Config(eval_freq=100, n_eval_episodes=1, checkpoint_freq=0)
     # the earlier run's history: its best evaluation was 100 % at a median of 0.05 deg
@@ -229,7 +229,7 @@ def test_a_resume_into_the_same_directory_keeps_the_best_so_far(tmp_path):
              median_error_deg=np.array([0.9, 0.05]), mean_error_deg=np.array([0.9, 0.05]),
              mean_return=np.array([-200.0, -100.0]), errors_deg=np.array([[0.9], [0.05]]),
              returns=np.array([[-200.0], [-100.0]]))
-    evaluation = _make_callbacks(config, resolve(config), tmp_path)[-1]
+    evaluation = _make_callbacks(config, tmp_path)[-1]
     evaluation.model = model = _FakeModel(200)
     evaluation._init_callback()
     assert evaluation.best_key == (1.0, -0.05)
