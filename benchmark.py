@@ -38,7 +38,6 @@ import os
 import platform
 import subprocess
 import sys
-import tempfile
 import time
 import zlib
 from collections.abc import Iterable, Sequence
@@ -56,7 +55,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from f3r_env import metrics  # noqa: E402  (after the environment variables above)
-from f3r_env.machine import machine_info  # noqa: E402
+from f3r_env.machine import atomic_write, atomic_write_text, machine_info  # noqa: E402
 
 __all__ = ["ScenarioSpec", "SCENARIOS", "DEFAULT_AGENTS", "BASE_SEED", "SEED_BLOCK", "Config",
            "run_benchmark", "main"]
@@ -658,36 +657,7 @@ def _seed_range(seeds: list[int]) -> list[int]:
     return [seeds[0], seeds[-1]] if seeds else []
 
 
-# -- writing, atomically ----------------------------------------------------------------------------
-
-
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)
-
-
-def _atomic_write(path: Path, write) -> None:
-    """Write through ``write(file_object)`` to a temporary file beside ``path``, then rename it
-    over ``path`` (``os.replace``): a reader sees the old file or the new one, never half of one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it 0600; give it a normal file's mode
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    _atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+# -- writing the report (atomically: f3r_env.machine.atomic_write) --------------------------------
 
 
 def _json_safe(value: Any) -> Any:
@@ -880,7 +850,7 @@ def _md_escape(text: str) -> str:
 
 
 def _save(fig, path: Path) -> None:
-    _atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
 
 
 def write_figures(folder: Path, config: Config, by_pair, frames, agent_info, notes: list[str]) -> dict[str, str]:

@@ -29,7 +29,6 @@ import argparse
 import datetime as _dt
 import gc
 import json
-import os
 import platform
 import sys
 import time
@@ -47,7 +46,7 @@ if str(ROOT) not in sys.path:
 import gymnasium  # noqa: E402
 
 import f3r_env  # noqa: E402,F401
-from f3r_env.machine import machine_info  # noqa: E402
+from f3r_env.machine import atomic_write_text, machine_info  # noqa: E402
 
 MIB = 1024.0 * 1024.0
 
@@ -142,11 +141,8 @@ def run(steps: int = 1_000_000, interval: int = 50_000, warmup: int = 100_000, s
 
 
 def write_json(path: Path, result: dict[str, Any]) -> None:
-    """``result`` as JSON at ``path``, written to a temporary file and renamed over it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    os.replace(tmp, path)
+    """``result`` as JSON at ``path``, atomically (``f3r_env.machine.atomic_write_text``)."""
+    atomic_write_text(path, json.dumps(result, indent=2) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

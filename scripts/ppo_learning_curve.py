@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 from pathlib import Path
 
 import matplotlib
@@ -19,6 +18,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from f3r_env.machine import atomic_write  # noqa: E402
 
 
 def main() -> None:
@@ -55,14 +56,7 @@ def main() -> None:
     ax.legend()
     fig.suptitle(f"PPO on Floating3R-v0: {args.run.name} ({len(errors[0])} evaluation episodes, seeds 500000+)")
     fig.tight_layout()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_name(args.out.name + ".tmp")  # then os.replace: never a half-written figure
-    try:
-        fig.savefig(tmp, dpi=110, format=args.out.suffix.lstrip(".") or "png")
-        os.replace(tmp, args.out)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    atomic_write(args.out, lambda f: fig.savefig(f, dpi=110, format=args.out.suffix.lstrip(".") or "png"))
     print(f"wrote {args.out}")
 
 

@@ -21,6 +21,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from f3r_env.machine import atomic_write_text
+
 ROOT = Path(__file__).resolve().parent.parent
 GRID = [
     {"n_envs": 16, "vec_env": "dummy", "torch_threads": 1, "n_steps": 128, "batch_size": 512},
@@ -42,18 +44,6 @@ def _is_default(setting: dict) -> bool:
 
     params = hyperparams_for("Floating3R-v0")
     return all(str(params[k]) == str(v) for k, v in setting.items())
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    """``text`` to ``path`` via ``<name>.tmp`` and os.replace (never a half-written file)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def measure(setting: dict, steps: int) -> dict:
@@ -85,7 +75,7 @@ def main() -> None:
         print("  ".join(f"{k}={v}" for k, v in result.items()), flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
     if args.json:
-        _write_atomic(Path(args.json), json.dumps(results, indent=2) + "\n")
+        atomic_write_text(Path(args.json), json.dumps(results, indent=2) + "\n")
 
 
 if __name__ == "__main__":

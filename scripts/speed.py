@@ -43,7 +43,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import f3r_env  # noqa: E402  (registers the id; make_env)
-from f3r_env.machine import machine_info  # noqa: E402
+from f3r_env.machine import atomic_write_text, machine_info  # noqa: E402
 
 
 clock = time.process_time  # CPU time of this process: immune to other jobs taking the cores
@@ -354,11 +354,8 @@ def main(argv=None) -> dict:
     table = "\n".join(lines)
     print(table)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    for name, text in (("speed.json", json.dumps(results, indent=2)), ("speed.md", table + "\n")):
-        temporary = out / f".{name}.tmp"
-        temporary.write_text(text)
-        os.replace(temporary, out / name)
+    atomic_write_text(out / "speed.json", json.dumps(results, indent=2))
+    atomic_write_text(out / "speed.md", table + "\n")
     return results
 
 

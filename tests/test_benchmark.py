@@ -164,7 +164,7 @@ def test_report_files_are_replaced_atomically(tmp_path, monkeypatch):
     assert (tmp_path / "benchmark.json").read_text() == "{}\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["benchmark.json", "benchmark.md"]
     with pytest.raises(ZeroDivisionError):
-        benchmark._atomic_write(tmp_path / "x.txt", lambda f: (f.write(b"partial"), 1 / 0))
+        benchmark.atomic_write(tmp_path / "x.txt", lambda f: (f.write(b"partial"), 1 / 0))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["benchmark.json", "benchmark.md"]
 
 
