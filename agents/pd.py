@@ -58,6 +58,7 @@ import numpy as np
 
 from agents.base import Agent
 from f3r_env import Params, geometry
+from f3r_env.params import _scalar, _vector
 
 __all__ = ["SeedPD", "SETTLING_TIME", "GAIN_GRID", "run_seed_example", "error_settle_time"]
 
@@ -66,20 +67,6 @@ SETTLING_TIME = 5.0
 
 GAIN_GRID = {"kp": (0.5, 1.0, 2.0, 3.0), "kd": (0.3, 0.5, 1.0, 1.5, 2.0)}
 """The gains tried on the two seed examples (``kp = kp1 = kp2``, ``kd = kd1 = kd2``; ``--grid``)."""
-
-
-def _check(name: str, value: Any, shape: tuple[int, ...], positive: bool = False) -> np.ndarray:
-    """``value`` as a float array of ``shape``, or ``ValueError`` naming ``name`` (not finite,
-    negative, or zero where it must be positive)."""
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be real numbers of shape {shape}, got {value!r}") from None
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.all(np.isfinite(array)) or np.any(array < 0) or (positive and np.any(array == 0)):
-        raise ValueError(f"{name} must be finite and {'> 0' if positive else '>= 0'}, got {value!r}")
-    return array
 
 
 class SeedPD(Agent):
@@ -104,16 +91,13 @@ class SeedPD(Agent):
 
     def __init__(self, kp=(3.0, 3.0), kd=(1.5, 1.5), kp3: float = 0.05, kd3: float = 0.01,
                  theta3_ref: float = math.pi / 2, torque_limits=None):
-        self.kp = _check("kp", kp, (2,))
-        self.kd = _check("kd", kd, (2,))
-        self.kp3 = float(_check("kp3", kp3, ()))
-        self.kd3 = float(_check("kd3", kd3, ()))
-        theta3_ref = np.asarray(theta3_ref, dtype=float)
-        if theta3_ref.shape != () or not np.isfinite(theta3_ref):
-            raise ValueError(f"theta3_ref must be a finite scalar, got {theta3_ref!r}")
-        self.theta3_ref = float(theta3_ref)
+        self.kp = np.array(_vector("kp", kp, 2, low=0.0))
+        self.kd = np.array(_vector("kd", kd, 2, low=0.0))
+        self.kp3 = _scalar("kp3", kp3, low=0.0)
+        self.kd3 = _scalar("kd3", kd3, low=0.0)
+        self.theta3_ref = _scalar("theta3_ref", theta3_ref)
         limits = Params().torque_limits if torque_limits is None else torque_limits
-        self.torque_limits = _check("torque_limits", limits, (3,), positive=True)
+        self.torque_limits = np.array(_vector("torque_limits", limits, 3, low=0.0, low_inclusive=False))
 
     def reset(self, env: Any = None) -> None:
         """Takes the torque limits from ``env`` if given (nothing else is read)."""

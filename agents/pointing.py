@@ -91,23 +91,12 @@ from agents.base import Agent
 from agents.evaluation import run_episodes
 from f3r_env import geometry, metrics
 from f3r_env.model import LINK_BODIES
+from f3r_env.params import _scalar
 
 __all__ = ["PointingController", "TUNING_SEEDS", "TRACKING_ERROR_DEG", "evaluate"]
 
 TUNING_SEEDS = range(10_000, 11_000)
 """Seeds this module's tuning and tests use; never the benchmark's (>= 1_000_000)."""
-
-
-def _check_scalar(name: str, value: Any, positive: bool) -> None:
-    """``ValueError`` naming ``name`` unless ``value`` is a finite real > 0 (``positive``) or >= 0."""
-    if isinstance(value, bool) or np.ndim(value) != 0:
-        raise ValueError(f"{name} must be a real scalar, got {value!r}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real scalar, got {value!r}") from None
-    if not math.isfinite(number) or number < 0 or (positive and number == 0):
-        raise ValueError(f"{name} must be finite and {'> 0' if positive else '>= 0'}, got {value!r}")
 
 
 class PointingController(Agent):
@@ -143,7 +132,7 @@ class PointingController(Agent):
         positive = {"k_p": k_p, "k_v": k_v, "max_rate": max_rate, "sigma_min": sigma_min, "escape_sin": escape_sin}
         non_negative = {"damping": damping, "escape_gain": escape_gain, "max_accel_ff": max_accel_ff}
         for name, value in {**positive, **non_negative}.items():
-            _check_scalar(name, value, positive=name in positive)
+            _scalar(name, value, low=0.0, low_inclusive=name not in positive)
         self.k_p = float(k_p)
         self.k_v = float(k_v)
         self.max_rate = float(max_rate)
