@@ -313,11 +313,12 @@ def run_episode(agent_spec: str, spec: ScenarioSpec, seed: int, frame_times: Seq
         t = np.asarray(times)
         angle_deg = np.degrees(angles)
         torque = np.asarray(torques)
+        final_deg, success, settling_time, rms_deg = metrics.pointing_metrics(t, angle_deg)
         result["metrics"] = {
-            "final_error_deg": metrics.final_value(angle_deg),
-            "success": metrics.success(t, angle_deg),
-            "settling_time_s": metrics.settling_time(t, angle_deg),
-            "rms_tracking_deg": metrics.rms_over_window(t, angle_deg),
+            "final_error_deg": final_deg,
+            "success": success,
+            "settling_time_s": settling_time,
+            "rms_tracking_deg": rms_deg,
             "effort": metrics.control_effort(torque, dt),
             "peak_torque": metrics.peak_torque(torque),
             "base_rate_deg_s": math.degrees(metrics.induced_base_rate(np.asarray(omegas))),

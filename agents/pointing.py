@@ -292,10 +292,8 @@ def evaluate(agent: Agent, seeds, **env_kwargs: Any) -> dict[str, np.ndarray]:
     for episode in run_episodes(agent, seeds, env_kwargs=env_kwargs):
         t, angle = episode.time, episode.angle_deg
         below = np.flatnonzero(angle < threshold)
-        rows.append((metrics.final_value(angle), metrics.success(t, angle, threshold, metrics.HOLD_S),
-                     metrics.settling_time(t, angle, threshold),
-                     metrics.rms_over_window(t, angle, metrics.TRACKING_WINDOW_S),
-                     float(angle[metrics.hold_window(t, metrics.HOLD_S)].max()),
+        rows.append((*metrics.pointing_metrics(t, angle),
+                     float(angle[metrics.hold_window(t)].max()),
                      float(t[below[0]]) if below.size else math.inf,
                      episode.max_abs_action, episode.finite and not episode.diverged))
     names = ("final_deg", "held", "settling_time", "rms_deg", "hold_max_deg", "first_time", "max_abs_action",

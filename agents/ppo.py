@@ -253,10 +253,8 @@ def summarize(seeds: Sequence[int], angles: Sequence[Sequence[float]], returns: 
         if bad or len(trace) == 0:
             final.append(180.0), held.append(False), steady.append(180.0), settle.append(math.inf)
             continue
-        final.append(metrics.final_value(trace))
-        held.append(metrics.success(t, trace, metrics.SUCCESS_THRESHOLD_DEG, metrics.HOLD_S))
-        settle.append(metrics.settling_time(t, trace, metrics.SUCCESS_THRESHOLD_DEG))
-        steady.append(metrics.rms_over_window(t, trace, metrics.TRACKING_WINDOW_S))
+        final_deg, success, settling_time, rms_deg = metrics.pointing_metrics(t, trace)
+        final.append(final_deg), held.append(success), settle.append(settling_time), steady.append(rms_deg)
     return EvalSummary(list(seeds), np.array(final), np.array(held, dtype=bool), np.array(steady),
                        np.array(returns, dtype=float), np.array(diverged, dtype=bool), np.array(settle))
 

@@ -51,6 +51,7 @@ __all__ = [
     "success",
     "settling_time",
     "rms_over_window",
+    "pointing_metrics",
     "control_effort",
     "peak_torque",
     "induced_base_rate",
@@ -137,6 +138,12 @@ def rms_over_window(time, angle, window: float = TRACKING_WINDOW_S) -> float:
     time, angle = _time_and_angle(time, angle)
     chosen = angle[_final_window(time, window)]
     return float(np.sqrt(np.mean(chosen * chosen)))
+
+
+def pointing_metrics(time, angle) -> tuple[float, bool, float, float]:
+    """One episode's (final value, success, settling time [s], RMS over the tracking window) of
+    its pointing angle [deg] at the sample times [s], with this module's constants."""
+    return final_value(angle), success(time, angle), settling_time(time, angle), rms_over_window(time, angle)
 
 
 def _torques(torque) -> np.ndarray:
