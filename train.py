@@ -52,8 +52,8 @@ ROOT = Path(__file__).resolve().parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, make_action_wrapper, policy_action,  # noqa: E402
-                        rate_mode, rollout, vecnormalize_path)  # noqa: E402  (torch-free)
+from agents.ppo import (EVAL_SEED_START, TORQUE_MODE, camera_rate_mode, make_action_wrapper,  # noqa: E402
+                        policy_action, rate_mode, rollout, vecnormalize_path)  # noqa: E402  (torch-free)
 from agents.ppo_hyperparams import hyperparams_for  # noqa: E402
 from f3r_env.machine import machine_info  # noqa: E402
 
@@ -92,9 +92,9 @@ class Config:
     net_arch: Optional[str] = dataclasses.field(default=None, metadata={"help": "hidden layer sizes of both the policy and value MLPs, e.g. '128,128'"})
     activation: Optional[str] = dataclasses.field(default=None, metadata={"help": "tanh or relu", "choices": ("tanh", "relu")})
     log_std_init: Optional[float] = dataclasses.field(default=None, metadata={"help": "initial log std of the Gaussian policy"})
-    action_mode: Optional[str] = dataclasses.field(default=None, metadata={"help": "torque (the policy outputs the env's torques, sees the env's observation) or rate (joint-rate commands through a fixed rate loop, plus magnified pointing-error features: agents.ppo.rate_mode)", "choices": ("torque", "rate")})
-    fine_scale: Optional[float] = dataclasses.field(default=None, metadata={"help": "rate mode: scale of the magnified pointing-error features tanh(los_xy / fine_scale) (0: none)"})
-    rate_max: Optional[float] = dataclasses.field(default=None, metadata={"help": "rate mode: joint-rate command at |action| = 1 [rad/s]"})
+    action_mode: Optional[str] = dataclasses.field(default=None, metadata={"help": "torque (the policy outputs the env's torques, sees the env's observation), rate (joint-rate commands through a fixed rate loop, plus magnified pointing-error features: agents.ppo.rate_mode) or camera_rate (the camera's angular velocity through the model-based CameraRateLayer, a centred policy: agents.ppo.camera_rate_mode)", "choices": ("torque", "rate", "camera_rate")})
+    fine_scale: Optional[float] = dataclasses.field(default=None, metadata={"help": "rate and camera_rate modes: scale of the magnified pointing-error features tanh(los_xy / fine_scale) (0: none)"})
+    rate_max: Optional[float] = dataclasses.field(default=None, metadata={"help": "rate mode: joint-rate command at |action| = 1 [rad/s]; camera_rate mode: the camera's angular velocity at |action| = 1 [rad/s]"})
     normalize_obs: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the observations"})
     normalize_reward: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the rewards (by the return's std)"})
     env_kwargs: Optional[str] = dataclasses.field(default=None, metadata={"help": "JSON dict of training env keywords (reward shaping), e.g. '{\"precision_weight\": 1.0}'"})
@@ -233,8 +233,8 @@ def _check_resume_options(config: Config, interface: dict[str, Any]) -> None:
     wrong = []
     if config.action_mode is not None and config.action_mode != mode:
         wrong.append(f"--action-mode {config.action_mode} (checkpoint: {mode})")
-    if config.rate_max is not None and not (mode == "rate" and all(
-            abs(r - config.rate_max) <= 1e-9 * max(1.0, abs(r)) for r in interface["rate_max"])):
+    if config.rate_max is not None and not (mode != "torque" and all(
+            abs(r - config.rate_max) <= 1e-9 * max(1.0, abs(r)) for r in np.atleast_1d(interface["rate_max"]))):
         wrong.append(f"--rate-max {config.rate_max} (checkpoint: {interface.get('rate_max')})")
     if config.fine_scale is not None and not (
             abs(float(interface.get("fine_scale") or 0.0) - config.fine_scale) <= 1e-12):
@@ -260,7 +260,10 @@ def _loaded_params(model, interface: dict[str, Any]) -> dict[str, Any]:
               "action_mode": interface.get("mode", "torque")}
     if interface.get("mode") == "rate":
         actual["rate_max"] = interface["rate_max"][0] if len(set(interface["rate_max"])) == 1 else interface["rate_max"]
+    if interface.get("mode") in ("rate", "camera_rate"):
         actual["fine_scale"] = interface.get("fine_scale")
+    if interface.get("mode") == "camera_rate":
+        actual["rate_max"] = interface["rate_max"]
     norm = model.get_vec_normalize_env()
     actual["normalize_obs"] = bool(norm is not None and norm.norm_obs)
     actual["normalize_reward"] = bool(norm is not None and norm.norm_reward)
@@ -362,7 +365,7 @@ def _make_callbacks(config: Config, run_dir: Path):
         def evaluate(self):
             venv, policy = self.model.get_vec_normalize_env(), self.model.policy
             interface = getattr(self.model, "f3r_interface", None)
-            return rollout(lambda obs: policy_action(policy, venv, interface, obs), self.seeds, env_id=config.env_id,
+            return rollout(lambda obs, state, start: policy_action(policy, venv, interface, obs, state, start), self.seeds, env_id=config.env_id,
                            envs=self.envs)
 
         def _on_step(self) -> bool:
@@ -440,8 +443,13 @@ def train(config: Config) -> Path:
         action_mode = checkpoint_interface(config.resume)  # the checkpoint's, not the options' interface
         _check_resume_options(config, action_mode)
     else:
-        action_mode = (rate_mode(rate_max=[params["rate_max"]] * 3, fine_scale=params["fine_scale"])
-                       if params["action_mode"] == "rate" else TORQUE_MODE)
+        action_mode = {"torque": lambda: TORQUE_MODE,
+                       "rate": lambda: rate_mode(rate_max=[params["rate_max"]] * 3, fine_scale=params["fine_scale"]),
+                       "camera_rate": lambda: camera_rate_mode(rate_max=params["rate_max"],
+                                                               fine_scale=params["fine_scale"])}[params["action_mode"]]()
+        if action_mode["mode"] == "camera_rate" and params["normalize_obs"]:
+            raise SystemExit("--action-mode camera_rate needs --no-normalize-obs: its centred policy "
+                             "(agents.ppo_policy.CentredMlpPolicy) centres the raw observation")
     run_dir.mkdir(parents=True, exist_ok=True)
 
     vec_cls = SubprocVecEnv if params["vec_env"] == "subproc" else DummyVecEnv
@@ -472,7 +480,13 @@ def train(config: Config) -> Path:
         model.learning_rate = learning_rate
         model._setup_lr_schedule()
     else:
-        model = PPO("MlpPolicy", venv, n_steps=int(params["n_steps"]), batch_size=int(params["batch_size"]),
+        policy = "MlpPolicy"
+        if action_mode["mode"] == "camera_rate":
+            from agents.ppo_policy import CentredMlpPolicy
+
+            policy = CentredMlpPolicy
+            policy_kwargs["centre"] = {int(i): v for i, v in action_mode["centre"].items()}
+        model = PPO(policy, venv, n_steps=int(params["n_steps"]), batch_size=int(params["batch_size"]),
                     n_epochs=int(params["n_epochs"]), learning_rate=learning_rate, gamma=float(params["gamma"]),
                     gae_lambda=float(params["gae_lambda"]), clip_range=float(params["clip_range"]),
                     ent_coef=float(params["ent_coef"]), vf_coef=float(params["vf_coef"]),
@@ -501,12 +515,16 @@ def train(config: Config) -> Path:
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        for sig in previous:  # a second signal must not kill the final save half-way
+            signal.signal(sig, signal.SIG_IGN)
     learn_seconds = time.time() - learn_start
     model.logger.dump(model.num_timesteps)  # the last update's losses (SB3 dumps at the next rollout)
     name = "interrupted_model.zip" if interrupted else "final_model.zip"
-    _save_atomic(model, run_dir / name)
+    try:
+        _save_atomic(model, run_dir / name)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     steps_done = model.num_timesteps - start_steps
     info = {
         "command": " ".join(["python"] + [Path(sys.argv[0]).name] + sys.argv[1:]) if sys.argv else "train()",

@@ -93,7 +93,7 @@ from f3r_env import geometry, metrics
 from f3r_env.model import LINK_BODIES
 from f3r_env.params import _scalar
 
-__all__ = ["PointingController", "TUNING_SEEDS", "TRACKING_ERROR_DEG", "evaluate"]
+__all__ = ["PointingController", "CameraRateLayer", "TUNING_SEEDS", "TRACKING_ERROR_DEG", "evaluate"]
 
 TUNING_SEEDS = range(10_000, 11_000)
 """Seeds this module's tuning and tests use; never the benchmark's (>= 1_000_000)."""
@@ -154,22 +154,27 @@ class PointingController(Agent):
         if env is None:
             raise ValueError("PointingController is privileged: reset(env) needs the env")
         base = env.unwrapped
-        if base.model is not self._model:
-            self._model = base.model
-            self._data = mujoco.MjData(base.model)
-            nv = base.model.nv
-            self._M = np.zeros((nv, nv))
-            self._jacp = np.zeros((3, nv))
-            self._jacr = np.zeros((3, nv))
-            self._limits = np.array(base.model.actuator_gear[:, 0])
-            self._joint2_body = base.model.body(LINK_BODIES[1]).id  # joint 2 moves link 2
         ctrl_dt = getattr(base, "ctrl_dt", None)
         if ctrl_dt is None or not float(ctrl_dt) > 0:
             raise ValueError(f"PointingController needs env.unwrapped.ctrl_dt > 0 (the control period), got {ctrl_dt!r}")
+        self._bind(base.model, float(ctrl_dt), base.camera_site_id)
         self._env = base
-        self._ctrl_dt = float(ctrl_dt)
         self._last_dtheta_des = None
-        self._site = base.camera_site_id
+
+    def _bind(self, model: mujoco.MjModel, ctrl_dt: float, site_id: int) -> None:
+        """Work on ``model`` (a private ``MjData`` of it), with control period ``ctrl_dt`` [s] and
+        the camera site ``site_id``."""
+        if model is not self._model:
+            self._model = model
+            self._data = mujoco.MjData(model)
+            nv = model.nv
+            self._M = np.zeros((nv, nv))
+            self._jacp = np.zeros((3, nv))
+            self._jacr = np.zeros((3, nv))
+            self._limits = np.array(model.actuator_gear[:, 0])
+            self._joint2_body = model.body(LINK_BODIES[1]).id  # joint 2 moves link 2
+        self._ctrl_dt = ctrl_dt
+        self._site = site_id
 
     def predict(self, observation: np.ndarray = None, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
@@ -190,9 +195,7 @@ class PointingController(Agent):
         mujoco.mj_forward(model, data)
         mujoco.mj_fullM(model, data, self._M)
         mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self._site)
-        M, jacr = self._M, self._jacr
         qv = np.asarray(qvel, dtype=float)
-        dtheta = qv[6:9]
 
         rotation = data.site_xmat[self._site].reshape(3, 3)
         cam = data.site_xpos[self._site]
@@ -224,6 +227,19 @@ class PointingController(Agent):
                 v_cam = self._jacp @ qv
                 w_des = w_des + np.cross(r, np.asarray(target_velocity, dtype=float) - v_cam) / dist2
 
+        action, self._last_dtheta_des = self._realise(w_des, qpos, qv, self._last_dtheta_des)
+        return action
+
+    def _realise(self, w_des: np.ndarray, qpos: np.ndarray, qv: np.ndarray,
+                 last_dtheta_des: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """The normalized action that turns the camera at ``w_des`` [rad/s, earth frame] across its
+        optical axis (module docstring: generalized Jacobian, singularity escape, computed torque),
+        and the joint-rate command ``dtheta_des`` [rad/s] (the next call's ``last_dtheta_des``;
+        None: no acceleration feed-forward). Needs ``self._data`` forwarded at (``qpos``, ``qv``)
+        and ``self._M``, ``self._jacr`` of that state."""
+        M, jacr, data = self._M, self._jacr, self._data
+        dtheta = qv[6:9]
+        rotation = data.site_xmat[self._site].reshape(3, 3)
         # Generalized Jacobian from momentum conservation.
         Mbb, Mbm, Mmm = M[:6, :6], M[:6, 6:], M[6:, 6:]
         bias = data.qfrc_bias - data.qfrc_passive
@@ -255,14 +271,87 @@ class PointingController(Agent):
         H = Mmm - Mbm.T @ X
         c = bias[6:] - Mbm.T @ base_bias
         accel = self.k_v * (dtheta_des - dtheta)
-        if self.accel_feedforward and self._last_dtheta_des is not None:
-            accel += np.clip((dtheta_des - self._last_dtheta_des) / self._ctrl_dt, -self.max_accel_ff, self.max_accel_ff)
-        self._last_dtheta_des = dtheta_des
+        if self.accel_feedforward and last_dtheta_des is not None:
+            accel += np.clip((dtheta_des - last_dtheta_des) / self._ctrl_dt, -self.max_accel_ff, self.max_accel_ff)
         tau = H @ accel + c
         action = tau / self._limits
         if not np.all(np.isfinite(action)):
             action = np.zeros(3)
-        return np.clip(action, -1.0, 1.0).astype(np.float32)
+        return np.clip(action, -1.0, 1.0).astype(np.float32), dtheta_des
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, without its axis handling (several times faster)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+class CameraRateLayer:
+    """Turns the camera at a commanded angular velocity, from the env's observation alone.
+
+    The model-based half of :class:`PointingController` (its generalized Jacobian, singularity
+    escape and computed torque with the acceleration feed-forward, the same code), driven by a
+    state rebuilt from the 18-value observation instead of the simulator's: joint angles from
+    their sin/cos, joint rates, the base's angular velocity (its gyro), the base placed at the
+    origin, level (in zero gravity nothing in the camera frame depends on where the base is or
+    how it is turned), and the base's linear velocity that makes the total linear momentum zero
+    (it is conserved, and zero from every start the env draws). The model is the nominal one,
+    ``f3r_env.model.build_model(params)``: the robot as designed, not a readout of the env.
+
+    :meth:`action` adds to the commanded rate the line of sight's own angular velocity, ``s x
+    (ds/dt + w_c x s)`` in {4} (``s``, ``ds/dt`` = obs[0:6], ``w_c`` the camera's angular velocity
+    of the rebuilt state): PointingController's feed-forward ``r x (v_t - v_c) / |r|^2``, from the
+    observation, so that the command is only the correction of the pointing error. With the
+    classical law as the command it acts as PointingController does (tests/test_camera_rate.py).
+    Unprivileged: this is what the PPO agent's ``camera_rate`` interface
+    (:func:`agents.ppo.camera_rate_mode`) acts through.
+
+    Args:
+        params: the robot's nominal parameters (default ``Params()``).
+        ctrl_dt: the env's control period [s] (the acceleration feed-forward's step).
+        **gains: :class:`PointingController`'s inner-loop settings (``k_v``, ``sigma_min``,
+            ``damping``, ``escape_sin``, ``escape_gain``, ``accel_feedforward``, ``max_accel_ff``).
+    """
+
+    def __init__(self, params=None, ctrl_dt: float = 0.02, **gains: Any):
+        from f3r_env.model import CAMERA_SITE, build_model
+
+        self._controller = PointingController(**gains)
+        model = build_model(params)
+        self._controller._bind(model, _scalar("ctrl_dt", ctrl_dt, low=0.0, low_inclusive=False),
+                               model.site(CAMERA_SITE).id)
+        self._qpos = np.zeros(model.nq)
+        self._qpos[3] = 1.0  # the base level at the origin
+        self._qvel = np.zeros(model.nv)
+
+    def action(self, observation: np.ndarray, camera_rate: np.ndarray,
+               last_command: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The env's normalized action for one observation (18,) and a commanded camera angular
+        velocity ``camera_rate`` (2,) [rad/s] about the camera's x and y axes ({4}), and the joint-rate
+        command [rad/s] to pass back as ``last_command`` next step (None at an episode's start)."""
+        controller = self._controller
+        model, data = controller._model, controller._data
+        obs = np.asarray(observation, dtype=float)
+        qpos, qvel = self._qpos, self._qvel
+        qpos[7:10] = np.arctan2(obs[6:9], obs[9:12])
+        qvel[:] = 0.0
+        qvel[3:6] = obs[15:18]
+        qvel[6:9] = obs[12:15]
+        data.qpos[:] = qpos
+        data.qvel[:] = qvel
+        data.ctrl[:] = 0.0
+        mujoco.mj_fwdPosition(model, data)
+        mujoco.mj_fullM(model, data, controller._M)
+        M = controller._M
+        qvel[0:3] = np.linalg.solve(M[0:3, 0:3], -M[0:3, 3:] @ qvel[3:])  # zero linear momentum
+        data.qvel[:] = qvel
+        mujoco.mj_fwdVelocity(model, data)
+        mujoco.mj_jacSite(model, data, controller._jacp, controller._jacr, controller._site)
+        rotation = data.site_xmat[controller._site].reshape(3, 3)
+        sight, sight_rate = obs[0:3], obs[3:6]
+        camera_omega = rotation.T @ (controller._jacr @ qvel)  # in {4}
+        command = np.array([camera_rate[0], camera_rate[1], 0.0]) + _cross(
+            sight, sight_rate + _cross(camera_omega, sight))
+        return controller._realise(rotation @ command, qpos, qvel, last_command)
 
 
 # -- evaluation and tuning (seeds of this module's own range) -------------------------------------

@@ -39,6 +39,7 @@ import dataclasses
 import json
 import math
 import pickle
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -52,7 +53,8 @@ from agents.evaluation import run_episodes
 from f3r_env import metrics
 
 __all__ = ["PPOAgent", "DEFAULT_POLICY", "rollout", "evaluate_agent", "summarize", "EvalSummary",
-           "EVAL_SEED_START", "HELD_OUT_SEED_START"]
+           "EVAL_SEED_START", "HELD_OUT_SEED_START", "camera_rate_mode",
+           "rate_mode", "CAMERA_RATE_INPUTS"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_POLICY = POLICY_DIR / "ppo_floating3r.zip"
@@ -82,25 +84,90 @@ def rate_mode(rate_max=(2.5, 2.5, 2.5), rate_gain=(0.64, 0.64, 0.2), fine_scale:
             "fine_scale": float(fine_scale)}
 
 
+CAMERA_RATE_INPUTS = (0, 1, 2, 6, 7, 8, 9, 10, 11)
+"""The env observation entries a ``camera_rate`` policy sees: the line of sight (los_x, los_y,
+los_z) and the joint angles' sin and cos (f3r_env.OBSERVATION_NAMES)."""
+
+
+def camera_rate_mode(rate_max: float = 2.5, fine_scale: float = 0.01) -> dict[str, Any]:
+    """The policy's interface to the env through the camera's angular velocity (saved in the model
+    zip as ``f3r_interface``).
+
+    Action: the policy's ``u`` in [-1, 1]^2 is the camera's angular velocity about its x and y axes
+    ({4}), ``u * rate_max`` [rad/s], on top of the line of sight's own rate; a fixed model-based
+    layer, :class:`agents.pointing.CameraRateLayer`, realises it from the observation alone (the
+    classical controller's generalized Jacobian and computed torque, on a state rebuilt from the 18
+    observed values and the nominal model). Its acceleration feed-forward makes it stateful: the
+    last joint-rate command is carried as the agent's recurrent ``state``.
+
+    Observation: the line of sight and the joint angles' sin and cos (:data:`CAMERA_RATE_INPUTS`),
+    plus ``tanh(los_x / fine_scale), tanh(los_y / fine_scale)`` as in :func:`rate_mode`; not
+    normalized (every value is in [-1, 1]). The rates are left to the layer: the command sets the
+    camera's rate directly, and a policy that also fed back the line-of-sight rate learned a
+    period-2 chatter (README, "PPO agent"). The policy, :class:`agents.ppo_policy.CentredMlpPolicy`,
+    centres its mean action at the values of a centred target: ``centre`` = line of sight
+    (0, 0, 1), fine features 0 (indices into this observation)."""
+    fine_scale = float(fine_scale)
+    inputs = list(CAMERA_RATE_INPUTS)
+    centre = {0: 0.0, 1: 0.0, 2: 1.0}
+    if fine_scale:
+        centre.update({len(inputs): 0.0, len(inputs) + 1: 0.0})
+    return {"mode": "camera_rate", "rate_max": float(rate_max), "fine_scale": fine_scale, "inputs": inputs,
+            "centre": {str(i): v for i, v in centre.items()}}
+
+
 def policy_observation(observation: np.ndarray, interface: dict[str, Any] | None) -> np.ndarray:
     """What the policy sees (before normalization): the env's observation plus the interface's
     extra features (batched or not)."""
     observation = np.asarray(observation, dtype=np.float32)
-    scale = (interface or {}).get("fine_scale")
+    interface = interface or {}
+    scale = interface.get("fine_scale")
+    inputs = interface.get("inputs")
+    seen = observation if inputs is None else observation[..., inputs]
     if not scale:
-        return observation
+        return seen
     fine = np.tanh(observation[..., 0:2].astype(np.float64) / scale).astype(np.float32)
-    return np.concatenate([observation, fine], axis=-1)
+    return np.concatenate([seen, fine], axis=-1)
 
 
-def to_env_action(command: np.ndarray, observation: np.ndarray, action_mode: dict[str, Any] | None) -> np.ndarray:
-    """The env's action for the policy's output ``command`` given the raw observation (batched or not)."""
+def _camera_layer():
+    """This thread's :class:`agents.pointing.CameraRateLayer` (it keeps a private ``MjData``, so
+    threads do not share one; it holds no episode state: that is the caller's ``state``)."""
+    layer = getattr(_THREAD, "camera_layer", None)
+    if layer is None:
+        from agents.pointing import CameraRateLayer
+
+        layer = _THREAD.camera_layer = CameraRateLayer()
+    return layer
+
+
+_THREAD = threading.local()
+
+
+def to_env_action(command: np.ndarray, observation: np.ndarray, action_mode: dict[str, Any] | None,
+                  state: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """The env's action for the policy's output ``command`` given the raw observation (batched or
+    not), and the interface's next ``state``: None for the stateless torque and rate modes; for
+    ``camera_rate`` the last joint-rate commands [rad/s] ((3,) or (n, 3); NaN rows: an episode's
+    start), which ``state`` passes back in."""
     command = np.asarray(command, dtype=np.float64)
-    if not action_mode or action_mode.get("mode", "torque") == "torque":
-        return np.clip(command, -1.0, 1.0).astype(np.float32)
-    rates = np.asarray(observation, dtype=np.float64)[..., 12:15]
-    desired = np.clip(command, -1.0, 1.0) * np.asarray(action_mode["rate_max"])
-    return np.clip(np.asarray(action_mode["rate_gain"]) * (desired - rates), -1.0, 1.0).astype(np.float32)
+    mode = (action_mode or {}).get("mode", "torque")
+    if mode == "torque":
+        return np.clip(command, -1.0, 1.0).astype(np.float32), None
+    observation = np.asarray(observation, dtype=np.float64)
+    if mode == "rate":
+        desired = np.clip(command, -1.0, 1.0) * np.asarray(action_mode["rate_max"])
+        action = np.asarray(action_mode["rate_gain"]) * (desired - observation[..., 12:15])
+        return np.clip(action, -1.0, 1.0).astype(np.float32), None
+    layer = _camera_layer()
+    rates = np.clip(command, -1.0, 1.0) * float(action_mode["rate_max"])
+    batched = observation.ndim == 2
+    observations, rates = np.atleast_2d(observation), np.atleast_2d(rates)
+    last = np.full((len(observations), 3), np.nan) if state is None else np.atleast_2d(np.asarray(state, float))
+    actions, commands = np.empty((len(observations), 3), np.float32), np.empty((len(observations), 3))
+    for i, (obs, rate, previous) in enumerate(zip(observations, rates, last)):
+        actions[i], commands[i] = layer.action(obs, rate, None if np.isnan(previous).any() else previous)
+    return (actions, commands) if batched else (actions[0], commands[0])
 
 
 def normalized_observation(observation: np.ndarray, normalizer, interface: dict[str, Any] | None) -> np.ndarray:
@@ -113,11 +180,16 @@ def normalized_observation(observation: np.ndarray, normalizer, interface: dict[
 
 
 def policy_action(policy, normalizer, interface: dict[str, Any] | None, observation: np.ndarray,
-                  deterministic: bool = True) -> np.ndarray:
-    """The env action of the SB3 ``policy`` for the raw env ``observation`` (batched or not); what
-    :class:`PPOAgent` and ``train.py``'s periodic evaluation both act with."""
+                  state: np.ndarray | None = None, episode_start=None,
+                  deterministic: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """The env action of the SB3 ``policy`` for the raw env ``observation`` (batched or not) and
+    the interface's next state (:func:`to_env_action`; rows whose ``episode_start`` is True start
+    afresh); what :class:`PPOAgent` and ``train.py``'s periodic evaluation both act with."""
+    if state is not None and episode_start is not None:
+        state = np.array(state, dtype=float)
+        state[np.asarray(episode_start, dtype=bool)] = np.nan
     command, _ = policy.predict(normalized_observation(observation, normalizer, interface), deterministic=deterministic)
-    return to_env_action(command, observation, interface)
+    return to_env_action(command, observation, interface, state)
 
 
 def make_action_wrapper(action_mode: dict[str, Any] | None):
@@ -126,26 +198,31 @@ def make_action_wrapper(action_mode: dict[str, Any] | None):
         return None
     import gymnasium
 
-    class RateCommand(gymnasium.Wrapper):
-        """The policy's interface as a wrapper: rate commands in, extended observations out."""
+    class PolicyInterface(gymnasium.Wrapper):
+        """The policy's interface as a wrapper: its commands in, extended observations out."""
 
         def __init__(self, env):
             super().__init__(env)
             extra = 2 if action_mode.get("fine_scale") else 0
-            low = np.concatenate([env.observation_space.low, -np.ones(extra, np.float32)])
+            inputs = action_mode.get("inputs")
+            low = env.observation_space.low if inputs is None else env.observation_space.low[inputs]
+            low = np.concatenate([low, -np.ones(extra, np.float32)])
             self.observation_space = gymnasium.spaces.Box(low, -low, dtype=np.float32)
+            if action_mode["mode"] == "camera_rate":
+                self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32)
 
         def reset(self, **kwargs):
             observation, info = self.env.reset(**kwargs)
-            self._observation = observation
+            self._observation, self._state = observation, None
             return policy_observation(observation, action_mode), info
 
         def step(self, action):
-            observation, *rest = self.env.step(to_env_action(action, self._observation, action_mode))
+            env_action, self._state = to_env_action(action, self._observation, action_mode, self._state)
+            observation, *rest = self.env.step(env_action)
             self._observation = observation
             return (policy_observation(observation, action_mode), *rest)
 
-    return RateCommand
+    return PolicyInterface
 
 
 def vecnormalize_path(model_path: str | Path) -> Path:
@@ -185,8 +262,11 @@ class PPOAgent(Agent):
         return normalized_observation(observation, self.obs_normalizer, self.interface)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        """Action(s) for one observation (18,) or a batch (n, 18); stateless (state is None)."""
-        return policy_action(self.model.policy, self.obs_normalizer, self.interface, observation, deterministic), None
+        """Action(s) for one observation (18,) or a batch (n, 18), and the next recurrent state:
+        None for the torque and rate interfaces, the last joint-rate command(s) for ``camera_rate``
+        (pass it back; ``episode_start`` True, or ``state`` None, starts an episode afresh)."""
+        return policy_action(self.model.policy, self.obs_normalizer, self.interface, observation, state,
+                             episode_start, deterministic)
 
 
 # -- evaluation (torch-free) ----------------------------------------------------------------------
@@ -259,12 +339,14 @@ def summarize(seeds: Sequence[int], angles: Sequence[Sequence[float]], returns: 
                        np.array(returns, dtype=float), np.array(diverged, dtype=bool), np.array(settle))
 
 
-def rollout(policy: Callable[[np.ndarray], np.ndarray], seeds: Sequence[int], env_id: str = "Floating3R-v0",
+def rollout(policy: Callable[..., tuple[np.ndarray, Any]], seeds: Sequence[int], env_id: str = "Floating3R-v0",
             env_kwargs: dict[str, Any] | None = None, envs: list | None = None) -> EvalSummary:
-    """Run one episode per seed, all in lockstep, with ``policy`` mapping a batch of observations
-    (n, 18) to a batch of actions (n, 3) (one policy call per step for all episodes). For
-    stateless agents (PPO); ``envs`` may pass ready-made envs to reuse (one per seed, left open);
-    envs made here are closed at the end."""
+    """Run one episode per seed, all in lockstep, with ``policy(observations, state,
+    episode_start) -> (actions, state)`` shaped like SB3's ``predict`` (e.g. ``PPOAgent.predict``):
+    a batch of observations (n, 18), the running episodes' recurrent state (None, or an array with
+    a row per episode) and a bool per episode, to a batch of actions (n, 3) and the next state (one
+    policy call per step for all running episodes). ``envs`` may pass ready-made envs to reuse (one
+    per seed, left open); envs made here are closed at the end."""
     seeds = [int(s) for s in seeds]
     own = envs is None
     envs = [_make_env(env_id, env_kwargs) for _ in seeds] if own else envs
@@ -282,9 +364,17 @@ def rollout(policy: Callable[[np.ndarray], np.ndarray], seeds: Sequence[int], en
         returns = np.zeros(n)
         diverged = np.zeros(n, dtype=bool)
         active = np.ones(n, dtype=bool)
+        state, start = None, True
         while active.any():
-            actions = np.asarray(policy(observations[active]))
-            for k, i in enumerate(np.flatnonzero(active)):
+            running = np.flatnonzero(active)
+            actions, new_state = policy(observations[running], None if state is None else state[running],
+                                        np.full(len(running), start))
+            start = False
+            if new_state is not None:
+                state = np.zeros((n, *np.shape(new_state)[1:])) if state is None else state
+                state[running] = new_state
+            actions = np.asarray(actions)
+            for k, i in enumerate(running):
                 obs, reward, terminated, truncated, info = envs[i].step(actions[k])
                 observations[i] = obs
                 returns[i] += reward
@@ -347,7 +437,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     results = {"seeds": [seeds[0], seeds[-1]], "env_kwargs": env_kwargs}
     agent = PPOAgent(args.policy)
     start = time.perf_counter()
-    summary = rollout(lambda obs: agent.predict(obs)[0], seeds, env_kwargs=env_kwargs)
+    summary = rollout(agent.predict, seeds, env_kwargs=env_kwargs)
     print(_report("PPO", summary) + f"  ({time.perf_counter() - start:.1f} s)")
     results["ppo"] = summary.as_dict()
     if args.compare:
@@ -379,7 +469,7 @@ def _document(args) -> int:
     per_episode = None
     for motion in ("static", "linear"):
         env_kwargs = {} if motion == "static" else {"target_motion": motion}
-        summary = rollout(lambda obs: agent.predict(obs)[0], seeds, env_kwargs=env_kwargs)
+        summary = rollout(agent.predict, seeds, env_kwargs=env_kwargs)
         print(_report(f"PPO {motion}", summary))
         results[f"ppo_{motion}"] = summary.as_dict()
         if motion == "static":

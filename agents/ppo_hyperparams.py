@@ -18,9 +18,8 @@ __all__ = ["HYPERPARAMS", "hyperparams_for"]
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "Floating3R-v0": {
         # -- budget and parallelism ---------------------------------------------------------
-        "total_timesteps": 1_000_000,   # measured: 216 s wall at 4683 steps/s (the shipped run: agents/policies/
-                                        # ppo_floating3r.json), 291-382 s with 8 x 256 (limit 15 min);
-                                        # a 400k run already held 20/20 eval episodes below 0.5 deg
+        "total_timesteps": 300_000,     # measured (camera_rate, results/ppo/variants.json): 100 % of the 20 eval episodes from
+                                        # 100k on, then 80-95 %; 1M steps were no better (90 %); ~2.5 min here
         "n_envs": 16,                   # measured (scripts/ppo_throughput.py, results/ppo/throughput.json): 16 envs +10 % steps/s over 8
         "vec_env": "dummy",             # measured: DummyVecEnv faster than SubprocVecEnv on 2 cores
         "torch_threads": 1,             # measured: a second thread gains nothing (results/ppo/throughput.json)
@@ -42,14 +41,17 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "activation": "tanh",           # sb3 default for PPO MlpPolicy
         "log_std_init": -1.0,           # chosen (not compared): less initial command noise than sb3's 0.0
         "ortho_init": True,             # sb3 default
-        "action_mode": "rate",          # measured: torque-mode PPO did not improve in 300k steps (eval median ~90 deg);
-                                        # rate commands (4 rad/s, no fine features): 45 % success at 400k;
-                                        # + fine features, 2.5 rad/s (agents.ppo.rate_mode): 100 % at 200k-400k
-        "rate_max": 2.5,                # changed from 4 together with fine_scale (effects not separated); = the
-                                        # classical controller's slew cap
-        "fine_scale": 0.01,             # measured with the line above: tanh(los_xy / 0.01), ~0.57 deg
+        "action_mode": "camera_rate",   # measured (results/ppo/variants.json, held-out seeds 900_000-900_099): the camera's
+                                        # angular velocity through agents.pointing.CameraRateLayer and a centred policy:
+                                        # ~97 % success, median 7e-7 deg; the joint-rate interface ("rate", 2.5 rad/s,
+                                        # fine_scale 0.01, normalized observations, 1M steps): 100 %, 0.037 deg
+        "rate_max": 1.0,                # measured (variants.json): 2.5 rad/s (the classical slew cap) limit-cycled near the
+                                        # arm's singularity in 30-45 % of the eval episodes; 1.0: 80-100 %
+        "fine_scale": 0.1,              # measured (variants.json): 0.01 (~0.57 deg) learned a local gain so high it chattered
+                                        # at 0.01-0.03 deg; 0.1 (~5.7 deg): 1e-6 deg
         # -- normalization ------------------------------------------------------------------
-        "normalize_obs": True,          # zoo MuJoCo (normalize: true); rates and angles differ in scale
+        "normalize_obs": False,         # required by camera_rate (its policy centres the raw observation, all in [-1, 1]);
+                                        # zoo MuJoCo normalizes (the rate interface's default was True)
         "normalize_reward": True,       # zoo MuJoCo (normalize: true)
         "clip_obs": 10.0,               # sb3 VecNormalize default
         # -- reward shaping: env keywords for training only (evaluation uses the default task) --

@@ -41,11 +41,25 @@ def test_shipped_policy_reaches_its_documented_success_rate():
     agent = agents.PPOAgent()
     assert agent.privileged is False and agent.obs_normalizer is not None
     seeds = range(meta["seed_start"], meta["seed_start"] + meta["episodes"])
-    summary = rollout(lambda obs: agent.predict(obs)[0], seeds)
+    summary = rollout(agent.predict, seeds)
     # Deterministic on one machine; the margin of one episode absorbs float differences elsewhere.
     assert summary.success_rate >= meta["success_rate"] - 1.0 / meta["episodes"] - 1e-9, summary.as_dict()
-    assert summary.median_final_error_deg <= 2 * meta["median_final_error_deg"] + 1e-3, summary.as_dict()
+    assert summary.median_final_error_deg <= 2 * meta["median_final_error_deg"], summary.as_dict()
     assert not summary.diverged.any()
+
+
+def test_shipped_policy_points_within_2x_of_the_model_based_controller():
+    """The issue's precision target on the same seeded set: PPO's median final error at most twice
+    the privileged model-based controller's (README, "Results of the shipped policy")."""
+    import agents
+    from agents.pointing import PointingController
+    from agents.ppo import evaluate_agent
+
+    meta = json.loads(META.read_text())["check"]
+    seeds = range(meta["seed_start"], meta["seed_start"] + meta["episodes"])
+    ppo = rollout(agents.PPOAgent().predict, seeds)
+    classical = evaluate_agent(PointingController(), seeds)
+    assert ppo.median_final_error_deg <= 2 * classical.median_final_error_deg, (ppo.as_dict(), classical.as_dict())
 
 
 def test_agent_interface_matches_the_batched_rollout():
@@ -57,14 +71,14 @@ def test_agent_interface_matches_the_batched_rollout():
 
     agent = agents.PPOAgent()
     one = evaluate_agent(agent, [HELD_OUT_SEED_START])
-    batched = rollout(lambda obs: agent.predict(obs)[0], [HELD_OUT_SEED_START])
+    batched = rollout(agent.predict, [HELD_OUT_SEED_START])
     np.testing.assert_allclose(one.final_error_deg, batched.final_error_deg, rtol=1e-5, atol=1e-6)
     np.testing.assert_array_equal(one.held, batched.held)
     np.testing.assert_allclose(one.settle_time_s, batched.settle_time_s, rtol=1e-9)
     env = gymnasium.make("Floating3R-v0")
     obs, _ = env.reset(seed=0)
     action, state = agent.predict(obs)
-    assert env.action_space.contains(action) and state is None
+    assert env.action_space.contains(action) and state.shape == (3,)  # the camera_rate interface's command
 
 
 def test_ppo_evaluation_and_metrics_agree_on_one_trace():

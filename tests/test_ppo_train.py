@@ -94,15 +94,33 @@ def test_tiny_run_writes_a_model_that_loads_and_acts(tmp_path):
     from agents.ppo import PPOAgent
 
     agent = PPOAgent(run / "final_model.zip")
-    assert agent.obs_normalizer is not None
+    assert agent.interface["mode"] == "camera_rate"  # the hyperparameter file's interface
+    assert agent.obs_normalizer is not None and not agent.obs_normalizer.norm_obs  # reward statistics only
     env = gymnasium.make("Floating3R-v0")
     obs, _ = env.reset(seed=3)
     agent.reset(env)
     action, state = agent.predict(obs)
-    assert action.shape == (3,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1) and state is None
+    assert action.shape == (3,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1)
+    assert state.shape == (3,)  # the interface's last joint-rate command, passed back next step
     obs, *_ = env.step(action)
-    batch, _ = agent.predict(np.stack([obs, obs]))
-    assert batch.shape == (2, 3)
+    batch, batch_state = agent.predict(np.stack([obs, obs]), np.stack([state, state]), [False, True])
+    assert batch.shape == (2, 3) and batch_state.shape == (2, 3)
+    # (a batched forward pass rounds differently in float32)
+    np.testing.assert_allclose(batch[0], agent.predict(obs, state)[0], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(batch[1], agent.predict(obs)[0], rtol=1e-5, atol=1e-6)  # episode_start: afresh
+    assert not np.allclose(agent.predict(obs, state)[0], agent.predict(obs)[0])  # the state is used
+
+
+def test_the_joint_rate_interface_still_trains_and_acts(tmp_path):
+    run = tmp_path / "run"
+    _train(run, "--total-timesteps", "512", "--eval-freq", "0", "--checkpoint-freq", "0", "--action-mode", "rate",
+           "--normalize-obs")
+    from agents.ppo import PPOAgent
+
+    agent = PPOAgent(run / "final_model.zip")
+    assert agent.interface["mode"] == "rate" and agent.obs_normalizer.norm_obs
+    action, state = agent.predict(np.zeros(18, np.float32) + np.eye(18, dtype=np.float32)[2])
+    assert action.shape == (3,) and state is None
 
 
 def test_same_seed_same_first_actions_and_losses(tmp_path):
@@ -110,7 +128,7 @@ def test_same_seed_same_first_actions_and_losses(tmp_path):
     for run, seed in zip(runs, ("7", "7", "8")):
         _train(run, "--total-timesteps", "512", "--eval-freq", "0", "--checkpoint-freq", "0", "--seed", seed)
     first = [np.load(run / "first_actions.npy") for run in runs]
-    assert first[0].shape == (2, 3)
+    assert first[0].shape == (2, 2)  # 2 envs x the camera_rate interface's 2 commands
     np.testing.assert_array_equal(first[0], first[1])
     assert not np.array_equal(first[0], first[2])
     losses = [_losses(run) for run in runs]
@@ -141,9 +159,9 @@ def test_resume_carries_the_step_count_interface_and_ppo_settings(checkpoint, tm
     with open(second / "progress.csv") as f:
         steps = [int(float(r["time/total_timesteps"])) for r in csv.DictReader(f) if r.get("time/total_timesteps")]
     assert steps and min(steps) > 512 and max(steps) == 1024
-    # trained on through the checkpoint's interface, not the hyperparameter file's (2.5 rad/s, 0.01)
+    # trained on through the checkpoint's interface, not the hyperparameter file's (1.0 rad/s, 0.1)
     interface = checkpoint_interface(second / "final_model.zip")
-    assert interface["rate_max"] == [2.0] * 3 and interface["fine_scale"] == 0.02
+    assert interface["mode"] == "camera_rate" and interface["rate_max"] == 2.0 and interface["fine_scale"] == 0.02
     # config.json records what the loaded model trains with, not the file's values
     resolved = json.loads((second / "config.json").read_text())["resolved"]
     assert (resolved["n_steps"], resolved["batch_size"], resolved["n_epochs"], resolved["net_arch"]) == (128, 128, 2, [32, 32])
@@ -151,8 +169,8 @@ def test_resume_carries_the_step_count_interface_and_ppo_settings(checkpoint, tm
 
 
 @pytest.mark.parametrize("options, words", [
-    (["--rate-max", "2.5"], ["--rate-max 2.5", "interface"]),
-    (["--fine-scale", "0.01"], ["--fine-scale 0.01", "interface"]),
+    (["--rate-max", "1.0"], ["--rate-max 1.0", "interface"]),
+    (["--fine-scale", "0.1"], ["--fine-scale 0.1", "interface"]),
     (["--action-mode", "torque"], ["--action-mode torque", "interface"]),
     (["--n-steps", "64", "--net-arch", "16,16"], ["--n-steps", "--net-arch", "cannot be changed on resume"]),
     (["--no-normalize-reward"], ["--normalize-reward", "cannot be changed on resume"]),
@@ -165,7 +183,7 @@ def test_resume_refuses_options_the_checkpoint_contradicts(checkpoint, tmp_path,
 
 def test_resume_accepts_options_equal_to_the_checkpoints_interface(checkpoint, tmp_path):
     _train(tmp_path / "resumed", "--total-timesteps", "768", "--eval-freq", "0", "--checkpoint-freq", "0",
-           "--resume", str(checkpoint), "--rate-max", "2.0", "--fine-scale", "0.02", "--action-mode", "rate")
+           "--resume", str(checkpoint), "--rate-max", "2.0", "--fine-scale", "0.02", "--action-mode", "camera_rate")
 
 
 @pytest.mark.parametrize("options, words", [
@@ -176,7 +194,9 @@ def test_resume_accepts_options_equal_to_the_checkpoints_interface(checkpoint, t
     (["--env-kwargs", "[1, 2]"], ["--env-kwargs", "dict"]),
     (["--seed", "-1"], ["seed rule"]),
     (["--seed", "499999"], ["seed rule"]),
-], ids=["activation", "vec-env", "net-arch", "env-kwargs-json", "env-kwargs-list", "negative-seed", "seed-too-big"])
+    (["--action-mode", "camera_rate", "--normalize-obs"], ["camera_rate", "--no-normalize-obs"]),
+], ids=["activation", "vec-env", "net-arch", "env-kwargs-json", "env-kwargs-list", "negative-seed", "seed-too-big",
+        "camera-rate-normalized"])
 def test_invalid_options_are_refused_before_the_run_directory_exists(tmp_path, options, words):
     run = tmp_path / "run"
     _refused(_run(run, "--total-timesteps", "256", *options), *words)
@@ -285,3 +305,25 @@ def test_sigterm_saves_the_model(tmp_path):
     assert (run / "interrupted_model.zip").exists() and (run / "interrupted_model_vecnormalize.pkl").exists()
     info = json.loads((run / "run_info.json").read_text())
     assert info["interrupted"] and info["num_timesteps"] > 0
+
+
+def test_a_second_signal_during_the_final_save_does_not_kill_it(tmp_path):
+    """SIGTERM arriving while the final model is written (here: sent by the save itself) is ignored
+    until the write is done: the model and its statistics land whole, no .tmp file is left."""
+    run = tmp_path / "run"
+    code = (
+        "import os, signal, sys, train\n"
+        "original = train._save_atomic\n"
+        "def save(model, path):\n"
+        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        "    original(model, path)\n"
+        "train._save_atomic = save\n"
+        "train.main(sys.argv[1:])\n")
+    result = subprocess.run([sys.executable, "-c", code, "--run-dir", str(run), *TINY, *MODEL,
+                             "--total-timesteps", "256", "--eval-freq", "0", "--checkpoint-freq", "0"],
+                            cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr[-3000:]
+    from agents.ppo import PPOAgent
+
+    PPOAgent(run / "final_model.zip")  # loads: written whole
+    assert not list(run.rglob("*.tmp*"))

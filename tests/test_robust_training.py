@@ -76,9 +76,10 @@ def _assert_intact(model_path: Path) -> int:
     model, stats = _load(model_path)
     assert zipfile.is_zipfile(model_path) and zipfile.ZipFile(model_path).testzip() is None
     assert model.num_timesteps > 0
-    assert stats.norm_obs and stats.obs_rms.count > 1
-    assert np.isfinite(stats.obs_rms.mean).all() and np.all(stats.obs_rms.var > 0)
-    assert stats.obs_rms.mean.shape == model.observation_space.shape
+    # the default interface (camera_rate) normalizes the reward only: its running return statistics
+    assert stats.norm_reward and stats.ret_rms.count > 1
+    assert np.isfinite(stats.ret_rms.var).all() and np.all(stats.ret_rms.var > 0)
+    assert not stats.norm_obs
     obs = np.zeros(model.observation_space.shape, dtype=np.float32)
     action, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
     assert np.isfinite(action).all()
@@ -136,7 +137,7 @@ def test_resume_continues_from_what_the_interrupted_run_left(interrupted, signum
     assert not info["interrupted"] and info["resumed_from"] == str(start)
     _, stats = _load(resumed / "final_model.zip")
     # the statistics carried on: more samples on top of the loaded ones, not a fresh start
-    assert stats.obs_rms.count > start_stats.obs_rms.count
+    assert stats.ret_rms.count > start_stats.ret_rms.count
     _assert_intact(resumed / "final_model.zip")
     _assert_no_half_written_files(resumed)
 

@@ -1,0 +1,91 @@
+#!/usr/bin/env python
+"""Compare train.py runs: their settings, evaluation history and a held-out evaluation of each.
+
+    python scripts/ppo_variants.py runs/<run> [runs/<run> ...] [--episodes 100] [--json results/ppo/variants.json]
+
+For each run directory: the interface and PPO settings it trained with (``config.json``'s
+``resolved``), its steps and whether it was interrupted (``run_info.json``), the periodic evaluation's success rate and median final
+error at each evaluation (``evaluations.npz``: 20 episodes, seeds 500_000+), and the held-out
+evaluation of its last model (``final_model.zip``, else ``interrupted_model.zip``, else the newest
+checkpoint, for a run stopped before it wrote either) on seeds
+900_000 .. 900_000 + episodes - 1 (:func:`agents.ppo.rollout`, the metrics of
+``python -m agents.ppo --evaluate``). The runs in ``results/ppo/variants.json`` were made with the
+``command`` each entry records (``python train.py`` options; README, "PPO agent").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from agents.ppo import HELD_OUT_SEED_START, PPOAgent, rollout  # noqa: E402
+from f3r_env.machine import atomic_write_text, machine_info  # noqa: E402
+
+SETTINGS = ("action_mode", "rate_max", "fine_scale", "normalize_obs", "log_std_init", "total_timesteps")
+
+
+def _last_model(run: Path) -> tuple[Path, bool]:
+    """The run's last model, and whether the run was stopped before its end."""
+    for name, interrupted in (("final_model.zip", False), ("interrupted_model.zip", True)):
+        if (run / name).exists():
+            return run / name, interrupted
+    checkpoints = sorted((run / "checkpoints").glob("ppo_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1]))
+    if not checkpoints:
+        raise SystemExit(f"{run}: no final_model.zip, interrupted_model.zip or checkpoint")
+    return checkpoints[-1], True
+
+
+def summarize_run(run: Path, episodes: int) -> dict:
+    config = json.loads((run / "config.json").read_text())
+    resolved, options = config["resolved"], config["config"]
+    model, interrupted = _last_model(run)
+    evals = np.load(run / "evaluations.npz")
+    agent = PPOAgent(model)
+    seeds = range(HELD_OUT_SEED_START, HELD_OUT_SEED_START + episodes)
+    start = time.perf_counter()
+    held_out = rollout(agent.predict, seeds).as_dict()
+    info_path = run / "run_info.json"
+    info = json.loads(info_path.read_text()) if info_path.exists() else {}
+    return {
+        "run": run.name, "command": info.get("command"), "seed": options["seed"],
+        "settings": {k: resolved.get(k) for k in SETTINGS},
+        "model": model.name, "interrupted": interrupted, "num_timesteps": info.get("num_timesteps"),
+        "eval_history": {"timesteps": [int(t) for t in evals["timesteps"]],
+                         "success_rate": [float(x) for x in evals["success_rate"]],
+                         "median_error_deg": [float(x) for x in evals["median_error_deg"]]},
+        "held_out": held_out, "held_out_eval_s": round(time.perf_counter() - start, 1),
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", type=Path, help="train.py run directories")
+    parser.add_argument("--episodes", type=int, default=100, help="held-out episodes per run")
+    parser.add_argument("--json", type=Path, default=None, help="write the comparison here")
+    args = parser.parse_args()
+    rows = []
+    for run in args.runs:
+        row = summarize_run(run, args.episodes)
+        rows.append(row)
+        s, h = row["settings"], row["held_out"]
+        history = ", ".join(f"{t // 1000}k {100 * r:.0f} %" for t, r in zip(row["eval_history"]["timesteps"],
+                                                                            row["eval_history"]["success_rate"]))
+        print(f"{row['run']}: {s['action_mode']} rate_max {s['rate_max']} fine {s['fine_scale']} "
+              f"log_std {s['log_std_init']} seed {row['seed']} ({row['model']}): held-out success "
+              f"{100 * h['success_rate']:.0f} %, median {h['median_final_error_deg']:.3g} deg; eval {history}",
+              flush=True)
+    if args.json:
+        atomic_write_text(args.json, json.dumps({"machine": machine_info(), "episodes": args.episodes,
+                                                 "seed_first": HELD_OUT_SEED_START, "runs": rows}, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
