@@ -1,11 +1,12 @@
 #!/usr/bin/env python
-"""Train a PPO pointing policy on Floating3R (Stable-Baselines3, MlpPolicy).
+"""Train a PPO pointing policy on Floating3R (Stable-Baselines3; MlpPolicy, or its centred variant
+agents.ppo_policy.CentredMlpPolicy for the default camera_rate interface).
 
 ``python train.py`` trains with the hyperparameters of ``agents/ppo_hyperparams.py`` for the env id
 (rl-baselines3-zoo style); every option below overrides its entry. A run writes to
 ``runs/<env>__<exp>__<seed>__<time>/``::
 
-    final_model.zip, final_model_vecnormalize.pkl   the policy and its observation statistics
+    final_model.zip, final_model_vecnormalize.pkl   the policy and its normalization statistics
     checkpoints/ppo_<steps>_steps.zip (+ _vecnormalize.pkl)   periodic, written atomically
     best_model.zip (+ _vecnormalize.pkl)            best periodic evaluation (success, then error)
     evaluations.npz, progress.csv, tb/              evaluation log, SB3 logger, TensorBoard
@@ -18,7 +19,8 @@ Seeds: training env i starts from reset seed seed + i (SB3's convention) and the
 random stream; the periodic evaluation uses the fixed seeds 500_000 .. on the default task (no
 shaping). Seed rule: 0 <= seed and seed + n_envs <= 500_000 (the first evaluation seed).
 
-Ctrl-C or SIGTERM saves interrupted_model.zip (+ statistics) before exiting. --resume
+Ctrl-C or SIGTERM saves interrupted_model.zip (+ statistics) before exiting (a second signal during
+that save is ignored until it is done). --resume
 <checkpoint.zip> continues a run with its step count, normalization statistics, optimizer state,
 policy interface (action mode, rate_max, fine_scale) and PPO settings: options that would change
 those are refused; the run length, learning rate, seed, envs and env keywords may be given.
@@ -98,9 +100,9 @@ class Config:
     normalize_obs: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the observations"})
     normalize_reward: Optional[bool] = dataclasses.field(default=None, metadata={"help": "VecNormalize the rewards (by the return's std)"})
     env_kwargs: Optional[str] = dataclasses.field(default=None, metadata={"help": "JSON dict of training env keywords (reward shaping), e.g. '{\"precision_weight\": 1.0}'"})
-    eval_freq: int = dataclasses.field(default=100_000, metadata={"help": "evaluate every this many env steps (0: never)"})
+    eval_freq: int = dataclasses.field(default=50_000, metadata={"help": "evaluate every this many env steps (0: never)"})
     n_eval_episodes: int = dataclasses.field(default=20, metadata={"help": "episodes per evaluation, seeds 500_000 .. 500_000 + n - 1, default task"})
-    checkpoint_freq: int = dataclasses.field(default=250_000, metadata={"help": "checkpoint every this many env steps (0: never)"})
+    checkpoint_freq: int = dataclasses.field(default=100_000, metadata={"help": "checkpoint every this many env steps (0: never)"})
     runs_dir: str = dataclasses.field(default="runs", metadata={"help": "parent folder of the run directories"})
     run_dir: Optional[str] = dataclasses.field(default=None, metadata={"help": "exact run directory (default: runs_dir/<env>__<exp>__<seed>__<time>)"})
     resume: Optional[str] = dataclasses.field(default=None, metadata={"help": "checkpoint .zip to continue from (its _vecnormalize.pkl beside it)"})

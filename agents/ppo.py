@@ -89,7 +89,7 @@ CAMERA_RATE_INPUTS = (0, 1, 2, 6, 7, 8, 9, 10, 11)
 los_z) and the joint angles' sin and cos (f3r_env.OBSERVATION_NAMES)."""
 
 
-def camera_rate_mode(rate_max: float = 2.5, fine_scale: float = 0.01) -> dict[str, Any]:
+def camera_rate_mode(rate_max: float = 1.0, fine_scale: float = 0.1) -> dict[str, Any]:
     """The policy's interface to the env through the camera's angular velocity (saved in the model
     zip as ``f3r_interface``).
 
@@ -99,6 +99,9 @@ def camera_rate_mode(rate_max: float = 2.5, fine_scale: float = 0.01) -> dict[st
     classical controller's generalized Jacobian and computed torque, on a state rebuilt from the 18
     observed values and the nominal model). Its acceleration feed-forward makes it stateful: the
     last joint-rate command is carried as the agent's recurrent ``state``.
+
+    The layer is the nominal robot's (``Params()``) at the env's default control period (0.02 s),
+    one per thread. The defaults are the shipped policy's (agents/ppo_hyperparams.py).
 
     Observation: the line of sight and the joint angles' sin and cos (:data:`CAMERA_RATE_INPUTS`),
     plus ``tanh(los_x / fine_scale), tanh(los_y / fine_scale)`` as in :func:`rate_mode`; not

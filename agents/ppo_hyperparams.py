@@ -18,8 +18,8 @@ __all__ = ["HYPERPARAMS", "hyperparams_for"]
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "Floating3R-v0": {
         # -- budget and parallelism ---------------------------------------------------------
-        "total_timesteps": 300_000,     # measured (camera_rate, results/ppo/variants.json): 100 % of the 20 eval episodes from
-                                        # 100k on, then 80-95 %; 1M steps were no better (90 %); ~2.5 min here
+        "total_timesteps": 300_000,     # measured (results/ppo/variants.json, held-out seeds 900_000-900_099): 96 % and
+                                        # 4.7e-7 deg at 300k; 1M steps: 94 %, 3.2e-6 deg; 119 s wall here
         "n_envs": 16,                   # measured (scripts/ppo_throughput.py, results/ppo/throughput.json): 16 envs +10 % steps/s over 8
         "vec_env": "dummy",             # measured: DummyVecEnv faster than SubprocVecEnv on 2 cores
         "torch_threads": 1,             # measured: a second thread gains nothing (results/ppo/throughput.json)
@@ -41,14 +41,14 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "activation": "tanh",           # sb3 default for PPO MlpPolicy
         "log_std_init": -1.0,           # chosen (not compared): less initial command noise than sb3's 0.0
         "ortho_init": True,             # sb3 default
-        "action_mode": "camera_rate",   # measured (results/ppo/variants.json, held-out seeds 900_000-900_099): the camera's
-                                        # angular velocity through agents.pointing.CameraRateLayer and a centred policy:
-                                        # ~97 % success, median 7e-7 deg; the joint-rate interface ("rate", 2.5 rad/s,
-                                        # fine_scale 0.01, normalized observations, 1M steps): 100 %, 0.037 deg
-        "rate_max": 1.0,                # measured (variants.json): 2.5 rad/s (the classical slew cap) limit-cycled near the
-                                        # arm's singularity in 30-45 % of the eval episodes; 1.0: 80-100 %
-        "fine_scale": 0.1,              # measured (variants.json): 0.01 (~0.57 deg) learned a local gain so high it chattered
-                                        # at 0.01-0.03 deg; 0.1 (~5.7 deg): 1e-6 deg
+        "action_mode": "camera_rate",   # measured (variants.json): the camera's angular velocity through
+                                        # agents.pointing.CameraRateLayer and a centred policy: 96 %, 4.7e-7 deg (seeds 1-3:
+                                        # 96 % each); the joint-rate interface ("rate", 2.5 rad/s, fine_scale 0.01,
+                                        # normalized observations, 1M steps): 100 %, 0.037 deg
+        "rate_max": 1.0,                # measured (variants.json): 2.5 rad/s limit-cycled near the arm's singularity
+                                        # (fine_scale 0.1, 1M steps: 82 %); 1.0: 94 % at 1M, 96 % at 300k
+        "fine_scale": 0.1,              # measured (variants.json): 0.01 (at 2.5 rad/s) learned a local gain so high it
+                                        # chattered (93 %, 0.016 deg); 0.1: 1e-6 deg and below
         # -- normalization ------------------------------------------------------------------
         "normalize_obs": False,         # required by camera_rate (its policy centres the raw observation, all in [-1, 1]);
                                         # zoo MuJoCo normalizes (the rate interface's default was True)

@@ -6,8 +6,8 @@
 
 Each setting runs ``train.py`` in its own subprocess (fresh torch thread pool) without evaluation,
 checkpoints, TensorBoard or progress bar, and reads steps/s from its ``run_info.json``. The
-remaining hyperparameters are the file's defaults; the first setting is the file's default
-(agents/ppo_hyperparams.py), marked ``"default": true`` in the output. On a shared machine the figures move with the
+remaining hyperparameters (the interface among them) are the file's defaults; the first setting is
+the file's own (agents/ppo_hyperparams.py, :data:`DEFAULT`), marked ``"default": true`` in the output. On a shared machine the figures move with the
 other load: run it when the machine is quiet and compare settings within one run.
 """
 
@@ -24,8 +24,13 @@ from pathlib import Path
 from f3r_env.machine import atomic_write_text
 
 ROOT = Path(__file__).resolve().parent.parent
-GRID = [
-    {"n_envs": 16, "vec_env": "dummy", "torch_threads": 1, "n_steps": 128, "batch_size": 512},
+sys.path.insert(0, str(ROOT))
+from agents.ppo_hyperparams import hyperparams_for  # noqa: E402
+
+SETTING_KEYS = ("n_envs", "vec_env", "torch_threads", "n_steps", "batch_size")
+DEFAULT = {k: hyperparams_for("Floating3R-v0")[k] for k in SETTING_KEYS}
+"""The hyperparameter file's setting: the grid's first row."""
+ALTERNATIVES = [
     {"n_envs": 8, "vec_env": "dummy", "torch_threads": 1, "n_steps": 256, "batch_size": 256},
     {"n_envs": 8, "vec_env": "dummy", "torch_threads": 2, "n_steps": 256, "batch_size": 256},
     {"n_envs": 8, "vec_env": "subproc", "torch_threads": 1, "n_steps": 256, "batch_size": 256},
@@ -34,16 +39,14 @@ GRID = [
     {"n_envs": 16, "vec_env": "dummy", "torch_threads": 1, "n_steps": 128, "batch_size": 256},
     {"n_envs": 8, "vec_env": "dummy", "torch_threads": 1, "n_steps": 256, "batch_size": 64},
     {"n_envs": 8, "vec_env": "dummy", "torch_threads": 1, "n_steps": 256, "batch_size": 512},
+    {"n_envs": 16, "vec_env": "dummy", "torch_threads": 1, "n_steps": 128, "batch_size": 512},
 ]
+GRID = [DEFAULT] + [setting for setting in ALTERNATIVES if setting != DEFAULT]
 
 
 def _is_default(setting: dict) -> bool:
     """Whether ``setting`` is the hyperparameter file's entry for Floating3R-v0 (values compared as text)."""
-    sys.path.insert(0, str(ROOT))
-    from agents.ppo_hyperparams import hyperparams_for
-
-    params = hyperparams_for("Floating3R-v0")
-    return all(str(params[k]) == str(v) for k, v in setting.items())
+    return all(str(DEFAULT[k]) == str(v) for k, v in setting.items())
 
 
 def measure(setting: dict, steps: int) -> dict:
