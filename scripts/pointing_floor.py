@@ -56,7 +56,7 @@ def policy_gain(policy: Path, step: float = 1e-5) -> None:
             x = torch.as_tensor(normalized_observation(shifted, agent.obs_normalizer, agent.interface))[None]
             with torch.no_grad():
                 columns.append(agent.model.policy.mean_action(x).numpy()[0] * agent.interface["rate_max"] / step)
-        gain = np.array(columns).T  # rows: w_x, w_y; columns: los_x, los_y
+        gain = np.array(columns, dtype=float).T  # rows: w_x, w_y; columns: los_x, los_y
         print(f"PPO local gain, state of seed {seed}: d w / d los = {np.round(gain, 1).tolist()} rad/s per rad "
               f"(w_x from los_y {gain[0, 1]:.1f}, w_y from los_x {gain[1, 0]:.1f})")
 
