@@ -445,10 +445,12 @@ def train(config: Config) -> Path:
         action_mode = checkpoint_interface(config.resume)  # the checkpoint's, not the options' interface
         _check_resume_options(config, action_mode)
     else:
-        action_mode = {"torque": lambda: TORQUE_MODE,
-                       "rate": lambda: rate_mode(rate_max=[params["rate_max"]] * 3, fine_scale=params["fine_scale"]),
-                       "camera_rate": lambda: camera_rate_mode(rate_max=params["rate_max"],
-                                                               fine_scale=params["fine_scale"])}[params["action_mode"]]()
+        if params["action_mode"] == "camera_rate":
+            action_mode = camera_rate_mode(rate_max=params["rate_max"], fine_scale=params["fine_scale"])
+        elif params["action_mode"] == "rate":
+            action_mode = rate_mode(rate_max=[params["rate_max"]] * 3, fine_scale=params["fine_scale"])
+        else:
+            action_mode = TORQUE_MODE
         if action_mode["mode"] == "camera_rate" and params["normalize_obs"]:
             raise SystemExit("--action-mode camera_rate needs --no-normalize-obs: its centred policy "
                              "(agents.ppo_policy.CentredMlpPolicy) centres the raw observation")

@@ -91,7 +91,7 @@ from agents.base import Agent
 from agents.evaluation import run_episodes
 from f3r_env import geometry, metrics
 from f3r_env.model import LINK_BODIES
-from f3r_env.params import _scalar
+from f3r_env.params import _scalar, _vector
 
 __all__ = ["PointingController", "CameraRateLayer", "TUNING_SEEDS", "TRACKING_ERROR_DEG", "evaluate"]
 
@@ -315,6 +315,10 @@ class CameraRateLayer:
     def __init__(self, params=None, ctrl_dt: float = 0.02, **gains: Any):
         from f3r_env.model import CAMERA_SITE, build_model
 
+        outer = sorted({"k_p", "max_rate", "feedforward"} & set(gains))
+        if outer:
+            raise ValueError(f"CameraRateLayer has no outer loop (the command is the camera rate): {', '.join(outer)} "
+                             "would do nothing; give only the inner-loop settings")
         self._controller = PointingController(**gains)
         model = build_model(params)
         self._controller._bind(model, _scalar("ctrl_dt", ctrl_dt, low=0.0, low_inclusive=False),
@@ -327,10 +331,16 @@ class CameraRateLayer:
                last_command: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The env's normalized action for one observation (18,) and a commanded camera angular
         velocity ``camera_rate`` (2,) [rad/s] about the camera's x and y axes ({4}), and the joint-rate
-        command [rad/s] to pass back as ``last_command`` next step (None at an episode's start)."""
+        command [rad/s] to pass back as ``last_command`` next step (None at an episode's start).
+
+        Raises:
+            ValueError: an observation or command of the wrong shape or not finite (naming it),
+                so that a broken policy is reported rather than turned into some torque.
+        """
         controller = self._controller
         model, data = controller._model, controller._data
-        obs = np.asarray(observation, dtype=float)
+        obs = np.array(_vector("observation", observation, 18))
+        camera_rate = _vector("camera_rate", camera_rate, 2)
         qpos, qvel = self._qpos, self._qvel
         qpos[7:10] = np.arctan2(obs[6:9], obs[9:12])
         qvel[:] = 0.0

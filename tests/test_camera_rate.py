@@ -111,6 +111,21 @@ def test_camera_rate_actions_batched_equal_single_and_carry_their_state():
                                   to_env_action(np.clip(commands * 5, -1, 1), observations, mode)[0])
 
 
+def test_the_layer_refuses_a_broken_command_or_observation_and_outer_loop_settings():
+    layer = CameraRateLayer()
+    (env, obs), = _tumbling_states(1)
+    with pytest.raises(ValueError, match=r"camera_rate\[1\] must be finite"):
+        layer.action(obs, [0.0, np.nan])
+    with pytest.raises(ValueError, match=r"camera_rate\[1\] must be finite"):  # through the PPO interface
+        to_env_action(np.array([0.1, np.nan]), obs, camera_rate_mode())
+    with pytest.raises(ValueError, match=r"observation must have shape \(18,\)"):
+        layer.action(obs[:11], [0.0, 0.0])
+    with pytest.raises(ValueError, match="k_p"):
+        CameraRateLayer(k_p=3.0)
+    with pytest.raises(ValueError, match="ctrl_dt"):
+        CameraRateLayer(ctrl_dt=0.0)
+
+
 def test_the_wrapper_gives_the_policy_two_commands_and_eleven_values():
     mode = camera_rate_mode()
     env = make_action_wrapper(mode)(gymnasium.make("Floating3R-v0"))
