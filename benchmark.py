@@ -619,7 +619,7 @@ def run_benchmark(config: Config) -> dict[str, Any]:
             "confidence": 0.95,
             "episodes_wall_s": round(run_s, 1),
         },
-        "definitions": {**DEFINITIONS, "ci": DEFINITIONS["ci"].replace("2000 resamples", f"{config.bootstrap} resamples")},
+        "definitions": definitions(config.bootstrap),
         "agents": agent_info,
         "scenarios": {spec.name: {"description": spec.description, "env_kwargs": spec.env_kwargs,
                                   "reset_options": spec.reset_options, "mismatch": spec.mismatch,
@@ -637,21 +637,27 @@ def run_benchmark(config: Config) -> dict[str, Any]:
     return report
 
 
-DEFINITIONS = {
-    "success_rate": "fraction of episodes whose pointing angle stays below 0.5 deg over the final 1 s "
-                    "(the 50 samples with t > t_end - 1 s; failed or diverged episodes count as unsuccessful)",
-    "final_error": "pointing angle (optical axis to line of sight, f3r_env.geometry.pointing_angle) at the "
-                   "end of the episode [deg]; median and 95th percentile over episodes",
-    "settling_time": "earliest time from which the pointing angle stays below 0.5 deg to the end [s]; "
-                     "infinite (n.s., not settled) if the final angle is not below 0.5 deg",
-    "rms_tracking": "RMS of the pointing angle over the final 5 s of the episode (t > t_end - 5 s) [deg]",
-    "effort": "control effort: integral of |tau|^2 dt over the episode [N^2 m^2 s]",
-    "peak_torque": "largest absolute joint torque over the episode [N m]",
-    "base_rate": "largest change of the base's angular velocity (earth frame) from its initial value "
-                 "[deg/s]: the rotation the arm's reaction (and, in 'disturbance', the impulse) gives the base",
-    "ci": "95 % percentile-bootstrap confidence interval over episodes (2000 resamples, fixed seeds)",
-    "agent_ms_per_step": "mean wall time of one agent.predict call [ms]",
-}
+def definitions(bootstrap: int) -> dict[str, str]:
+    """What each reported quantity is, with the thresholds and windows of :mod:`f3r_env.metrics`
+    (the ones the numbers were computed with) and ``bootstrap`` resamples per interval."""
+    threshold, hold, window = metrics.SUCCESS_THRESHOLD_DEG, metrics.HOLD_S, metrics.TRACKING_WINDOW_S
+    return {
+        "success_rate": f"fraction of episodes whose pointing angle stays below {threshold:g} deg over the final "
+                        f"{hold:g} s (every sample with t > t_end - {hold:g} s; failed or diverged episodes count as "
+                        "unsuccessful)",
+        "final_error": "pointing angle (optical axis to line of sight, f3r_env.geometry.pointing_angle) at the "
+                       "end of the episode [deg]; median and 95th percentile over episodes",
+        "settling_time": f"earliest time from which the pointing angle stays below {threshold:g} deg to the end [s]; "
+                         f"infinite (n.s., not settled) if the final angle is not below {threshold:g} deg",
+        "rms_tracking": f"RMS of the pointing angle over the final {window:g} s of the episode "
+                        f"(t > t_end - {window:g} s) [deg]",
+        "effort": "control effort: integral of |tau|^2 dt over the episode [N^2 m^2 s]",
+        "peak_torque": "largest absolute joint torque over the episode [N m]",
+        "base_rate": "largest change of the base's angular velocity (earth frame) from its initial value "
+                     "[deg/s]: the rotation the arm's reaction (and, in 'disturbance', the impulse) gives the base",
+        "ci": f"95 % percentile-bootstrap confidence interval over episodes ({bootstrap} resamples, fixed seeds)",
+        "agent_ms_per_step": "mean wall time of one agent.predict call [ms]",
+    }
 
 
 def _seed_range(seeds: list[int]) -> list[int]:
@@ -781,36 +787,33 @@ def render_markdown(report: dict[str, Any]) -> str:
             cells.append(f"{_cell(m['success_rate'], 100.0, digits=0).split(' ')[0]} % · "
                          f"{_num(m['final_error_median_deg']['value'])}°")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    lines += ["", "## Pointing accuracy", "",
-              "| Scenario | Agent | Episodes | Success (%) | Final error, median (°) | Final error, p95 (°) "
-              "| Settling time, median (s) |",
-              "|---|---|---|---|---|---|---|"]
-    for row in report["results"]:
+    def accuracy(row):
         m = row["metrics"]
-        if row["status"] == "failed":
-            reason = row["errors"][0] if row["errors"] else "failed"
-            if report["agents"][row["agent"]].get("load_error"):
-                reason = "agent not available (see below)"
-            elif len(reason) > 90:
-                reason = reason[:87] + "..."
-            lines.append(f"| {row['scenario']} | {labels[row['agent']]} | {episodes_cell(row)} | **FAILED**: "
-                         f"{_md_escape(reason)} | — | — | — |")
-            continue
-        lines.append(f"| {row['scenario']} | {labels[row['agent']]} | {episodes_cell(row)} "
-                     f"| {_cell(m.get('success_rate'), 100.0, digits=0)} | {_cell(m.get('final_error_median_deg'))} "
-                     f"| {_cell(m.get('final_error_p95_deg'))} | {_cell(m.get('settling_time_median_s'), inf_text='n.s.')} |")
-    lines += ["", "## Tracking, effort and the base's reaction", "",
-              "| Scenario | Agent | RMS error, last 5 s, median (°) | Effort ∫τ²dt, median (N²m²s) "
-              "| Peak torque, median (N m) | Base rate change, median (°/s) | Agent (ms/step) |",
-              "|---|---|---|---|---|---|---|"]
-    for row in report["results"]:
+        return [episodes_cell(row), _cell(m.get("success_rate"), 100.0, digits=0), _cell(m.get("final_error_median_deg")),
+                _cell(m.get("final_error_p95_deg")), _cell(m.get("settling_time_median_s"), inf_text="n.s.")]
+
+    def accuracy_failed(row):
+        reason = row["errors"][0] if row["errors"] else "failed"
+        if report["agents"][row["agent"]].get("load_error"):
+            reason = "agent not available (see below)"
+        elif len(reason) > 90:
+            reason = reason[:87] + "..."
+        return [episodes_cell(row), f"**FAILED**: {_md_escape(reason)}", "—", "—", "—"]
+
+    def tracking(row):
         m = row["metrics"]
-        if row["status"] == "failed":
-            lines.append(f"| {row['scenario']} | {labels[row['agent']]} | **FAILED** | — | — | — | — |")
-            continue
-        lines.append(f"| {row['scenario']} | {labels[row['agent']]} | {_cell(m.get('rms_tracking_median_deg'))} "
-                     f"| {_cell(m.get('effort_median'))} | {_cell(m.get('peak_torque_median'))} "
-                     f"| {_cell(m.get('base_rate_median_deg_s'))} | {_num(row.get('agent_ms_per_step'))} |")
+        return [_cell(m.get("rms_tracking_median_deg")), _cell(m.get("effort_median")), _cell(m.get("peak_torque_median")),
+                _cell(m.get("base_rate_median_deg_s")), _num(row.get("agent_ms_per_step"))]
+
+    lines += ["", "## Pointing accuracy", ""]
+    lines += _result_table(report, labels, ("Episodes", "Success (%)", "Final error, median (°)",
+                                            "Final error, p95 (°)", "Settling time, median (s)"),
+                           accuracy, accuracy_failed)
+    lines += ["", "## Tracking, effort and the base's reaction", ""]
+    lines += _result_table(report, labels, (f"RMS error, last {metrics.TRACKING_WINDOW_S:g} s, median (°)", "Effort ∫τ²dt, median (N²m²s)",
+                                            "Peak torque, median (N m)", "Base rate change, median (°/s)",
+                                            "Agent (ms/step)"),
+                           tracking, lambda row: ["**FAILED**"] + ["—"] * 4)
     unavailable = {label for label, info in report["agents"].items() if info.get("load_error")}
     problems = [row for row in report["results"] if (row["failed"] or row["diverged"]) and row["agent"] not in unavailable]
     if problems or unavailable or report["notes"]:
@@ -841,6 +844,16 @@ def render_markdown(report: dict[str, Any]) -> str:
     lines += ["", "## Definitions", ""]
     lines += [f"- **{key.replace('_', ' ')}**: {text}" for key, text in report["definitions"].items()]
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _result_table(report: dict[str, Any], labels: dict[str, str], headers: Sequence[str], cells, failed_cells) -> list[str]:
+    """A Markdown table with a row per (scenario, agent) result: ``cells(row)`` for the columns
+    ``headers``, or ``failed_cells(row)`` for a failed result."""
+    lines = ["| Scenario | Agent | " + " | ".join(headers) + " |", "|---|---|" + "---|" * len(headers)]
+    for row in report["results"]:
+        body = failed_cells(row) if row["status"] == "failed" else cells(row)
+        lines.append(f"| {row['scenario']} | {labels[row['agent']]} | " + " | ".join(body) + " |")
+    return lines
 
 
 def _md_escape(text: str) -> str:
