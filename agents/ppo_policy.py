@@ -67,6 +67,8 @@ class CentredMlpPolicy(ActorCriticPolicy):
     def mean_action(self, obs: th.Tensor) -> th.Tensor:
         """``mu(x) = a(x) - a(c(x))``, the Gaussian's mean."""
         obs = obs.float()
+        # Two passes of the same shape, not one concatenated batch: a row's float32 result can depend
+        # on where it sits in a batch, and the zero at the centre must be exact.
         return self._actor(obs) - self._actor(self.centred(obs))
 
     def _distribution(self, obs: th.Tensor):
