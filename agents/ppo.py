@@ -236,7 +236,12 @@ def vecnormalize_path(model_path: str | Path) -> Path:
 
 
 class PPOAgent(Agent):
-    """A trained SB3 PPO policy plus its observation normalization.
+    """A trained SB3 PPO policy, its normalization statistics and its interface to the env.
+
+    The interface is the model zip's ``f3r_interface`` (:func:`camera_rate_mode` for the shipped
+    policy, :func:`rate_mode`, or torques). Through ``camera_rate`` the agent is stateful: the
+    recurrent ``state`` of :meth:`predict` is the last joint-rate command. Unprivileged: it reads
+    only the observation (the camera-rate layer computes with the nominal model).
 
     Args:
         path: the model's ``.zip`` (default: the shipped policy). Its VecNormalize statistics

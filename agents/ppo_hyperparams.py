@@ -57,7 +57,8 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         # -- reward shaping: env keywords for training only (evaluation uses the default task) --
         "env_kwargs": {
             "precision_weight": 1.0,     # chosen: a sharp reward near 0 for the 0.5 deg target (on in every run)
-            "precision_scale_deg": 1.0,  # measured: 0.3 (with fine_scale 0.002) acquired more slowly (5 % vs 100 % at 200k)
+            "precision_scale_deg": 1.0,  # measured: 0.3 (rate interface, fine_scale 0.002) acquired more slowly (5 % vs
+                                         # 100 % at 200k); camera_rate with 3 or 5: 96 % held out, as 1 (variants.json)
         },
     },
 }

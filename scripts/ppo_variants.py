@@ -4,13 +4,14 @@
     python scripts/ppo_variants.py runs/<run> [runs/<run> ...] [--episodes 100] [--json results/ppo/variants.json]
 
 For each run directory: the interface and PPO settings it trained with (``config.json``'s
-``resolved``), its steps and whether it was interrupted (``run_info.json``), the periodic evaluation's success rate and median final
-error at each evaluation (``evaluations.npz``: 20 episodes, seeds 500_000+), and the held-out
-evaluation of its last model (``final_model.zip``, else ``interrupted_model.zip``, else the newest
-checkpoint, for a run stopped before it wrote either) on seeds
-900_000 .. 900_000 + episodes - 1 (:func:`agents.ppo.rollout`, the metrics of
-``python -m agents.ppo --evaluate``). The runs in ``results/ppo/variants.json`` were made with the
-``command`` each entry records (``python train.py`` options; README, "PPO agent").
+``resolved``), its steps and whether it was interrupted (``run_info.json``), the periodic
+evaluation's success rate and median final error at each evaluation (``evaluations.npz``: 20
+episodes, seeds 500_000+), and the held-out evaluation of its last model (``final_model.zip``,
+else ``interrupted_model.zip``, else the newest checkpoint, for a run stopped before it wrote
+either) on seeds 900_000 .. 900_000 + episodes - 1 (:func:`agents.ppo.rollout`, the metrics of
+``python -m agents.ppo --evaluate``, and the seeds of the episodes not held). The runs in
+``results/ppo/variants.json`` were made with the ``command`` each entry records (``python
+train.py`` options; README, "PPO agent").
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from agents.ppo import HELD_OUT_SEED_START, PPOAgent, rollout  # noqa: E402
 from f3r_env.machine import atomic_write_text, machine_info  # noqa: E402
 
-SETTINGS = ("action_mode", "rate_max", "fine_scale", "normalize_obs", "log_std_init", "total_timesteps")
+SETTINGS = ("action_mode", "rate_max", "fine_scale", "normalize_obs", "log_std_init", "total_timesteps", "env_kwargs")
 
 
 def _last_model(run: Path) -> tuple[Path, bool]:
@@ -50,7 +51,8 @@ def summarize_run(run: Path, episodes: int) -> dict:
     agent = PPOAgent(model)
     seeds = range(HELD_OUT_SEED_START, HELD_OUT_SEED_START + episodes)
     start = time.perf_counter()
-    held_out = rollout(agent.predict, seeds).as_dict()
+    summary = rollout(agent.predict, seeds)
+    held_out = {**summary.as_dict(), "failed_seeds": [seed for seed, held in zip(summary.seeds, summary.held) if not held]}
     info_path = run / "run_info.json"
     info = json.loads(info_path.read_text()) if info_path.exists() else {}
     return {
