@@ -20,14 +20,14 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         # -- budget and parallelism ---------------------------------------------------------
         "total_timesteps": 300_000,     # measured (results/ppo/variants.json, held-out seeds 900_000-900_099): 96 % and
                                         # 4.7e-7 deg at 300k; 1M steps: 94 %, 3.2e-6 deg; 119 s wall here
-        "n_envs": 16,                   # measured (scripts/ppo_throughput.py, results/ppo/throughput.json): 16 envs +10 % steps/s over 8
-        "vec_env": "dummy",             # measured: DummyVecEnv faster than SubprocVecEnv on 2 cores
+        "n_envs": 16,                   # measured (scripts/ppo_throughput.py, results/ppo/throughput.json): 16 envs +9 % steps/s over 8
+        "vec_env": "dummy",             # measured: DummyVecEnv +45 % over SubprocVecEnv at 8 envs on 2 cores
         "torch_threads": 1,             # measured: a second thread gains nothing (results/ppo/throughput.json)
         # -- PPO (SB3 names) ----------------------------------------------------------------
         "n_steps": 128,                 # measured (with n_envs, batch_size): 16 x 128 = sb3's 2048 steps per rollout
-        "batch_size": 512,              # measured (results/ppo/throughput.json): 64 (sb3 default) 0.52x the steps/s of 256, 512 +9 %;
-                                        # 16 x 128 / 512 vs 8 x 256 / 256 over 1M steps: 216 s vs 291 s wall,
-                                        # eval median 0.037 vs 0.052 deg, both 100 % success
+        "batch_size": 512,              # measured (results/ppo/throughput.json): 64 (sb3 default) 0.59x the steps/s of 256, 512 +6 %;
+                                        # with the joint-rate interface, 16 x 128 / 512 vs 8 x 256 / 256 over 1M steps:
+                                        # 216 s vs 291 s wall, eval median 0.037 vs 0.052 deg, both 100 % success
         "n_epochs": 10,                 # sb3 default / zoo MuJoCo
         "learning_rate": 3e-4,          # sb3 default (zoo MuJoCo: 3e-4 .. 1e-4)
         "lr_schedule": "linear",        # zoo (lin_3e-4 on HalfCheetah/Ant): decay to 0 helps fine pointing
