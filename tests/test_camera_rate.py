@@ -143,10 +143,8 @@ def test_the_wrapper_gives_the_policy_two_commands_and_eleven_values():
     assert env._state is None  # a new episode starts without the last one's command
 
 
-torch = pytest.importorskip("torch")
-
-
 def _policy(centre=None, **kwargs):
+    pytest.importorskip("stable_baselines3")  # the tests above need neither it nor torch
     from agents.ppo_policy import CentredMlpPolicy
 
     obs_space = gymnasium.spaces.Box(-np.inf, np.inf, (11,), np.float32)
@@ -156,6 +154,7 @@ def _policy(centre=None, **kwargs):
 
 
 def test_the_centred_policys_mean_is_exactly_zero_at_a_centred_target_whatever_its_weights():
+    torch = pytest.importorskip("torch")
     torch.manual_seed(0)
     policy = _policy()
     with torch.no_grad():
@@ -177,9 +176,11 @@ def test_the_centred_policys_mean_is_exactly_zero_at_a_centred_target_whatever_i
 
 
 def test_the_centred_policy_saves_its_centre_and_refuses_a_bad_one(tmp_path):
+    policy = _policy()
+    import torch
+
     from agents.ppo_policy import CentredMlpPolicy
 
-    policy = _policy()
     policy.save(tmp_path / "policy.pt")
     loaded = CentredMlpPolicy.load(tmp_path / "policy.pt")
     assert loaded.centre == policy.centre
