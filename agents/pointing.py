@@ -292,9 +292,9 @@ class CameraRateLayer:
     escape and computed torque with the acceleration feed-forward, the same code), driven by a
     state rebuilt from the 18-value observation instead of the simulator's: joint angles from
     their sin/cos, joint rates, the base's angular velocity (its gyro), the base placed at the
-    origin, level (in zero gravity nothing in the camera frame depends on where the base is or
-    how it is turned), and the base's linear velocity that makes the total linear momentum zero
-    (it is conserved, and zero from every start the env draws). The model is the nominal one,
+    origin, level and without linear velocity: in zero gravity nothing in the camera frame depends
+    on where the base is or how it is turned, and a uniform translation changes neither the
+    camera's rotation nor the arm's dynamics (Galilean invariance). The model is the nominal one,
     ``f3r_env.model.build_model(params)``: the robot as designed, not a readout of the env.
 
     :meth:`action` adds to the commanded rate the line of sight's own angular velocity, ``s x
@@ -339,22 +339,22 @@ class CameraRateLayer:
         """
         controller = self._controller
         model, data = controller._model, controller._data
-        obs = np.array(_vector("observation", observation, 18))
-        camera_rate = _vector("camera_rate", camera_rate, 2)
+        obs = np.asarray(observation, dtype=float)
+        camera_rate = np.asarray(camera_rate, dtype=float)
+        if obs.shape != (18,) or camera_rate.shape != (2,) or not (np.isfinite(obs).all()
+                                                                   and np.isfinite(camera_rate).all()):
+            _vector("observation", observation, 18)  # raises, naming the bad entry
+            _vector("camera_rate", camera_rate, 2)
         qpos, qvel = self._qpos, self._qvel
         qpos[7:10] = np.arctan2(obs[6:9], obs[9:12])
-        qvel[:] = 0.0
         qvel[3:6] = obs[15:18]
         qvel[6:9] = obs[12:15]
         data.qpos[:] = qpos
         data.qvel[:] = qvel
         data.ctrl[:] = 0.0
         mujoco.mj_fwdPosition(model, data)
-        mujoco.mj_fullM(model, data, controller._M)
-        M = controller._M
-        qvel[0:3] = np.linalg.solve(M[0:3, 0:3], -M[0:3, 3:] @ qvel[3:])  # zero linear momentum
-        data.qvel[:] = qvel
         mujoco.mj_fwdVelocity(model, data)
+        mujoco.mj_fullM(model, data, controller._M)
         mujoco.mj_jacSite(model, data, controller._jacp, controller._jacr, controller._site)
         rotation = data.site_xmat[controller._site].reshape(3, 3)
         sight, sight_rate = obs[0:3], obs[3:6]
