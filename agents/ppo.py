@@ -133,6 +133,9 @@ def policy_observation(observation: np.ndarray, interface: dict[str, Any] | None
     return np.concatenate([seen, fine], axis=-1)
 
 
+_THREAD = threading.local()
+
+
 def _camera_layer():
     """This thread's :class:`agents.pointing.CameraRateLayer` (it keeps a private ``MjData``, so
     threads do not share one; it holds no episode state: that is the caller's ``state``)."""
@@ -142,9 +145,6 @@ def _camera_layer():
 
         layer = _THREAD.camera_layer = CameraRateLayer()
     return layer
-
-
-_THREAD = threading.local()
 
 
 def to_env_action(command: np.ndarray, observation: np.ndarray, action_mode: dict[str, Any] | None,
