@@ -190,9 +190,9 @@ def pointing_errors(e) -> tuple[float, float]:
     return tangents(float(e[0]), float(e[1]), float(e[2]))
 
 
-def tangents(e1: float, e2: float, e3: float) -> tuple[float, float]:
-    """Float core of :func:`pointing_errors`."""
-    floor = E3_FLOOR * math.hypot(e1, e2, e3)
+def tangents(e1: float, e2: float, e3: float, norm: float | None = None) -> tuple[float, float]:
+    """Float core of :func:`pointing_errors`; ``norm`` = ``abs(e)`` if already known (from :func:`sight`)."""
+    floor = E3_FLOOR * (math.hypot(e1, e2, e3) if norm is None else norm)
     if abs(e3) < floor:
         e3 = math.copysign(floor, e3)
     if e3 == 0.0:

@@ -126,7 +126,7 @@ class PythonKernel:
         # A NaN or inf anywhere in qpos reaches e, one in qvel the sum.
         healthy = (_isfinite(e1 + e2 + e3 + sum(qv)) and abs(r1) + abs(r2) + abs(r3) < RATE_LIMIT
                    and -VELOCITY_LIMIT <= min(qv) and max(qv) <= VELOCITY_LIMIT)
-        error1, error2 = _tangents(e1, e2, e3)
+        error1, error2 = _tangents(e1, e2, e3, norm)
         quantities = (e1, e2, e3, u1, u2, u3, error1, error2, _pointing_angle((e1, e2, e3)),
                       _pointing_cost((u1, u2, u3)))
         if healthy:
