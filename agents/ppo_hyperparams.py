@@ -45,10 +45,10 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
                                         # agents.pointing.CameraRateLayer and a centred policy: 96 %, 4.7e-7 deg (seeds 1-3:
                                         # 96 % each); the joint-rate interface ("rate", 2.5 rad/s, fine_scale 0.01,
                                         # normalized observations, 1M steps): 100 %, 0.037 deg
-        "rate_max": 1.0,                # measured (variants.json): 2.5 rad/s limit-cycled near the arm's singularity
-                                        # (fine_scale 0.1, 1M steps: 82 %); 1.0: 94 % at 1M, 96 % at 300k
-        "fine_scale": 0.1,              # measured (variants.json): 0.01 (at 2.5 rad/s) learned a local gain so high it
-                                        # chattered (93 %, 0.016 deg); 0.1: 1e-6 deg and below
+        "rate_max": 1.0,                # measured (variants.json): 2.5 rad/s (fine_scale 0.1, 1M steps): 82 %;
+                                        # 1.0: 94 % at 1M, 96 % at 300k
+        "fine_scale": 0.1,              # measured (variants.json): 0.01 (at 2.5 rad/s): 93 %, 0.016 deg;
+                                        # 0.1: 1e-6 deg and below
         # -- normalization ------------------------------------------------------------------
         "normalize_obs": False,         # required by camera_rate (its policy centres the raw observation, all in [-1, 1]);
                                         # zoo MuJoCo normalizes (the rate interface's default was True)
