@@ -7,14 +7,15 @@ look at: ``benchmark.md`` (tables), ``benchmark.json`` (the same numbers, plus e
 ``figures/``, in ``runs/benchmark/`` (git-ignored) unless ``--out`` names another folder;
 ``--reference`` refreshes the committed reference run in ``results/`` (what the README quotes)::
 
-    python benchmark.py                          # the default run (both tracks, the margins)
+    python benchmark.py                          # the default run (both tracks, the margins, the default agents)
+    python benchmark.py --agents all             # with the zoo-trained learned agents too
     python benchmark.py --full                   # the full size (100 episodes per scenario, 40 per margin setting)
-    python benchmark.py --list                   # scenarios and default agents
+    python benchmark.py --list                   # scenarios and named agents
     python benchmark.py --scenarios realistic --realistic-episodes 50
     python benchmark.py --episodes 100 --scenarios acquisition,tumbling --agents pd,ppo
     python benchmark.py --agents pd,mine=my_package.my_module:MyAgent --out /tmp/bench
 
-(``floating3r-benchmark`` is the same command, installed.) Agents are default names or
+(``floating3r-benchmark`` is the same command, installed.) Agents are names, sets or
 ``[label=]module:Factory`` (:mod:`f3r_bench.config`); an agent that cannot be built, raises, or
 returns an invalid action is reported as failed for the episodes concerned and the rest is still
 written. Seeds: :mod:`f3r_bench.scenarios`; metrics: :mod:`f3r_env.metrics`.
@@ -33,6 +34,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from f3r_bench.config import (
+    AGENT_SETS,
     BOOTSTRAP_RANGE,
     DEFAULT_AGENTS,
     DEFAULT_BOOTSTRAP,
@@ -42,6 +44,8 @@ from f3r_bench.config import (
     DEFAULT_REALISTIC_EPISODES,
     EPISODES_RANGE,
     FULL_EPISODES,
+    KNOWN_AGENTS,
+    REFERENCE_EPISODES,
     WORKERS_RANGE,
     Config,
     parse_agents,
@@ -83,12 +87,16 @@ def build_parser() -> argparse.ArgumentParser:
                         help="the full size: more episodes everywhere (explicit --*episodes options still win)")
     parser.add_argument("--margins", action=argparse.BooleanOptionalAction, default=None,
                         help="run the margin sweeps (default: with the default --scenarios only)")
-    parser.add_argument("--agents", nargs="+", default=list(DEFAULT_AGENTS),
-                        help="default agent names, 'module:Factory' or 'label=module:Factory'")
+    parser.add_argument("--agents", nargs="+", default=None,
+                        help=f"agent names ({', '.join(KNOWN_AGENTS)}), sets ({', '.join(AGENT_SETS)}), "
+                             "'module:Factory' or 'label=module:Factory' (default: 'default', with --reference 'all')")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help="output folder (relative paths: from the working directory)")
     parser.add_argument("--reference", action="store_true",
-                        help="write the committed reference run: the checkout's results/ folder (not with --out)")
+                        help="the committed reference run: every agent ('all'), the reference size "
+                             f"({REFERENCE_EPISODES['ideal']}, {REFERENCE_EPISODES['realistic']} and "
+                             f"{REFERENCE_EPISODES['margins']} episodes; explicit options still win), into the "
+                             "checkout's results/ folder (not with --out)")
     parser.add_argument("--workers", type=int_in(*WORKERS_RANGE), default=max(1, min(2, os.cpu_count() or 1)),
                         help=f"worker processes, in [{WORKERS_RANGE[0]}, {WORKERS_RANGE[1]}] (1: run in this process)")
     parser.add_argument("--base-seed", type=int_in(0, 2**32 - 1), default=BENCHMARK_START,
@@ -101,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-frames", action="store_true", help="skip the eye-camera frame strip")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no table on stdout")
     parser.add_argument("--strict", action="store_true", help="exit with status 1 if any episode failed")
-    parser.add_argument("--list", action="store_true", help="list the scenarios and default agents, then exit")
+    parser.add_argument("--list", action="store_true", help="list the scenarios and named agents, then exit")
     return parser
 
 
@@ -114,16 +122,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{k:2d}  {spec.track:9s} {spec.name:16s} {spec.description}")
         for spec in margin_scenarios():
             print(f"    margins   {spec.name:16s} {spec.description}")
-        for label, spec in DEFAULT_AGENTS.items():
-            print(f"agent {label:10s} {spec}")
+        for label, spec in KNOWN_AGENTS.items():
+            print(f"agent {label:14s} {spec}{'' if label in DEFAULT_AGENTS else '  (not in the default run)'}")
         return 0
     if args.reference and args.out != DEFAULT_OUT:
         parser.error("--reference writes results/; give it or --out, not both")
     try:
         out = reference_folder() if args.reference else args.out
-        sizes = FULL_EPISODES if args.full else {"ideal": DEFAULT_EPISODES, "realistic": DEFAULT_REALISTIC_EPISODES,
-                                                 "margins": DEFAULT_MARGIN_EPISODES}
-        config = Config(agents=parse_agents(_split(args.agents)), scenarios=parse_scenarios(_split(args.scenarios)),
+        sizes = (FULL_EPISODES if args.full else REFERENCE_EPISODES if args.reference else
+                 {"ideal": DEFAULT_EPISODES, "realistic": DEFAULT_REALISTIC_EPISODES, "margins": DEFAULT_MARGIN_EPISODES})
+        agents = args.agents or (["all"] if args.reference else ["default"])
+        config = Config(agents=parse_agents(_split(agents)), scenarios=parse_scenarios(_split(args.scenarios)),
                         episodes=args.episodes or sizes["ideal"],
                         realistic_episodes=args.realistic_episodes or sizes["realistic"],
                         margins=args.scenarios == ["all"] if args.margins is None else args.margins,

@@ -7,7 +7,8 @@ factory is called with no arguments and must return an :class:`agents.base.Agent
 
 The default run: :data:`DEFAULT_EPISODES` episodes per random scenario of the ideal track,
 :data:`DEFAULT_REALISTIC_EPISODES` per scenario of the realistic track and
-:data:`DEFAULT_MARGIN_EPISODES` per setting of the margin sweeps; ``--full``: :data:`FULL_EPISODES`.
+:data:`DEFAULT_MARGIN_EPISODES` per setting of the margin sweeps; ``--reference``:
+:data:`REFERENCE_EPISODES`; ``--full``: :data:`FULL_EPISODES`.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ from pathlib import Path
 from f3r_bench.scenarios import ScenarioSpec
 from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 
-__all__ = ["Config", "DEFAULT_AGENTS", "AGENT_LABELS", "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES",
-           "DEFAULT_MARGIN_EPISODES", "FULL_EPISODES", "DEFAULT_OUT", "DEFAULT_BOOTSTRAP", "EPISODES_RANGE",
+__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_LABELS", "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES",
+           "DEFAULT_MARGIN_EPISODES", "REFERENCE_EPISODES", "FULL_EPISODES", "DEFAULT_OUT", "DEFAULT_BOOTSTRAP", "EPISODES_RANGE",
            "WORKERS_RANGE", "BOOTSTRAP_RANGE", "reference_folder", "parse_agents"]
 
 DEFAULT_AGENTS: dict[str, str] = {
@@ -32,6 +33,19 @@ DEFAULT_AGENTS: dict[str, str] = {
 """The agents a run uses when none are named: label -> import path ``module:Factory``. The
 observation-only ones come with the scripted search of :mod:`agents.search` (it acts only on the
 camera sensor, while the target is not in view; on the ideal observation each is the plain agent)."""
+
+LEARNED_AGENTS: dict[str, str] = {
+    "zoo-torque": "agents.search:searching_zoo_torque",
+    "zoo-joint-rate": "agents.search:searching_zoo_joint_rate",
+}
+"""Named agents outside the default run (``--agents all`` and the reference run add them): the
+model-free PPO policies trained by rl-zoo3 from ``hyperparams/ppo.yml``, on the torque and the
+joint-rate interface (:mod:`agents.zoo`), with the same scripted search on the camera."""
+
+KNOWN_AGENTS: dict[str, str] = {**DEFAULT_AGENTS, **LEARNED_AGENTS}
+
+AGENT_SETS: dict[str, list[str]] = {"default": list(DEFAULT_AGENTS), "all": [*DEFAULT_AGENTS, *LEARNED_AGENTS]}
+"""Names for several agents at once in ``--agents``."""
 
 AGENT_LABELS: dict[str, tuple[str, str]] = {
     "agents.pointing:PointingController": (
@@ -45,11 +59,16 @@ AGENT_LABELS: dict[str, tuple[str, str]] = {
 """What an agent reads and what model it uses, for agents that do not say so themselves
 (attributes ``reads`` and ``model``)."""
 
-DEFAULT_EPISODES = 20
-"""Episodes per random scenario of the ideal track by default (40 before the realistic track
-existed; every episode's numbers are the same, ``--episodes 40`` gives the earlier tables)."""
-DEFAULT_REALISTIC_EPISODES = 20
-DEFAULT_MARGIN_EPISODES = 10
+DEFAULT_EPISODES = 12
+"""Episodes per random scenario of the ideal track by default: with the realistic track's
+:data:`DEFAULT_REALISTIC_EPISODES` and the margins' :data:`DEFAULT_MARGIN_EPISODES`, sized so that
+``python benchmark.py`` finishes in about 3 minutes on 2 cores (docs/benchmark.md); the committed
+reference run (``results/``) is larger (:data:`REFERENCE_EPISODES`)."""
+DEFAULT_REALISTIC_EPISODES = 12
+DEFAULT_MARGIN_EPISODES = 8
+REFERENCE_EPISODES = {"ideal": 40, "realistic": 40, "margins": 20}
+"""``--reference``: episodes per random scenario of each track and per margin setting (with every
+agent of ``AGENT_SETS["all"]``): the committed run the README quotes."""
 FULL_EPISODES = {"ideal": 100, "realistic": 100, "margins": 40}
 """``--full``: episodes per random scenario of each track and per margin setting."""
 DEFAULT_BOOTSTRAP = 2000
@@ -123,8 +142,9 @@ class Config:
 
 
 def parse_agents(items: Iterable[str]) -> list[tuple[str, str]]:
-    """``["pd", "mine=pkg.mod:Cls", "pkg.mod:Other"]`` -> (label, import path) pairs; ValueError
-    for an unknown name, a label given twice, or none."""
+    """``["pd", "mine=pkg.mod:Cls", "pkg.mod:Other"]`` -> (label, import path) pairs (a set name of
+    :data:`AGENT_SETS` stands for its agents); ValueError for an unknown name, a label given twice,
+    or none."""
     agents: list[tuple[str, str]] = []
     for item in items:
         item = item.strip()
@@ -133,11 +153,17 @@ def parse_agents(items: Iterable[str]) -> list[tuple[str, str]]:
         label, sep, spec = item.partition("=")
         if not sep:
             label, spec = item, item
-        if spec in DEFAULT_AGENTS:
-            spec = DEFAULT_AGENTS[spec]
+        if not sep and spec in AGENT_SETS:
+            for name in AGENT_SETS[spec]:
+                if any(name == existing for existing, _ in agents):
+                    raise ValueError(f"agent label {name!r} given twice")
+                agents.append((name, KNOWN_AGENTS[name]))
+            continue
+        if spec in KNOWN_AGENTS:
+            spec = KNOWN_AGENTS[spec]
         elif ":" not in spec:
-            raise ValueError(f"unknown agent {spec!r}: give a default agent ({', '.join(DEFAULT_AGENTS)}) "
-                             "or an import path 'module:Factory'")
+            raise ValueError(f"unknown agent {spec!r}: give a named agent ({', '.join(KNOWN_AGENTS)}), a set "
+                             f"({', '.join(AGENT_SETS)}) or an import path 'module:Factory'")
         if not sep and ":" in label:
             label = label.rpartition(":")[2]
         if any(label == existing for existing, _ in agents):

@@ -14,7 +14,6 @@ action the env refuses fails only the episodes concerned; a worker that dies fai
 from __future__ import annotations
 
 import concurrent.futures
-import math
 import multiprocessing
 import sys
 from concurrent.futures.process import BrokenProcessPool
@@ -38,7 +37,7 @@ __all__ = ["BATCH", "SWEEP_STOP_AFTER", "run_episode", "run_batch", "run_task", 
            "failed_episode"]
 
 BATCH = 10
-"""Episodes per lockstep batch of a batched agent (realistic track and margins)."""
+"""Episodes per task, and per lockstep batch of a batched agent."""
 SWEEP_STOP_AFTER = 2
 """A margin sweep stops after this many settings in a row below the margin's success rate."""
 
@@ -230,12 +229,10 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
 
 
 def _run_seeds(agent: Any, spec: ScenarioSpec, seeds: list[int]) -> list[EpisodeResult]:
-    """The episodes of ``seeds``: a batched agent off the ideal track in lockstep, in batches of
-    :data:`BATCH` aligned on the scenario's seed list (so the batches, hence the numbers, are the
-    same whatever the number of workers or episodes); every other one episode at a time (the
-    ideal track always so: a batched forward pass differs from a single one in the last bits, and
-    the ideal track's numbers stay those it always had)."""
-    if getattr(agent, "batched", False) and spec.track != "ideal" and len(seeds) > 1:
+    """The episodes of ``seeds``: a batched agent in lockstep, in batches of :data:`BATCH` aligned
+    on the scenario's seed list (so the batches are the same whatever the number of workers);
+    every other one episode at a time."""
+    if getattr(agent, "batched", False) and len(seeds) > 1:
         return [episode for i in range(0, len(seeds), BATCH) for episode in run_batch(agent, spec, seeds[i:i + BATCH])]
     return [run_episode(agent, spec, seed) for seed in seeds]
 
@@ -264,8 +261,8 @@ def _text(value: Any) -> str | None:
 def build_tasks(config: Config) -> list[dict[str, Any]]:
     """The run's tasks: first each agent's margin sweeps (one task per sweep: its settings in
     order on the same seeds, :func:`_run_sweep`), then every agent gets the same seeds on each
-    scenario (one list per scenario), in chunks of at most 10 episodes (on the realistic track
-    exactly :data:`BATCH`, the batched agents' batches); then one frame-strip episode per agent."""
+    scenario (one list per scenario), in chunks of :data:`BATCH` episodes (the batched agents'
+    batches); then one frame-strip episode per agent."""
     tasks = []
     scenarios = config.all_scenarios()
     seeds_of = {spec.name: episode_seeds(spec, config.episodes_of(spec), config.base_seed) for spec in scenarios}
@@ -282,10 +279,9 @@ def build_tasks(config: Config) -> list[dict[str, Any]]:
             if spec.track == "margins":
                 continue
             seeds = seeds_of[spec.name]
-            chunk = BATCH if spec.track != "ideal" else max(1, min(10, math.ceil(len(seeds) / max(1, 2 * config.workers))))
-            for i in range(0, len(seeds), chunk):
+            for i in range(0, len(seeds), BATCH):
                 tasks.append({"kind": "episodes", "agent": label, "agent_spec": agent_spec, "scenario": spec,
-                              "seeds": seeds[i:i + chunk]})
+                              "seeds": seeds[i:i + BATCH]})
     if config.frames:
         frame_spec = next(s for s in BENCHMARK_SCENARIOS if s.name == FRAME_SCENARIO)
         for label, agent_spec in config.agents:

@@ -21,7 +21,7 @@ from f3r_bench import config as bench_config
 from f3r_bench import figures as bench_figures
 from f3r_bench import output as bench_output
 from f3r_bench import scenarios as bench_scenarios
-from f3r_bench.config import DEFAULT_AGENTS, Config, parse_agents
+from f3r_bench.config import DEFAULT_AGENTS, LEARNED_AGENTS, REFERENCE_EPISODES, Config, parse_agents
 from f3r_bench.run import run_benchmark
 from f3r_bench.scenarios import BENCHMARK_SCENARIOS, episode_seeds, parse_scenarios, perturbed_params
 from f3r_env import Params
@@ -374,6 +374,11 @@ def test_parse_agents_and_scenarios():
         parse_agents(["nonsense"])
     with pytest.raises(ValueError, match="given twice"):
         parse_agents(["pd", "pd"])
+    assert parse_agents(["default"]) == list(DEFAULT_AGENTS.items())
+    assert parse_agents(["all"]) == [*DEFAULT_AGENTS.items(), *LEARNED_AGENTS.items()]
+    assert parse_agents(["zoo-torque"]) == [("zoo-torque", LEARNED_AGENTS["zoo-torque"])]
+    with pytest.raises(ValueError, match="'pd' given twice"):
+        parse_agents(["pd", "all"])
     assert [s.name for s in parse_scenarios(["all"])] == [s.name for s in BENCHMARK_SCENARIOS]
     assert parse_scenarios(["realistic"]) == list(bench_scenarios.REALISTIC_SCENARIOS)
     assert parse_scenarios(["ideal", "cam-mixed"]) == [*bench_scenarios.IDEAL_SCENARIOS, BENCHMARK_SCENARIOS[-1]]
@@ -667,6 +672,32 @@ def test_the_margin_sweep_finds_a_known_threshold(tmp_path):
              if data["scenarios"][row["scenario"]]["track"] == "margins"}
     assert len(seeds) == 5 + 6 + 2 + 2  # the settings each sweep ran
     assert len({tuple(v) for v in seeds.values()}) == 1  # every setting, every agent: the same episodes
+
+
+@pytest.mark.parametrize("argv, sizes, agents", [
+    ([], (12, 12, 8), "default"),
+    (["--reference"], tuple(REFERENCE_EPISODES.values()), "all"),
+    (["--reference", "--agents", "pd", "--realistic-episodes", "3"], (40, 3, 20), ["pd"]),
+    (["--full", "--agents", "all"], (100, 100, 40), "all"),
+])
+def test_the_commands_sizes_and_agents(argv, sizes, agents, monkeypatch):
+    """The default run, ``--reference`` (every agent, the reference size) and ``--full``, with explicit
+    options winning; the run itself is stopped as it starts (nothing is written)."""
+    from f3r_bench import cli, run
+
+    seen = []
+
+    def stop(config):
+        seen.append(config)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run, "run_benchmark", stop)
+    assert cli.main(argv) == 130
+    (config,) = seen
+    assert (config.episodes, config.realistic_episodes, config.margin_episodes) == sizes
+    expected = agents if isinstance(agents, list) else [label for label, _ in parse_agents([agents])]
+    assert [label for label, _ in config.agents] == expected
+    assert config.margins and config.out.name == ("results" if "--reference" in argv else "benchmark")
 
 
 @pytest.mark.slow  # ~1-2 min: every default agent, every scenario of both tracks and the margins, 1 episode each
