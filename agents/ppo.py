@@ -100,13 +100,15 @@ def camera_rate_mode(rate_max: float = 1.0, fine_scale: float = 0.1) -> dict[str
 
     Action: the policy's ``u`` in [-1, 1]^2 is the camera's angular velocity about its x and y axes
     ({4}), ``u * rate_max`` [rad/s], on top of the line of sight's own rate; a fixed model-based
-    layer, :class:`agents.pointing.CameraRateLayer`, realises it from the observation alone (the
+    layer, :class:`f3r_env.camera_rate.CameraRateLayer`, realises it from the observation alone (the
     classical controller's generalized Jacobian and computed torque, on a state rebuilt from the 18
     observed values and the nominal model). Its acceleration feed-forward makes it stateful: the
     last joint-rate command is carried as the agent's recurrent ``state``.
 
     The layer is the nominal robot's (``Params()``) at the env's default control period (0.02 s),
-    one per thread. The defaults are the shipped policy's (agents/ppo_hyperparams.py).
+    one per thread. The defaults are the shipped policy's (agents/ppo_hyperparams.py), and
+    ``Floating3RCameraRate-v0``'s (``max_camera_rate`` = ``rate_max`` = 1 rad/s, the sight
+    feed-forward on): through it the policy's commands give the same torques.
 
     Observation: the line of sight and the joint angles' sin and cos (:data:`CAMERA_RATE_INPUTS`),
     plus ``tanh(los_x / fine_scale), tanh(los_y / fine_scale)`` as in :func:`rate_mode`; not
@@ -142,11 +144,12 @@ _THREAD = threading.local()
 
 
 def _camera_layer():
-    """This thread's :class:`agents.pointing.CameraRateLayer` (it keeps a private ``MjData``, so
-    threads do not share one; it holds no episode state: that is the caller's ``state``)."""
+    """This thread's :class:`f3r_env.camera_rate.CameraRateLayer` (it keeps a private ``MjData``, so
+    threads do not share one; it holds no episode state: that is the caller's ``state``). The same
+    layer, at the same defaults, is what ``Floating3RCameraRate-v0`` acts through."""
     layer = getattr(_THREAD, "camera_layer", None)
     if layer is None:
-        from agents.pointing import CameraRateLayer
+        from f3r_env.camera_rate import CameraRateLayer
 
         layer = _THREAD.camera_layer = CameraRateLayer()
     return layer
