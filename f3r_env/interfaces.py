@@ -1,21 +1,24 @@
 """Floating3R's action interfaces as registered Gymnasium variants, so any library learns on them
 through ``gymnasium.make`` alone.
 
-==========================  ===========================================================  ===========
-env id                      action                                                       model-based
-==========================  ===========================================================  ===========
-``Floating3R-v0``           normalized joint torques (the seed's interface, the default)  no
-``Floating3RJointRate-v0``  joint-rate commands through a joint servo in the env          no
-==========================  ===========================================================  ===========
+===========================  ==============================================================  ===========
+env id                       action                                                          model-based
+===========================  ==============================================================  ===========
+``Floating3R-v0``            normalized joint torques (the seed's interface, the default)     no
+``Floating3RJointRate-v0``   joint-rate commands through a joint servo in the env             no
+``Floating3RCameraRate-v0``  the camera's angular velocity about x4, y4 (:class:`CameraRateServo`)  **yes**
+===========================  ==============================================================  ===========
 
 Every variant keeps the base env's observation (the 18 values of
 :class:`f3r_env.env.Floating3REnv`, the camera-frame line of sight first), its reward, its time
 limit and its keywords: ``gymnasium.make("Floating3RJointRate-v0", precision_weight=1.0)`` passes
 ``precision_weight`` to the env, and the servo's own keywords (``max_joint_rate``,
-``servo_gain``) to :class:`JointRateServo`.
+``servo_gain``) to :class:`JointRateServo`; likewise ``max_camera_rate`` and ``sight_feedforward``
+to :class:`CameraRateServo`.
 
-The camera-rate interface (``agents.pointing.CameraRateLayer``, model-based) is not registered here:
-it lives in ``agents`` and ``f3r_env`` never imports ``agents``.
+The camera-rate variant is **model-based**: the nominal model (``f3r_env.model.build_model(params)``,
+the robot as designed) realises the command, through :class:`f3r_env.camera_rate.CameraRateLayer`
+on the env's own observation; the PPO agent's ``camera_rate`` interface acts through the same layer.
 
 :func:`register_variants` registers the variants (idempotent); ``import f3r_env`` calls it.
 This module imports no torch and no agents.
@@ -31,11 +34,13 @@ from gymnasium.envs.registration import register, registry
 
 from f3r_env.checks import scalar, vector
 
-__all__ = ["JointRateServo", "SightRateCost", "FineSight", "make_joint_rate_env", "register_variants", "servo_parameters",
-           "BASE_ID", "JOINT_RATE_ID", "VARIANTS", "MAX_JOINT_RATE", "SERVO_GAIN"]
+__all__ = ["JointRateServo", "CameraRateServo", "SightRateCost", "FineSight", "make_joint_rate_env",
+           "make_camera_rate_env", "register_variants", "servo_parameters", "BASE_ID", "JOINT_RATE_ID",
+           "CAMERA_RATE_ID", "VARIANTS", "MAX_JOINT_RATE", "SERVO_GAIN", "MAX_CAMERA_RATE"]
 
 BASE_ID = "Floating3R-v0"
 JOINT_RATE_ID = "Floating3RJointRate-v0"
+CAMERA_RATE_ID = "Floating3RCameraRate-v0"
 
 MAX_JOINT_RATE = (2.5, 2.5, 2.5)
 """[rad/s] The joint rate commanded by an action of +-1 (joints 1, 2, 3). At this rate the camera
@@ -50,6 +55,12 @@ rate error: 0.08-0.32, 0.32 and 0.2, a first-order lag of about 0.06-0.25 s. Cho
 learns through it (docs/learning.md): stiffer servos track the command more tightly but a policy's
 high gain on the pointing error then dithers around the target (gains (3, 3, 0.6): 85-92 % held-out
 success; (2, 2, 0.4): 92 %; these: 100 % on 50 episodes of seeds.EVALUATION)."""
+
+
+MAX_CAMERA_RATE = 1.0
+"""[rad/s] The camera angular velocity about x4 or y4 commanded by an action of +-1: the shipped PPO
+policy's ``rate_max`` (``agents.ppo.camera_rate_mode``), so that the policy acting through
+``Floating3RCameraRate-v0`` gives the torques of the PPO agent acting through its own layer."""
 
 
 def servo_parameters(max_joint_rate, servo_gain) -> tuple[np.ndarray, np.ndarray]:
@@ -117,6 +128,96 @@ class JointRateServo(gymnasium.ActionWrapper):
         return observation, reward, terminated, truncated, info
 
 
+class CameraRateServo(gymnasium.Wrapper):
+    """Camera angular-velocity commands realised by the model-based camera-rate layer inside the env.
+
+    Action: ``Box(-1, 1, (2,))``; ``u`` commands the camera's angular velocity ``u * max_camera_rate``
+    [rad/s] about the camera's x and y axes (frame {4}: x right, y down in the image; the roll about
+    the optical axis is left free). Out-of-range values are clipped; a NaN or a wrong shape raises
+    ``ValueError``. Each control step :class:`f3r_env.camera_rate.CameraRateLayer` turns the command
+    into the env's normalized torques from the env's last observation alone (the 18 values: joint
+    angles from their sin and cos, joint rates, the base's gyro, the line of sight and its rate), on
+    the nominal model ``f3r_env.model.build_model(params)`` (the env's ``params``) at the env's
+    ``ctrl_dt``: the generalized Jacobian with the free base's reaction, damped least squares with
+    the singularity escape, computed torque clipped to the actuators' limits, and the acceleration
+    feed-forward, whose memory (the last joint-rate command) is kept across steps and cleared at
+    ``reset``. With ``sight_feedforward`` the line of sight's own rate is added to the command
+    (the command then corrects the pointing error only). It is **model-based**: the layer knows the
+    robot as designed, not the simulated one (an env with other ``params`` builds its layer on them;
+    ``actuation``'s delay and friction are not in it).
+
+    Response, from a default reset, to a step command with every ``|u_i| <= 0.5`` (0.5 rad/s) and
+    ``sight_feedforward=False``: while the arm stays away from the singular arm (``|sin theta2| >=
+    0.2`` throughout, the escape's threshold) the camera's rate about x4 and y4 is within 10 % of the
+    largest commanded component from :attr:`SETTLING_TIME_S` = 0.3 s on (0.20 s at most over the 69
+    of 100 random starts and commands of seeds 10_000-10_099 that stayed away; tests/test_camera_rate_env.py).
+    Nearer the singular arm the damped least squares trades tracking for bounded joint rates and the
+    escape turns joint 2 away: the rate is not tracked there.
+
+    The observation and reward are the env's, unchanged (the control cost is on the torque the
+    layer applied). ``info["camera_rate_command"]`` is the commanded rate [rad/s] about x4, y4.
+    The defaults are the shipped PPO policy's interface (``agents.ppo.camera_rate_mode``): its
+    policy acting through this wrapper gives the PPO agent's torques, bit for bit
+    (tests/test_camera_rate_env.py).
+
+    Args:
+        env: a Floating3R env with the ideal observation (``sensing=None``: the layer reads the 18
+            values; a sensed env is refused with ``ValueError``).
+        max_camera_rate: the rate [rad/s] at an action of 1, in (0, 100] (default
+            :data:`MAX_CAMERA_RATE`).
+        sight_feedforward: add the line of sight's own rate to the command (a bool, default True).
+    """
+
+    SETTLING_TIME_S = 0.3
+    SETTLING_TOLERANCE = 0.1
+    SETTLING_COMMAND = 0.5
+    SINGULAR_SIN = 0.2
+
+    def __init__(self, env: gymnasium.Env, max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool = True):
+        super().__init__(env)
+        from f3r_env.camera_rate import CameraRateLayer  # here: ``import f3r_env`` stays without the model
+
+        base = env.unwrapped
+        if getattr(base, "sensing", None) is not None or env.observation_space.shape != (18,):
+            raise ValueError(f"sensing must be None for {CAMERA_RATE_ID} (its model-based layer reads the ideal "
+                             f"18-value observation), got sensing={getattr(base, 'sensing', None)!r}")
+        self.max_camera_rate = scalar("max_camera_rate", max_camera_rate, low=0.0, low_inclusive=False, high=100.0)
+        if not isinstance(sight_feedforward, (bool, np.bool_)):
+            raise ValueError(f"sight_feedforward must be True or False, got {sight_feedforward!r}")
+        self.sight_feedforward = bool(sight_feedforward)
+        self.layer = CameraRateLayer(base.params, base.ctrl_dt, sight_feedforward=self.sight_feedforward)
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._observation = None  # the env's last observation: what the layer acts on
+        self._last_joint_rate_command = None  # the acceleration feed-forward's memory [rad/s]
+        self._command = np.zeros(2)
+
+    def reset(self, **kwargs):
+        observation, info = self.env.reset(**kwargs)
+        self._observation, self._last_joint_rate_command = observation, None
+        return observation, info
+
+    def action(self, action) -> np.ndarray:
+        """The env's normalized torque (float32, (3,)) for ``action`` at the last observation; it
+        advances the acceleration feed-forward's memory (call it once per step, as :meth:`step` does)."""
+        command = np.asarray(action, dtype=np.float64)
+        if command.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got shape {command.shape}")
+        if np.isnan(command).any():
+            raise ValueError(f"action contains NaN: {command}")
+        if self._observation is None:
+            raise gymnasium.error.ResetNeeded(f"{CAMERA_RATE_ID}: call reset() before step()")
+        self._command = np.clip(command, -1.0, 1.0) * self.max_camera_rate
+        torque, self._last_joint_rate_command = self.layer.action(self._observation, self._command,
+                                                                  self._last_joint_rate_command)
+        return torque
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(self.action(action))
+        self._observation = observation
+        info["camera_rate_command"] = self._command.copy()
+        return observation, reward, terminated, truncated, info
+
+
 class SightRateCost(gymnasium.Wrapper):
     """Training-time reward shaping: a cost on the rate of the line of sight in the camera frame,
 
@@ -181,7 +282,18 @@ def make_joint_rate_env(max_joint_rate=MAX_JOINT_RATE, servo_gain=SERVO_GAIN, **
     return JointRateServo(Floating3REnv(**env_kwargs), max_joint_rate=max_joint_rate, servo_gain=servo_gain)
 
 
-VARIANTS = {JOINT_RATE_ID: "f3r_env.interfaces:make_joint_rate_env"}
+def make_camera_rate_env(max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool = True,
+                         **env_kwargs: Any) -> CameraRateServo:
+    """The entry point of ``Floating3RCameraRate-v0``: a :class:`f3r_env.env.Floating3REnv` built with
+    ``env_kwargs`` inside a :class:`CameraRateServo`."""
+    from f3r_env.env import Floating3REnv
+
+    return CameraRateServo(Floating3REnv(**env_kwargs), max_camera_rate=max_camera_rate,
+                           sight_feedforward=sight_feedforward)
+
+
+VARIANTS = {JOINT_RATE_ID: "f3r_env.interfaces:make_joint_rate_env",
+            CAMERA_RATE_ID: "f3r_env.interfaces:make_camera_rate_env"}
 """The registered variants beside ``Floating3R-v0``: env id -> entry point."""
 
 

@@ -1,0 +1,295 @@
+"""``Floating3RCameraRate-v0`` (f3r_env.interfaces.CameraRateServo): the model-based camera-rate
+interface as a registered env. It reaches a commanded camera rate within its stated time, keeps the
+actuators' torque limits, gives bit for bit the torques of the agent-side layer and of the PPO
+agent's camera_rate interface, refuses bad keywords and sensed observations, passes Gymnasium's
+checker, pickles and reseeds like the other variants."""
+
+from __future__ import annotations
+
+import pickle
+import re
+import warnings
+
+import gymnasium
+import mujoco
+import numpy as np
+import pytest
+
+import f3r_env
+from f3r_env.interfaces import (
+    CAMERA_RATE_ID,
+    MAX_CAMERA_RATE,
+    VARIANTS,
+    CameraRateServo,
+    make_camera_rate_env,
+    register_variants,
+)
+
+register_variants()
+
+
+def _servo(env) -> CameraRateServo:
+    while not isinstance(env, CameraRateServo):
+        env = env.env
+    return env
+
+
+def _camera_rate(env) -> np.ndarray:
+    """The simulated camera's angular velocity about x4, y4 [rad/s] (MuJoCo's, in the site frame {4})."""
+    base = env.unwrapped
+    velocity = np.zeros(6)
+    mujoco.mj_objectVelocity(base.model, base.data, mujoco.mjtObj.mjOBJ_SITE, base.camera_site_id, velocity, 1)
+    return velocity[:2]
+
+
+def test_registered_with_the_base_envs_time_limit_spaces_and_keywords():
+    register_variants()  # idempotent
+    spec = gymnasium.spec(CAMERA_RATE_ID)
+    assert spec.entry_point == VARIANTS[CAMERA_RATE_ID] == "f3r_env.interfaces:make_camera_rate_env"
+    assert spec.max_episode_steps == f3r_env.MAX_EPISODE_STEPS
+    env = gymnasium.make(CAMERA_RATE_ID, precision_weight=0.5, target_motion="linear")
+    assert env.action_space == gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    assert env.observation_space == gymnasium.make(f3r_env.ENV_ID).observation_space
+    assert env.unwrapped.precision_weight == 0.5 and env.unwrapped.target_motion == "linear"
+    servo = _servo(env)
+    assert servo.max_camera_rate == MAX_CAMERA_RATE == 1.0 and servo.sight_feedforward
+    assert servo.layer.sight_feedforward
+    obs, _ = env.reset(seed=3)
+    _, _, _, _, info = env.step(np.array([0.5, -2.0], np.float32))
+    np.testing.assert_array_equal(info["camera_rate_command"], [0.5, -1.0])  # clipped, times the rate
+    slow = gymnasium.make(CAMERA_RATE_ID, max_camera_rate=0.25)
+    slow.reset(seed=3)
+    np.testing.assert_array_equal(slow.step(np.array([0.5, -2.0], np.float32))[4]["camera_rate_command"],
+                                  [0.125, -0.25])
+
+
+def test_the_defaults_are_the_shipped_ppo_policys_interface():
+    from agents.ppo import camera_rate_mode
+
+    assert MAX_CAMERA_RATE == camera_rate_mode()["rate_max"]
+
+
+def _step_response(seed: int):
+    """From a default reset, a step command of the stated size held 1 s, ``sight_feedforward`` off:
+    the largest error of the simulated camera's rate about x4, y4 [rad/s] after each step, the
+    times [s], the tolerance (10 % of the largest commanded component) and the lowest |sin theta2|."""
+    env = gymnasium.make(CAMERA_RATE_ID, sight_feedforward=False)
+    env.reset(seed=seed)
+    bound = CameraRateServo.SETTLING_COMMAND
+    rng = np.random.default_rng(seed)
+    command = rng.uniform(-bound, bound, 2)
+    command[rng.integers(2)] = rng.choice([-bound, bound])  # one component at the stated bound
+    target = command * MAX_CAMERA_RATE
+    data = env.unwrapped.data
+    errors, times, lowest = [], [], 1.0
+    for _ in range(50):
+        _, _, terminated, _, info = env.step(command.astype(np.float32))
+        assert not terminated
+        errors.append(np.max(np.abs(_camera_rate(env) - target)))
+        times.append(info["time"])
+        lowest = min(lowest, abs(np.sin(data.qpos[8])))
+    np.testing.assert_allclose(info["camera_rate_command"], target)
+    return np.array(errors), np.array(times), CameraRateServo.SETTLING_TOLERANCE * np.max(np.abs(target)), lowest
+
+
+def test_a_commanded_camera_rate_is_reached_within_the_stated_time():
+    """On 20 seeds: every response that stays away from the singular arm (the stated condition) is
+    within tolerance from SETTLING_TIME_S on, and at least 12 of the 20 are checked."""
+    checked = 0
+    for seed in range(10_000, 10_020):
+        errors, times, tolerance, lowest = _step_response(seed)
+        assert errors[0] > tolerance, seed  # a response, not a start already at the command
+        if lowest < CameraRateServo.SINGULAR_SIN:
+            continue  # outside the stated condition
+        after = times >= CameraRateServo.SETTLING_TIME_S - 1e-9
+        assert np.all(errors[after] <= tolerance), (seed, errors[after].max())
+        checked += 1
+    assert checked >= 12
+
+
+def test_the_stated_time_is_missed_with_a_tenth_of_the_layers_joint_rate_gain():
+    """A tenth of the layer's joint-rate gain misses the settling time: the stated time is the layer's."""
+    env = gymnasium.make(CAMERA_RATE_ID, sight_feedforward=False)
+    servo = _servo(env)
+    servo.layer._controller.k_v /= 10
+    env.reset(seed=10_001)
+    command = np.array([CameraRateServo.SETTLING_COMMAND, 0.0], np.float32)
+    for _ in range(round(CameraRateServo.SETTLING_TIME_S / env.unwrapped.ctrl_dt)):
+        env.step(command)
+    assert abs(_camera_rate(env)[0] - command[0]) > CameraRateServo.SETTLING_TOLERANCE * command[0]
+
+
+@pytest.mark.parametrize("limits", [None, (0.5, 0.3, 0.05)])
+def test_torque_limits_hold_under_extreme_commands(limits):
+    params = None if limits is None else f3r_env.Params(torque_limits=limits)
+    env = gymnasium.make(CAMERA_RATE_ID, params=params, max_camera_rate=20.0)
+    env.reset(seed=10_050)
+    data = env.unwrapped.data
+    torque_limits = np.asarray(env.unwrapped.params.torque_limits)
+    rng = np.random.default_rng(0)
+    saturated = np.zeros(3, bool)
+    for k in range(150):
+        command = rng.choice([-1.0, 1.0], 2) if k % 30 < 15 else rng.uniform(-5, 5, 2)  # out of range: clipped
+        env.step(command.astype(np.float32))
+        assert np.all(np.abs(data.ctrl) <= 1.0)
+        applied = np.abs(data.qfrc_actuator[6:9])
+        assert np.all(applied <= torque_limits * (1 + 1e-9)), (applied, torque_limits)
+        saturated |= applied >= torque_limits * (1 - 1e-6)
+    assert saturated.any()  # the check above saw the clip act
+
+
+def _actions(seed: int, steps: int) -> np.ndarray:
+    """Commands, some out of range (the clip is part of the interface)."""
+    return np.random.default_rng(seed).uniform(-1.3, 1.3, (steps, 2)).astype(np.float32)
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"target_motion": "circular", "joint_rate_std": 0.5}])
+def test_bit_identical_to_the_agent_side_layer_driving_the_torque_env(kwargs):
+    """The variant is Floating3R-v0 driven by agents.pointing.CameraRateLayer (the re-export) on the
+    observation, with the last joint-rate command carried: same torques, observations, rewards."""
+    from agents.pointing import CameraRateLayer
+
+    variant = gymnasium.make(CAMERA_RATE_ID, **kwargs)
+    torque_env = gymnasium.make(f3r_env.ENV_ID, **kwargs)
+    layer = CameraRateLayer()
+    for episode in range(2):  # the second episode starts without the first one's memory
+        obs_v, _ = variant.reset(seed=10_060 + episode)
+        obs_t, _ = torque_env.reset(seed=10_060 + episode)
+        last = None
+        for action in _actions(episode, 120):
+            torque, last = layer.action(obs_t, np.clip(action.astype(float), -1, 1) * MAX_CAMERA_RATE, last)
+            obs_v, r_v, term_v, trunc_v, _ = variant.step(action)
+            obs_t, r_t, term_t, trunc_t, _ = torque_env.step(torque)
+            np.testing.assert_array_equal(variant.unwrapped.data.ctrl, torque_env.unwrapped.data.ctrl)
+            np.testing.assert_array_equal(obs_v, obs_t)
+            assert (r_v, term_v, trunc_v) == (r_t, term_t, trunc_t)
+
+
+def test_bit_identical_to_the_ppo_agents_camera_rate_wrapper():
+    """agents.ppo's camera_rate interface (make_action_wrapper, what train.py trains through) and
+    the variant, given the same commands: the same simulation, observations and rewards."""
+    from agents.ppo import camera_rate_mode, make_action_wrapper, policy_observation
+
+    mode = camera_rate_mode()
+    ppo_env = make_action_wrapper(mode)(gymnasium.make(f3r_env.ENV_ID, target_motion="linear"))
+    variant = gymnasium.make(CAMERA_RATE_ID, target_motion="linear")
+    for episode in range(2):
+        seen, _ = ppo_env.reset(seed=20 + episode)
+        obs, _ = variant.reset(seed=20 + episode)
+        np.testing.assert_array_equal(seen, policy_observation(obs, mode))
+        for action in _actions(10 + episode, 150):
+            seen, r_ppo, *end_ppo = ppo_env.step(action)
+            obs, r_var, *end_var = variant.step(action)
+            np.testing.assert_array_equal(ppo_env.unwrapped.data.qvel, variant.unwrapped.data.qvel)
+            np.testing.assert_array_equal(seen, policy_observation(obs, mode))
+            np.testing.assert_array_equal(ppo_env.unwrapped._observation, obs)
+            assert r_ppo == r_var and end_ppo[:2] == end_var[:2]
+
+
+@pytest.mark.slow
+def test_the_shipped_ppo_policy_through_the_variant_is_the_ppo_agent():
+    """The shipped policy's commands through Floating3RCameraRate-v0 give the PPOAgent's episode."""
+    pytest.importorskip("stable_baselines3")
+    from agents.ppo import PPOAgent, normalized_observation
+
+    agent = PPOAgent()
+    agent_env, variant = gymnasium.make(f3r_env.ENV_ID), gymnasium.make(CAMERA_RATE_ID)
+    obs_a, _ = agent_env.reset(seed=900_000)
+    obs_v, _ = variant.reset(seed=900_000)
+    state = None
+    for _ in range(150):
+        torque, state = agent.predict(obs_a, state)
+        command, _ = agent.model.policy.predict(normalized_observation(obs_v, agent.obs_normalizer, agent.interface),
+                                                deterministic=True)
+        obs_a, r_a, *_ = agent_env.step(torque)
+        obs_v, r_v, *_ = variant.step(command)
+        np.testing.assert_array_equal(obs_a, obs_v)
+        assert r_a == r_v
+    assert np.degrees(np.arccos(np.clip(obs_v[2], -1, 1))) < 5.0  # the policy pointed: a real episode
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"max_camera_rate": 0.0}, r"max_camera_rate must be in \(0.0, 100.0\]"),
+    ({"max_camera_rate": 101.0}, r"max_camera_rate must be in \(0.0, 100.0\]"),
+    ({"max_camera_rate": float("nan")}, "max_camera_rate must be finite"),
+    ({"max_camera_rate": "1.0"}, "max_camera_rate must be a real number"),
+    ({"max_camera_rate": True}, "max_camera_rate must be a real number"),
+    ({"sight_feedforward": "yes"}, "sight_feedforward must be True or False"),
+    ({"sight_feedforward": 1}, "sight_feedforward must be True or False"),
+    ({"sensing": "camera"}, "sensing must be None"),
+    ({"precision_weight": -1.0}, "precision_weight"),  # the base env's own check
+])
+def test_bad_keywords_are_refused_naming_them(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gymnasium.make(CAMERA_RATE_ID, **kwargs)
+
+
+def test_the_camera_variants_sensed_observation_is_refused():
+    with pytest.raises(ValueError, match=re.escape(f"sensing must be None for {CAMERA_RATE_ID}")):
+        CameraRateServo(gymnasium.make(f3r_env.CAMERA_ENV_ID))
+
+
+def test_bad_actions_and_a_step_before_reset_are_refused():
+    env = make_camera_rate_env()
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(np.zeros(2, np.float32))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.array([0.0, np.nan], np.float32))
+    with pytest.raises(ValueError, match=r"shape \(2,\)"):
+        env.step(np.zeros(3, np.float32))
+
+
+def test_gymnasium_check_env_passes():
+    from gymnasium.utils.env_checker import check_env
+
+    allowed = [r".*Box observation space (minimum|maximum) value is -?infinity.*",
+               r".*is different from the unwrapped version.*"]  # a wrapper variant, by design
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(make_camera_rate_env(), skip_render_check=True)
+    unexpected = [str(w.message) for w in caught if not any(re.match(p, str(w.message), re.S) for p in allowed)]
+    assert unexpected == []
+
+
+def _trajectory(env, seed: int, steps: int = 40):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for action in _actions(seed, steps):
+        obs, reward, terminated, truncated, info = env.step(action)
+        out.append((obs, reward, terminated, truncated, info["camera_rate_command"]))
+    return out
+
+
+def _assert_same(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        for u, v in zip(x, y):
+            np.testing.assert_array_equal(u, v)
+
+
+def test_reset_clears_the_feedforward_memory_and_seeds_repeat():
+    used = gymnasium.make(CAMERA_RATE_ID)
+    _trajectory(used, seed=5)  # leaves a last joint-rate command behind
+    assert _servo(used)._last_joint_rate_command is not None
+    _assert_same(_trajectory(used, seed=7), _trajectory(gymnasium.make(CAMERA_RATE_ID), seed=7))
+
+
+def test_a_kept_memory_would_change_the_first_step():
+    """What the reset test guards: the first torque of an episode with the last one's memory differs."""
+    env = make_camera_rate_env()
+    env.reset(seed=7)
+    fresh = env.action(np.array([0.5, 0.5]))
+    env.reset(seed=7)
+    env._last_joint_rate_command = fresh_command = env.layer.action(env._observation, [0.0, 0.0])[1]
+    assert not np.array_equal(env.action(np.array([0.5, 0.5])), fresh), fresh_command
+
+
+@pytest.mark.parametrize("wrapped", [False, True])
+def test_pickles_and_the_copy_runs_identically_from_the_same_seed(wrapped):
+    kwargs = dict(params=f3r_env.Params(base_mass=12.0), target_motion="circular", max_camera_rate=0.5)
+    env = gymnasium.make(CAMERA_RATE_ID, **kwargs) if wrapped else make_camera_rate_env(**kwargs)
+    _trajectory(env, seed=1, steps=7)
+    clone = pickle.loads(pickle.dumps(env))
+    assert _servo(clone).max_camera_rate == 0.5 and clone.unwrapped.params.base_mass == 12.0
+    _assert_same(_trajectory(env, seed=11), _trajectory(clone, seed=11))
