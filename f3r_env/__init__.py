@@ -4,7 +4,7 @@
 and moved as a real camera arm: ``sensing="camera", actuation="realistic"``, see
 ``f3r_env.sensing``, ``f3r_env.actuation``); ``gymnasium.make("f3r_env:Floating3R-v0")`` imports
 and registers them in one go. It also registers the action-interface variants of
-:mod:`f3r_env.interfaces` (``Floating3RJointRate-v0``). This package never imports torch.
+:mod:`f3r_env.interfaces` (``Floating3RJointRate-v0``, ``Floating3RCameraRate-v0``). This package never imports torch.
 """
 
 from gymnasium.envs.registration import register, registry

@@ -4,9 +4,9 @@ through ``gymnasium.make`` alone.
 ===========================  ==============================================================  ===========
 env id                       action                                                          model-based
 ===========================  ==============================================================  ===========
-``Floating3R-v0``            normalized joint torques (the seed's interface, the default)     no
-``Floating3RJointRate-v0``   joint-rate commands through a joint servo in the env             no
-``Floating3RCameraRate-v0``  the camera's angular velocity about x4, y4 (:class:`CameraRateServo`)  **yes**
+``Floating3R-v0``            normalized joint torques (the seed's interface, the default)    no
+``Floating3RJointRate-v0``   joint-rate commands through a joint servo in the env            no
+``Floating3RCameraRate-v0``  the camera's angular velocity about x4, y4 (CameraRateServo)    **yes**
 ===========================  ==============================================================  ===========
 
 Every variant keeps the base env's observation (the 18 values of
