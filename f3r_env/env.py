@@ -33,7 +33,7 @@ from f3r_env.params import InitialState, Params, Scenario, scenario
 from f3r_env.sensing import SENSED_OBSERVATION_NAMES, Sensors, sensing_config
 
 __all__ = ["Floating3REnv", "TARGET_MOTIONS", "OBSERVATION_NAMES", "SENSED_OBSERVATION_NAMES", "RESET_OPTIONS",
-           "VELOCITY_LIMIT"]
+           "VELOCITY_LIMIT", "sight_rate_term"]
 
 TARGET_MOTIONS = ("static", "linear", "circular")
 RESET_OPTIONS = ("scenario", "initial_state", "target", "target_velocity")
@@ -49,6 +49,14 @@ _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target_start", "_target_vel
                   "_circle_radius", "_circle_rate", "_motion", "_diverged", "_needs_reset")
 _SHARED_BUFFERS = ("_target_state", "_observation")  # held by the Observer too
 _mj_step = mujoco.mj_step  # bound once: step runs it every control step
+
+
+def sight_rate_term(weight: float, observation: np.ndarray) -> float:
+    """The reward term ``-weight * |d(los)/dt|^2`` of an 18-value observation: ``d(los)/dt`` its
+    entries 3:6 (the line of sight's rate in the camera frame {4}, 1/s) in float64, ``weight`` in
+    s^2. The env's ``reward_sight_rate`` and :class:`f3r_env.interfaces.SightRateCost`'s added term."""
+    rate = observation[3:6].astype(np.float64)
+    return -weight * float(rate @ rate)
 
 
 class Floating3REnv(MujocoEnv, utils.EzPickle):
@@ -155,7 +163,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     ## Rewards
 
-    ``reward = reward_pointing + reward_ctrl + reward_precision``, each term in ``info``:
+    ``reward = reward_pointing + reward_ctrl + reward_precision + reward_sight_rate``, each term
+    in ``info``:
 
     - ``reward_pointing = -pointing_weight * 2 (1 - cos(angle))``, with ``angle`` the pointing
       angle between the optical axis and the line of sight. Near the target it equals
@@ -167,6 +176,13 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
       [-precision_weight, 0]; off by default. Near the target it too is proportional to
       ``angle^2`` to leading order, with a curvature ``1/precision_scale^2`` that rewards fine
       pointing more sharply (a shaping term for learning agents).
+    - ``reward_sight_rate = -sight_rate_cost_weight * |d(los)/dt|^2``, with ``d(los)/dt`` the
+      line of sight's rate in {4} (the ideal observation's entries 3:6, 1/s; the true rate, also
+      with ``sensing`` on); off by default (0.0, and then the reward is the other three terms'
+      sum, bit for bit). The image's motion: zero while the camera holds a target still in view,
+      also a moving one it tracks; a shaping term that damps the free-floating arm for learning
+      agents, the same term, bit for bit, as ``f3r_env.interfaces.SightRateCost`` adds to the
+      ideal env's reward (``f3r_env.env.sight_rate_term``).
 
     ## Starting State
 
@@ -206,7 +222,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     receding at an absurd speed). MuJoCo's automatic reset is disabled in the model, so a bad
     state is never silently replaced. Then ``info["diverged"]`` is True, ``info["divergence"]``
     says why, the observation is the last finite one, the reward is the worst possible
-    (``-4 pointing_weight - 3 ctrl_cost_weight - precision_weight``) and the env must be reset.
+    (``-4 pointing_weight - 3 ctrl_cost_weight - precision_weight``; plus ``reward_sight_rate`` of
+    that observation when ``sight_rate_cost_weight`` > 0) and the env must be reset.
     No exception and no NaN reaches the caller. ``reset`` refuses, with ``ValueError``, a state
     whose observation would not be finite in float32.
 
@@ -216,7 +233,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     ``f3r_env.geometry.pointing_errors`` for the focal plane and behind the camera),
     ``pointing_angle`` [rad], ``target_in_camera`` (e in {4}, m), ``base_angular_velocity`` (base
     frame {0}, rad/s), ``time`` [s], ``diverged`` and the reward terms ``reward_pointing``,
-    ``reward_ctrl``, ``reward_precision``; on divergence ``divergence`` (why) and only the flag and
+    ``reward_ctrl``, ``reward_precision``, ``reward_sight_rate``; on divergence ``divergence`` (why) and only the flag and
     the reward terms. After ``reset``: the same keys (the reward terms 0.0) plus
     ``target_position`` (earth frame, m); during an episode ``env.unwrapped.target_position``
     gives it.
@@ -232,6 +249,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     | ctrl_cost_weight | float | 0.01 | weight of sum(action^2) |
     | precision_weight | float | 0.0 | weight of the precision term |
     | precision_scale_deg | float | 1.0 | angular scale of the precision term [deg] |
+    | sight_rate_cost_weight | float | 0.0 | weight of the line-of-sight rate cost abs(d(los)/dt)^2 [s^2], in [0, 1e6] |
     | target_motion | str | 'static' | 'static', 'linear' or 'circular' |
     | target_angular_speed | float | 0.1 | apparent angular speed of a moving target [rad/s] |
     | target_circle_angle | float | 0.1 | circle radius over target distance [rad] |
@@ -289,6 +307,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         camera_name: str = EYE_CAMERA,
         sensing: Any = None,
         actuation: Any = None,
+        sight_rate_cost_weight: float = 0.0,
     ):
         utils.EzPickle.__init__(
             self, params, sim_dt, ctrl_dt, pointing_weight, ctrl_cost_weight, precision_weight,
@@ -296,7 +315,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             target_angular_speed, target_circle_angle, target_distance_range,
             max_initial_pointing_error_deg, joint_angle_range, joint_rate_std,
             base_angular_velocity_std, marker_distance, render_mode, width, height, camera_name,
-            sensing, actuation,
+            sensing, actuation, sight_rate_cost_weight,
         )
         if params is None:
             params = Params()
@@ -316,6 +335,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self.precision_scale_deg = scalar("precision_scale_deg", precision_scale_deg, low=0.0,
                                            low_inclusive=False, high=180.0)
         self._precision_scale = math.radians(self.precision_scale_deg)
+        self.sight_rate_cost_weight = scalar("sight_rate_cost_weight", sight_rate_cost_weight, low=0.0, high=1e6)
         if target_motion not in TARGET_MOTIONS:
             raise ValueError(f"target_motion must be one of {TARGET_MOTIONS}, got {target_motion!r}")
         self.target_motion = target_motion
@@ -459,8 +479,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         return (reward_pointing + reward_ctrl + reward_precision,
                 (reward_pointing, reward_ctrl, reward_precision))
 
-    def _info(self, quantities: tuple[float, ...], reward_terms=(0.0, 0.0, 0.0)) -> dict[str, Any]:
-        """The step's ``info`` from the Observer's quantities (``f3r_env.observation.QUANTITIES``)."""
+    def _info(self, quantities: tuple[float, ...], reward_terms=(0.0, 0.0, 0.0),
+              reward_sight_rate: float = 0.0) -> dict[str, Any]:
+        """The step's ``info`` from the Observer's quantities (``f3r_env.observation.QUANTITIES``),
+        the terms of :meth:`_get_rew` and the sight-rate term."""
         e1, e2, e3, _, _, _, error1, error2, angle, _ = quantities
         return {
             "error1": error1,
@@ -473,6 +495,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             "reward_pointing": reward_terms[0],
             "reward_ctrl": reward_terms[1],
             "reward_precision": reward_terms[2],
+            "reward_sight_rate": reward_sight_rate,
         }
 
     def _check_action(self, action: Any) -> list[float]:
@@ -530,7 +553,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         if quantities is None:
             return self._diverge()
         reward, terms = self._get_rew(quantities[9], quantities[8], a0 * a0 + a1 * a1 + a2 * a2)
-        info = self._info(quantities, terms)
+        sight_rate = 0.0
+        if self.sight_rate_cost_weight:  # added last: the order SightRateCost adds it in
+            sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation)
+            reward = reward + sight_rate
+        info = self._info(quantities, terms, sight_rate)
         if self.render_mode == "human":
             self.render()
         if self._sensors is None:
@@ -551,10 +578,14 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     def _diverged_result(self):
         pointing, ctrl, precision = self._worst_terms
-        info = {"diverged": True, "divergence": self._diverged,
-                "reward_pointing": pointing, "reward_ctrl": ctrl, "reward_precision": precision}
+        reward, sight_rate = self._worst_reward, 0.0
+        if self.sight_rate_cost_weight:  # of the last healthy observation, returned again
+            sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation)
+            reward = reward + sight_rate
+        info = {"diverged": True, "divergence": self._diverged, "reward_pointing": pointing, "reward_ctrl": ctrl,
+                "reward_precision": precision, "reward_sight_rate": sight_rate}
         last = self._observation if self._sensors is None else self._sensed
-        return last.copy(), self._worst_reward, True, False, info
+        return last.copy(), reward, True, False, info
 
     # -- reset --------------------------------------------------------------------------------
 

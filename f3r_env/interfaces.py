@@ -229,6 +229,11 @@ class SightRateCost(gymnasium.Wrapper):
     noise spins the arm up (docs/learning.md). ``info["reward_sight_rate"]`` is the added term. Use it
     for training; evaluate on the env's own reward (rl-zoo3: ``env_wrapper`` in hyperparams/*.yml).
 
+    The env's own keyword ``sight_rate_cost_weight`` gives the same term, bit for bit on the ideal
+    observation (one definition: :func:`f3r_env.env.sight_rate_term`), from the true line-of-sight
+    rate also with ``sensing`` on; this wrapper reads the observation it is given (on a sensed
+    env obs[3:6] are not the line of sight's rate) and stays for the zoo files that name it.
+
     Args:
         env: a Floating3R env (any interface: the observation is the same).
         weight: the cost's weight [s^2], >= 0 (default 0.05: a camera turning at 1 rad/s costs as
@@ -240,9 +245,10 @@ class SightRateCost(gymnasium.Wrapper):
         self.weight = scalar("weight", weight, low=0.0, high=1e6)
 
     def step(self, action):
+        from f3r_env.env import sight_rate_term  # here: ``import f3r_env`` stays without the env module
+
         observation, reward, terminated, truncated, info = self.env.step(action)
-        rate = observation[3:6].astype(np.float64)
-        cost = -self.weight * float(rate @ rate)
+        cost = sight_rate_term(self.weight, observation)
         info["reward_sight_rate"] = cost
         return observation, reward + cost, terminated, truncated, info
 

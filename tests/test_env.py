@@ -72,7 +72,53 @@ def test_reward_is_the_sum_of_its_info_terms():
         parts = {k: v for k, v in info.items() if k.startswith("reward_")}
         terms |= set(parts)
         assert reward == pytest.approx(sum(parts.values()), abs=1e-12)
-    assert terms == {"reward_pointing", "reward_ctrl", "reward_precision"}
+    assert terms == {"reward_pointing", "reward_ctrl", "reward_precision", "reward_sight_rate"}
+    assert info["reward_sight_rate"] == 0.0  # off by default
+
+
+@pytest.mark.parametrize("env_id", [f3r_env.ENV_ID, "Floating3RJointRate-v0", "Floating3RCameraRate-v0"])
+def test_sight_rate_cost_weight_is_sight_rate_costs_term_bit_for_bit(env_id):
+    """The env's keyword and f3r_env.interfaces.SightRateCost (what the zoo files name) give the same
+    term and the same reward, to the last bit, on every interface; 0 adds nothing."""
+    from f3r_env.interfaces import SightRateCost
+
+    keyword = gymnasium.make(env_id, sight_rate_cost_weight=0.05, precision_weight=0.5)
+    wrapper = SightRateCost(gymnasium.make(env_id, precision_weight=0.5), weight=0.05)
+    plain = gymnasium.make(env_id, precision_weight=0.5)
+    for env in (keyword, wrapper, plain):
+        env.reset(seed=10_081)
+    costs = []
+    for action in np.random.default_rng(3).uniform(-1, 1, (60, keyword.action_space.shape[0])).astype(np.float32):
+        obs_k, r_k, *_, info_k = keyword.step(action)
+        obs_w, r_w, *_, info_w = wrapper.step(action)
+        obs_p, r_p, *_, info_p = plain.step(action)
+        np.testing.assert_array_equal(obs_k, obs_w)
+        assert info_k["reward_sight_rate"] == info_w["reward_sight_rate"]
+        assert r_k == r_w == r_p + info_k["reward_sight_rate"]
+        assert r_p == info_p["reward_pointing"] + info_p["reward_ctrl"] + info_p["reward_precision"]
+        rate = obs_k[3:6].astype(float)
+        assert info_k["reward_sight_rate"] == pytest.approx(-0.05 * rate @ rate, rel=1e-12)
+        costs.append(info_k["reward_sight_rate"])
+    assert min(costs) < -1e-4  # the arm moved: the test saw a cost
+
+
+def test_sight_rate_cost_on_divergence_is_that_of_the_last_observation():
+    params = Params(torque_limits=(1e9, 1e9, 1e9), link_inertias=((1e-9,) * 3,) * 3, link_masses=(1e-6,) * 3)
+    from f3r_env.interfaces import SightRateCost
+
+    keyword = make(params=params, sight_rate_cost_weight=0.05)
+    wrapper = SightRateCost(make(params=params), weight=0.05)
+    keyword.reset(seed=0)
+    wrapper.reset(seed=0)
+    for _ in range(500):
+        obs, reward, terminated, _, info = keyword.step(np.ones(3))
+        assert (reward, terminated) == wrapper.step(np.ones(3))[1:3]
+        if terminated:
+            break
+    assert info["diverged"]
+    rate = obs[3:6].astype(float)
+    assert info["reward_sight_rate"] == pytest.approx(-0.05 * rate @ rate, rel=1e-12)
+    assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")))
 
 
 def test_seeded_reset_reproduces_the_full_state_and_trajectory():
@@ -205,6 +251,8 @@ def test_default_start_distribution_follows_its_keywords():
     ({"sim_dt": 0.0}, r"sim_dt must be in \(0.0, 1.0\]"),
     ({"ctrl_dt": 0.013}, "ctrl_dt must be a whole multiple of sim_dt"),
     ({"pointing_weight": -1.0}, r"pointing_weight must be in \[0.0, inf\]"),
+    ({"sight_rate_cost_weight": -0.1}, r"sight_rate_cost_weight must be in \[0.0, 1000000.0\]"),
+    ({"sight_rate_cost_weight": float("inf")}, "sight_rate_cost_weight must be finite"),
     ({"target_motion": "spiral"}, "target_motion must be one of"),
     ({"target_distance_range": (5.0, 1.0)}, "low <= high"),
     ({"max_initial_pointing_error_deg": 200.0}, r"max_initial_pointing_error_deg must be in \[0.0, 180.0\]"),
@@ -516,7 +564,7 @@ NUMERIC_KEYWORDS = [name for name, parameter in inspect.signature(Floating3REnv.
 def test_every_numeric_keyword_is_listed():
     assert {"sim_dt", "ctrl_dt", "ctrl_cost_weight", "precision_scale_deg", "target_distance_range", "width",
             "height", "marker_distance"} <= set(NUMERIC_KEYWORDS)
-    assert len(NUMERIC_KEYWORDS) == 16
+    assert len(NUMERIC_KEYWORDS) == 17
 
 
 @pytest.mark.parametrize("keyword", NUMERIC_KEYWORDS)
