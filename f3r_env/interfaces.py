@@ -13,12 +13,13 @@ Every variant keeps the base env's observation (the 18 values of
 :class:`f3r_env.env.Floating3REnv`, the camera-frame line of sight first), its reward, its time
 limit and its keywords: ``gymnasium.make("Floating3RJointRate-v0", precision_weight=1.0)`` passes
 ``precision_weight`` to the env, and the servo's own keywords (``max_joint_rate``,
-``servo_gain``) to :class:`JointRateServo`; likewise ``max_camera_rate`` and ``sight_feedforward``
-to :class:`CameraRateServo`.
+``servo_gain``) to :class:`JointRateServo`; likewise ``max_camera_rate``, ``sight_feedforward`` and
+``nominal_params`` to :class:`CameraRateServo`.
 
-The camera-rate variant is **model-based**: the nominal model (``f3r_env.model.build_model(params)``,
-the robot as designed) realises the command, through :class:`f3r_env.camera_rate.CameraRateLayer`
-on the env's own observation; the PPO agent's ``camera_rate`` interface acts through the same layer.
+The camera-rate variant is **model-based**: the nominal model (``f3r_env.model.build_model(nominal_params)``,
+the robot as designed, ``Params()`` by default, whatever the env's ``params``) realises the command,
+through :class:`f3r_env.camera_rate.CameraRateLayer` on the env's own observation; the PPO agent's
+``camera_rate`` interface acts through the same layer.
 
 :func:`register_variants` registers the variants (idempotent); ``import f3r_env`` calls it.
 This module imports no torch and no agents.
@@ -26,6 +27,7 @@ This module imports no torch and no agents.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium
@@ -33,6 +35,7 @@ import numpy as np
 from gymnasium.envs.registration import register, registry
 
 from f3r_env.checks import scalar, vector
+from f3r_env.params import Params
 
 __all__ = ["JointRateServo", "CameraRateServo", "SightRateCost", "FineSight", "make_joint_rate_env",
            "make_camera_rate_env", "register_variants", "servo_parameters", "BASE_ID", "JOINT_RATE_ID",
@@ -137,14 +140,14 @@ class CameraRateServo(gymnasium.Wrapper):
     ``ValueError``. Each control step :class:`f3r_env.camera_rate.CameraRateLayer` turns the command
     into the env's normalized torques from the env's last observation alone (the 18 values: joint
     angles from their sin and cos, joint rates, the base's gyro, the line of sight and its rate), on
-    the nominal model ``f3r_env.model.build_model(params)`` (the env's ``params``) at the env's
-    ``ctrl_dt``: the generalized Jacobian with the free base's reaction, damped least squares with
+    the nominal model ``f3r_env.model.build_model(nominal_params)`` at the env's ``ctrl_dt``: the generalized Jacobian with the free base's reaction, damped least squares with
     the singularity escape, computed torque clipped to the actuators' limits, and the acceleration
     feed-forward, whose memory (the last joint-rate command) is kept across steps and cleared at
     ``reset``. With ``sight_feedforward`` the line of sight's own rate is added to the command
     (the command then corrects the pointing error only). It is **model-based**: the layer knows the
-    robot as designed, not the simulated one (an env with other ``params`` builds its layer on them;
-    ``actuation``'s delay and friction are not in it).
+    robot as designed (``nominal_params``), not the simulated one: an env made with other ``params``
+    (the benchmark's mismatch scenarios) is driven through the nominal model, as the PPO agent's layer
+    drives it, and ``actuation``'s delay and friction are not in the model either.
 
     Response, from a default reset, to a step command with every ``|u_i| <= 0.5`` (0.5 rad/s) and
     ``sight_feedforward=False``: while the arm stays away from the singular arm (``|sin theta2| >=
@@ -166,6 +169,8 @@ class CameraRateServo(gymnasium.Wrapper):
         max_camera_rate: the rate [rad/s] at an action of 1, in (0, 100] (default
             :data:`MAX_CAMERA_RATE`).
         sight_feedforward: add the line of sight's own rate to the command (a bool, default True).
+        nominal_params: the robot the layer's model is built from: an ``f3r_env.Params``, a dict of
+            its fields, or None (default: ``Params()``, the seed's robot and the PPO agent's layer's).
     """
 
     SETTLING_TIME_S = 0.3
@@ -173,7 +178,8 @@ class CameraRateServo(gymnasium.Wrapper):
     SETTLING_COMMAND = 0.5
     SINGULAR_SIN = 0.2
 
-    def __init__(self, env: gymnasium.Env, max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool = True):
+    def __init__(self, env: gymnasium.Env, max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool = True,
+                 nominal_params: Any = None):
         super().__init__(env)
         from f3r_env.camera_rate import CameraRateLayer  # here: ``import f3r_env`` stays without the model
 
@@ -185,7 +191,13 @@ class CameraRateServo(gymnasium.Wrapper):
         if not isinstance(sight_feedforward, (bool, np.bool_)):
             raise ValueError(f"sight_feedforward must be True or False, got {sight_feedforward!r}")
         self.sight_feedforward = bool(sight_feedforward)
-        self.layer = CameraRateLayer(base.params, base.ctrl_dt, sight_feedforward=self.sight_feedforward)
+        if isinstance(nominal_params, Mapping):
+            nominal_params = Params.from_dict(nominal_params)
+        elif not (nominal_params is None or isinstance(nominal_params, Params)):
+            raise ValueError(f"nominal_params must be an f3r_env.Params, a dict or None, "
+                             f"got {type(nominal_params).__name__}")
+        self.nominal_params = Params() if nominal_params is None else nominal_params
+        self.layer = CameraRateLayer(self.nominal_params, base.ctrl_dt, sight_feedforward=self.sight_feedforward)
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._observation = None  # the env's last observation: what the layer acts on
         self._last_joint_rate_command = None  # the acceleration feed-forward's memory [rad/s]
@@ -289,13 +301,13 @@ def make_joint_rate_env(max_joint_rate=MAX_JOINT_RATE, servo_gain=SERVO_GAIN, **
 
 
 def make_camera_rate_env(max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool = True,
-                         **env_kwargs: Any) -> CameraRateServo:
+                         nominal_params: Any = None, **env_kwargs: Any) -> CameraRateServo:
     """The entry point of ``Floating3RCameraRate-v0``: a :class:`f3r_env.env.Floating3REnv` built with
     ``env_kwargs`` inside a :class:`CameraRateServo`."""
     from f3r_env.env import Floating3REnv
 
     return CameraRateServo(Floating3REnv(**env_kwargs), max_camera_rate=max_camera_rate,
-                           sight_feedforward=sight_feedforward)
+                           sight_feedforward=sight_feedforward, nominal_params=nominal_params)
 
 
 VARIANTS = {JOINT_RATE_ID: "f3r_env.interfaces:make_joint_rate_env",

@@ -143,15 +143,24 @@ def _actions(seed: int, steps: int) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1.3, 1.3, (steps, 2)).astype(np.float32)
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"target_motion": "circular", "joint_rate_std": 0.5}])
-def test_bit_identical_to_the_agent_side_layer_driving_the_torque_env(kwargs):
+LIGHT_ARM = f3r_env.Params(base_mass=12.0, link_masses=(0.8, 0.8, 0.8))
+
+
+@pytest.mark.parametrize(("kwargs", "nominal"), [
+    ({}, None),
+    ({"target_motion": "circular", "joint_rate_std": 0.5}, None),
+    ({"params": LIGHT_ARM}, None),  # a mismatched robot, driven through the nominal model
+    ({"params": LIGHT_ARM}, LIGHT_ARM),  # a layer built on the robot it drives
+])
+def test_bit_identical_to_the_agent_side_layer_driving_the_torque_env(kwargs, nominal):
     """The variant is Floating3R-v0 driven by agents.pointing.CameraRateLayer (the re-export) on the
     observation, with the last joint-rate command carried: same torques, observations, rewards."""
     from agents.pointing import CameraRateLayer
 
-    variant = gymnasium.make(CAMERA_RATE_ID, **kwargs)
+    variant = gymnasium.make(CAMERA_RATE_ID, nominal_params=nominal, **kwargs)
     torque_env = gymnasium.make(f3r_env.ENV_ID, **kwargs)
-    layer = CameraRateLayer()
+    layer = CameraRateLayer(nominal)
+    assert _servo(variant).nominal_params == (nominal or f3r_env.Params())
     for episode in range(2):  # the second episode starts without the first one's memory
         obs_v, _ = variant.reset(seed=10_060 + episode)
         obs_t, _ = torque_env.reset(seed=10_060 + episode)
@@ -165,14 +174,16 @@ def test_bit_identical_to_the_agent_side_layer_driving_the_torque_env(kwargs):
             assert (r_v, term_v, trunc_v) == (r_t, term_t, trunc_t)
 
 
-def test_bit_identical_to_the_ppo_agents_camera_rate_wrapper():
+@pytest.mark.parametrize("kwargs", [{"target_motion": "linear"}, {"params": LIGHT_ARM}])
+def test_bit_identical_to_the_ppo_agents_camera_rate_wrapper(kwargs):
     """agents.ppo's camera_rate interface (make_action_wrapper, what train.py trains through) and
-    the variant, given the same commands: the same simulation, observations and rewards."""
+    the variant, given the same commands: the same simulation, observations and rewards (also on a
+    mismatched robot: both act through the nominal model)."""
     from agents.ppo import camera_rate_mode, make_action_wrapper, policy_observation
 
     mode = camera_rate_mode()
-    ppo_env = make_action_wrapper(mode)(gymnasium.make(f3r_env.ENV_ID, target_motion="linear"))
-    variant = gymnasium.make(CAMERA_RATE_ID, target_motion="linear")
+    ppo_env = make_action_wrapper(mode)(gymnasium.make(f3r_env.ENV_ID, **kwargs))
+    variant = gymnasium.make(CAMERA_RATE_ID, **kwargs)
     for episode in range(2):
         seen, _ = ppo_env.reset(seed=20 + episode)
         obs, _ = variant.reset(seed=20 + episode)
@@ -217,11 +228,23 @@ def test_the_shipped_ppo_policy_through_the_variant_is_the_ppo_agent():
     ({"sight_feedforward": "yes"}, "sight_feedforward must be True or False"),
     ({"sight_feedforward": 1}, "sight_feedforward must be True or False"),
     ({"sensing": "camera"}, "sensing must be None"),
+    ({"nominal_params": 5}, "nominal_params must be an f3r_env.Params, a dict or None"),
+    ({"nominal_params": {"base_mass": -1.0}}, "base_mass must be in"),
     ({"precision_weight": -1.0}, "precision_weight"),  # the base env's own check
 ])
 def test_bad_keywords_are_refused_naming_them(kwargs, message):
     with pytest.raises(ValueError, match=message):
         gymnasium.make(CAMERA_RATE_ID, **kwargs)
+
+
+def test_the_nominal_model_is_the_layers_not_the_envs():
+    """A layer on another robot gives other torques: the test above compares models that matter."""
+    default, light = make_camera_rate_env(params=LIGHT_ARM), make_camera_rate_env(params=LIGHT_ARM,
+                                                                                  nominal_params=LIGHT_ARM.to_dict())
+    default.reset(seed=4)
+    light.reset(seed=4)
+    assert light.nominal_params == LIGHT_ARM
+    assert not np.array_equal(default.action([0.5, -0.5]), light.action([0.5, -0.5]))
 
 
 def test_the_camera_variants_sensed_observation_is_refused():
