@@ -52,10 +52,10 @@ def test_the_check_sees_an_upward_import(tmp_path):
 
 def test_the_env_runs_without_the_extras_packages():
     """``pip install .`` installs mujoco, gymnasium and numpy only: making, resetting, stepping and
-    rendering the env (ideal and camera variants) must not import scipy, matplotlib, tqdm, torch or SB3."""
+    rendering the env (ideal, camera and action-interface variants) must not import scipy, matplotlib, tqdm, torch or SB3."""
     code = (
         "import sys, gymnasium, f3r_env\n"
-        "for env_id in ('Floating3R-v0', 'Floating3RCamera-v0', 'Floating3RJointRate-v0'):\n"
+        "for env_id in ('Floating3R-v0', 'Floating3RCamera-v0', 'Floating3RJointRate-v0', 'Floating3RCameraRate-v0'):\n"
         "    env = gymnasium.make(env_id, render_mode='rgb_array', width=32, height=32)\n"
         "    env.reset(seed=0); env.step(env.action_space.sample()); env.render(); env.close()\n"
         "extras = ('scipy', 'matplotlib', 'tqdm', 'torch', 'stable_baselines3', 'tensorboard')\n"
