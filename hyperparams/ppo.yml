@@ -12,16 +12,16 @@
 # The torque interface (the seed's, the default).
 Floating3R-v0:
   env_wrapper:
-    # Measured: with the env's reward alone PPO learned nothing in 12 of 14 runs of 200k steps (gamma 0.9-0.99,
-    # log_std_init 0/-1/-2, n_steps, gSDE, normalization, in-view starts; best: 17 deg median, gamma 0.98);
-    # with this cost on the image's motion all 7 runs learned (median final error 0.12-9 deg).
-    - f3r_env.interfaces.SightRateCost:
-        weight: 0.05
     # Measured: with it success went from 4 % to 72 % (median 1.9 -> 0.22 deg) at 300k steps.
     - f3r_env.interfaces.FineSight:
         scale: 0.01
   env_kwargs:
     precision_weight: 1.0       # the env's precision term (1 deg scale): a sharp reward below ~2 deg
+    # Measured: with the env's reward alone PPO learned nothing in 12 of 14 runs of 200k steps (gamma 0.9-0.99,
+    # log_std_init 0/-1/-2, n_steps, gSDE, normalization, in-view starts; best: 17 deg median, gamma 0.98);
+    # with this cost on the image's motion all 7 runs learned (median final error 0.12-9 deg). The same term,
+    # bit for bit, as the f3r_env.interfaces.SightRateCost(weight=0.05) wrapper the docs' runs were trained with.
+    sight_rate_cost_weight: 0.05
   normalize: true               # zoo MuJoCo (observation and reward)
   n_envs: 8
   n_steps: 256                  # 8 x 256 = 2048 steps a rollout (sb3's 2048 x 8 gave 12 updates in 200k steps)
