@@ -20,7 +20,7 @@ from pathlib import Path
 from f3r_bench.scenarios import ScenarioSpec
 from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 
-__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_LABELS", "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES",
+__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS", "AGENT_LABELS", "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES",
            "DEFAULT_MARGIN_EPISODES", "REFERENCE_EPISODES", "FULL_EPISODES", "DEFAULT_OUT", "DEFAULT_BOOTSTRAP", "EPISODES_RANGE",
            "WORKERS_RANGE", "BOOTSTRAP_RANGE", "reference_folder", "parse_agents"]
 
@@ -37,10 +37,17 @@ camera sensor, while the target is not in view; on the ideal observation each is
 LEARNED_AGENTS: dict[str, str] = {
     "zoo-torque": "agents.search:searching_zoo_torque",
     "zoo-joint-rate": "agents.search:searching_zoo_joint_rate",
+    "zoo-realistic": "agents.zoo:realistic_agent",
 }
 """Named agents outside the default run (``--agents all`` and the reference run add them): the
 model-free PPO policies trained by rl-zoo3 from ``hyperparams/ppo.yml``, on the torque and the
-joint-rate interface (:mod:`agents.zoo`), with the same scripted search on the camera."""
+joint-rate interface (:mod:`agents.zoo`), with the same scripted search on the camera; and the
+domain-randomised realistic-track policy of ``hyperparams/realistic.yml`` (docs/realistic_agent.md)."""
+
+AGENT_TRACKS: dict[str, tuple[str, ...]] = {"agents.zoo:realistic_agent": ("realistic",)}
+"""The tracks an agent acts on, by import path, for the agents that cannot act on every one (any
+other: ``"ideal"``, ``"realistic"`` and ``"margins"``): the realistic policy reads the camera
+sensor's 17 values, which neither the ideal track nor the margins (on the ideal sensors) give."""
 
 KNOWN_AGENTS: dict[str, str] = {**DEFAULT_AGENTS, **LEARNED_AGENTS}
 
@@ -127,6 +134,11 @@ class Config:
     progress: bool = True
     bootstrap: int = DEFAULT_BOOTSTRAP
     command: str = "python benchmark.py"
+
+    @staticmethod
+    def acts_on(agent_spec: str, track: str) -> bool:
+        """Whether the agent of import path ``agent_spec`` runs on ``track`` (:data:`AGENT_TRACKS`)."""
+        return track in AGENT_TRACKS.get(agent_spec, ("ideal", "realistic", "margins"))
 
     def episodes_of(self, spec: ScenarioSpec) -> int:
         """Episodes of ``spec`` in this run (its own fixed number, or its track's)."""

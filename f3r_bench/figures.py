@@ -124,17 +124,18 @@ def _figure_final_errors(plt, specs, config, by_pair, labels, colors, pixels: bo
         angle = metrics.final_value(episode.angle_deg)
         return min(error_in_pixels(angle), 1e4) if pixels else angle
 
-    n_agents = len(config.agents)
+    agents = [(label, spec) for label, spec in config.agents if config.acts_on(spec, specs[0].track)]
+    n_agents = len(agents)
     fig, ax = plt.subplots(figsize=(min(16, 3 + 1.7 * len(specs)), 4.8))
     width = 0.8 / max(n_agents, 1)
     rng = np.random.default_rng(0)
-    every = [final(e) for label, _ in config.agents for spec in specs
+    every = [final(e) for label, _ in agents for spec in specs
              for e in by_pair.get((label, spec.name), []) if e.status == "ok"]
     floor = max(1e-9, 0.3 * min(every)) if every and min(every) > 0 else 1e-6
     if pixels:
         floor = min(floor, 0.03)
     ax.set_ylim(floor, 2e4 if pixels else 400.0)
-    for a, (label, _) in enumerate(config.agents):
+    for a, (label, _) in enumerate(agents):
         if not any(e.status == "ok" for spec in specs for e in by_pair.get((label, spec.name), [])):
             ax.scatter([], [], s=8, color=colors[label], label=f"{labels[label]} (failed)")
         for k, spec in enumerate(specs):

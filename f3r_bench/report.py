@@ -213,10 +213,14 @@ def _track_tables(report: dict[str, Any], labels: dict[str, str], track: str, na
     lines = ["", f"## {title}: at a glance, success rate and median final error", "",
              "| Scenario | " + " | ".join(labels[a] for a in agents_order) + " |",
              "|---|" + "---|" * len(agents_order)]
+    absent = [label for label in agents_order if not any((name, label) in by_key for name in names)]
     for name in names:
         cells = []
         for label in agents_order:
             row = by_key.get((name, label))
+            if row is None and label in absent:
+                cells.append("—")
+                continue
             if row is None or row["status"] == "failed" or not row["metrics"]:
                 cells.append("failed")
                 continue
@@ -224,6 +228,9 @@ def _track_tables(report: dict[str, Any], labels: dict[str, str], track: str, na
             cells.append(f"{_cell(m['success_rate'], 100.0, digits=0).split(' ')[0]} % · "
                          f"{pixels(m['final_error_median_px']['value'])} px")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if absent:
+        lines += ["", f"—: not run on this track: {', '.join(labels[a] for a in absent)} "
+                  "(an agent's tracks: `f3r_bench.config.AGENT_TRACKS`)."]
 
     def episodes_cell(row):
         extra = [f"{row[key]} {key}" for key in ("failed", "diverged") if row.get(key)]

@@ -81,7 +81,9 @@ def _run(config: Config, out: Path) -> dict[str, Any]:
     rows = []
     specs = config.all_scenarios()
     for spec in specs:  # grouped by scenario: the agents side by side
-        for label, _ in config.agents:
+        for label, agent_spec in config.agents:
+            if not config.acts_on(agent_spec, spec.track):
+                continue  # an agent of other tracks: no row
             if spec.track == "margins" and (label, spec.name) not in by_pair:
                 continue  # a sweep that stopped before this setting
             episodes = by_pair.get((label, spec.name), [])
@@ -110,7 +112,8 @@ def _run(config: Config, out: Path) -> dict[str, Any]:
         notes.append(f"the paired comparisons failed: {describe(error)}")
         comparisons = []
     try:
-        margins = compare.margins(rows, margin_specs, labels) if margin_specs else {}
+        swept = [label for label, agent_spec in config.agents if config.acts_on(agent_spec, "margins")]
+        margins = compare.margins(rows, margin_specs, swept) if margin_specs else {}
     except Exception as error:  # noqa: BLE001
         notes.append(f"the margins failed: {describe(error)}")
         margins = {}

@@ -262,7 +262,8 @@ def build_tasks(config: Config) -> list[dict[str, Any]]:
     """The run's tasks: first each agent's margin sweeps (one task per sweep: its settings in
     order on the same seeds, :func:`_run_sweep`), then every agent gets the same seeds on each
     scenario (one list per scenario), in chunks of :data:`BATCH` episodes (the batched agents'
-    batches); then one frame-strip episode per agent."""
+    batches); then one frame-strip episode per agent. An agent gets only the tracks it acts on
+    (:meth:`f3r_bench.config.Config.acts_on`)."""
     tasks = []
     scenarios = config.all_scenarios()
     seeds_of = {spec.name: episode_seeds(spec, config.episodes_of(spec), config.base_seed) for spec in scenarios}
@@ -271,12 +272,12 @@ def build_tasks(config: Config) -> list[dict[str, Any]]:
         if spec.track == "margins":
             sweeps.setdefault(spec.sweep[0], []).append(spec)
     for label, agent_spec in config.agents:  # the sweeps first: the longest tasks
-        for quantity, specs in sweeps.items():
+        for quantity, specs in sweeps.items() if config.acts_on(agent_spec, "margins") else ():
             tasks.append({"kind": "sweep", "agent": label, "agent_spec": agent_spec, "sweep": quantity,
                           "scenarios": specs, "seeds": seeds_of[specs[0].name]})
     for label, agent_spec in config.agents:
         for spec in scenarios:
-            if spec.track == "margins":
+            if spec.track == "margins" or not config.acts_on(agent_spec, spec.track):
                 continue
             seeds = seeds_of[spec.name]
             for i in range(0, len(seeds), BATCH):
@@ -285,6 +286,8 @@ def build_tasks(config: Config) -> list[dict[str, Any]]:
     if config.frames:
         frame_spec = next(s for s in BENCHMARK_SCENARIOS if s.name == FRAME_SCENARIO)
         for label, agent_spec in config.agents:
+            if not config.acts_on(agent_spec, frame_spec.track):
+                continue
             tasks.append({"kind": "frames", "agent": label, "agent_spec": agent_spec, "scenario": frame_spec,
                           "seeds": episode_seeds(frame_spec, 1, config.base_seed), "frame_times": FRAME_TIMES})
     return tasks

@@ -642,6 +642,34 @@ def test_an_agent_given_shifted_seeds_is_caught(tmp_path, monkeypatch, capsys, s
     assert unequal_episodes(data["results"], data["scenarios"])
 
 
+def test_an_agent_runs_only_on_the_tracks_it_acts_on(tmp_path, monkeypatch):
+    """An agent of AGENT_TRACKS (here the line-of-sight agent, restricted to the realistic track)
+    gets no ideal-track or margin episodes and no frame strip: its glance cells there are "—" with
+    the note saying why, its rows, comparisons and sweeps exist only where it ran, and the others
+    still run everything on the same seeds."""
+    from f3r_bench import config as bench_config
+    from f3r_bench.aggregate import unequal_episodes
+    from f3r_bench.cli import main
+
+    monkeypatch.setitem(bench_config.AGENT_TRACKS, "_bench_agents:LOSAgent", ("realistic",))
+    monkeypatch.chdir(HERE)
+    status = main(["--agents", "zero=_bench_agents:ZeroAgent", "los=_bench_agents:LOSAgent", "--scenarios",
+                   "seed-example-2", "cam-in-view", "--margins", "--realistic-episodes", "2", "--margin-episodes", "1",
+                   "--workers", "1", "--bootstrap", "100", "--quiet", "--no-figures", "--out", str(tmp_path)])
+    assert status == 0
+    data = json.loads((tmp_path / "benchmark.json").read_text())
+    ran = {(row["agent"], data["scenarios"][row["scenario"]]["track"]) for row in data["results"]}
+    assert ran == {("zero", "ideal"), ("zero", "realistic"), ("zero", "margins"), ("los", "realistic")}
+    assert {(c["a"], c["b"], c["scenario"]) for c in data["comparisons"]} == {("zero", "los", "cam-in-view")}
+    assert all(set(sweep["agents"]) == {"zero"} for sweep in data["margins"].values())
+    assert unequal_episodes(data["results"], data["scenarios"]) == []
+    markdown = (tmp_path / "benchmark.md").read_text()
+    assert "| seed-example-2 | 0 % · " in markdown and " | — |" in markdown.split("## Ideal track: at a glance")[1]
+    assert "—: not run on this track: los" in markdown.split("## Realistic track: at a glance")[0]
+    assert "—: not run on this track" not in markdown.split("## Realistic track: at a glance")[1].split("\n## ")[0]
+    assert bench_config.Config.acts_on("_bench_agents:ZeroAgent", "margins")
+
+
 # -- the margins and the default run ----------------------------------------------------------------
 
 
