@@ -34,7 +34,8 @@ from agents.base import Agent
 from f3r_env.checks import scalar
 
 __all__ = ["IDEAL_SIZE", "SENSED_SIZE", "sensed_as_ideal", "SweepSearch", "Searching", "searching_pd",
-           "searching_ppo", "OUTSIDE_VIEW_MIN_DEG", "outside_view_target"]
+           "searching_ppo", "searching_zoo_torque", "searching_zoo_joint_rate", "OUTSIDE_VIEW_MIN_DEG",
+           "outside_view_target"]
 
 IDEAL_SIZE = 18
 """Length of the ideal env's observation (``f3r_env.OBSERVATION_NAMES``)."""
@@ -247,12 +248,19 @@ class Searching(Agent):
         return fixed
 
 
-def _merge_state(old, new, rows: np.ndarray):
-    """The batched agent's state with only ``rows`` taken from ``new`` (the others kept)."""
+def _merge_state(old, new, rows: np.ndarray, axis: int = 0):
+    """The batched agent's state with only ``rows`` taken from ``new`` (the others kept): an array
+    with a row per episode along ``axis``, or a :class:`agents.zoo.ZooAgent`'s dict (its ``stack``
+    (n, ...) by rows, its ``lstm`` tuple of (layers, n, hidden) arrays along axis 1)."""
     if new is None or old is None:
         return new
+    if isinstance(new, dict):
+        return {key: _merge_state(old.get(key), value, rows, 1 if key == "lstm" else 0) for key, value in new.items()}
+    if isinstance(new, tuple):
+        return tuple(_merge_state(o, v, rows, axis) for o, v in zip(old, new))
     merged = np.array(old, dtype=float, copy=True)
-    merged[rows] = np.asarray(new)[rows]
+    index = (slice(None),) * axis + (rows,)
+    merged[index] = np.asarray(new)[index]
     return merged
 
 
@@ -280,6 +288,34 @@ def searching_ppo(path=None) -> Searching:
                      reads="observation only (on the camera: the image point as a line of sight, its rate that of a "
                            "fixed target; trained on the ideal observation)",
                      uses_model="a learned policy on the nominal model's camera-rate layer")
+
+
+_ZOO_READS = ("observation only (on the camera: the image point as a line of sight and its frame-difference rate, "
+              "encoder and gyro readings in the ideal layout; trained on the ideal observation, plus FineSight)")
+
+
+def searching_zoo_torque(path=None) -> Searching:
+    """The shipped zoo PPO on the torque interface (:func:`agents.zoo.torque_agent`) with the sweep
+    search; on the camera sensor it reads :func:`sensed_as_ideal` (it was trained on the ideal
+    observation). Model-free: no ``fixed_sight`` (that rate, ``s x w_c``, comes from the nominal
+    model's camera kinematics, and it was chosen for :func:`searching_ppo`'s camera-rate layer
+    feed-forward, which this policy does not have: it reads the line of sight's rate as an input).
+    Batched."""
+    from agents.zoo import MODEL_FREE, torque_agent
+
+    agent = torque_agent() if path is None else torque_agent(path)
+    return Searching(agent, converts=True, batched=True, reads=_ZOO_READS, uses_model=MODEL_FREE)
+
+
+def searching_zoo_joint_rate(path=None) -> Searching:
+    """The shipped zoo PPO on the joint-rate interface (:func:`agents.zoo.joint_rate_agent`: its
+    commands realised agent-side by the env servo's law on the observation's joint rates, on the
+    camera the encoders' rate estimates) with the sweep search, as :func:`searching_zoo_torque`
+    (ideal layout on the camera, no ``fixed_sight``, batched)."""
+    from agents.zoo import MODEL_FREE, joint_rate_agent
+
+    agent = joint_rate_agent() if path is None else joint_rate_agent(path)
+    return Searching(agent, converts=True, batched=True, reads=_ZOO_READS, uses_model=MODEL_FREE)
 
 
 OUTSIDE_VIEW_MIN_DEG = 45.0

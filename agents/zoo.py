@@ -5,20 +5,31 @@ rebuilds, from the run's own ``config.yml``, what stood between one env and the 
 
 - the zoo's ``env_wrapper`` :class:`EncoderJointRateServo` (the joint-rate interface of
   ``hyperparams/realistic.yml``), applied to the policy's action;
+- the zoo's ``env_wrapper`` :class:`f3r_env.interfaces.FineSight` (an observation feature of
+  ``hyperparams/ppo.yml``: a deterministic function of the observation), applied to the observation
+  by FineSight's own ``observation`` method;
+- a run of ``Floating3RJointRate-v0`` (the env's joint servo, :class:`f3r_env.interfaces.JointRateServo`):
+  the policy's joint-rate command is realised as the torque of that servo's law at its gains
+  (the run's ``max_joint_rate`` / ``servo_gain``, by default :data:`f3r_env.interfaces.MAX_JOINT_RATE`
+  and :data:`f3r_env.interfaces.SERVO_GAIN`), closed on the observation's joint rates
+  (:func:`servo_torque`), so the agent acts on the torque env ``Floating3R-v0`` and its camera variants;
 - the ``VecNormalize`` statistics (``vecnormalize.pkl``, observation normalization and clipping);
 - the zoo's ``frame_stack`` (``VecFrameStack``: the last ``k`` normalized observations, oldest
   first, zeros before the episode's first);
 - a recurrent policy's LSTM state (sb3-contrib's ``RecurrentPPO``, the zoo's ``ppo_lstm``).
 
 so that ``predict(observation)`` on a single unwrapped env's observation gives the trained policy's
-action in the env's own action space (normalized torques). The memory (stack, LSTM state) is the
+action in the torque env's action space (normalized torques). On the ideal observation the joint
+rates are the simulator's rounded to float32, so the agent-side servo's torque is the env servo's
+up to that rounding: the same float32 torque where the rates are float32 numbers, otherwise at most a
+float32 ulp or so apart (tests/test_zoo_agents.py). The memory (stack, LSTM state) is the
 ``state`` that :meth:`ZooAgent.predict` returns and takes back; :meth:`ZooAgent.reset` starts it
 afresh.
 
 Layout of a zoo run (``logs/<algo>/<env id>_<n>/``): the model ``<env id>.zip`` (or
 ``best_model.zip``) and a folder ``<env id>/`` holding ``config.yml``, ``args.yml`` and, with
 ``normalize``, ``vecnormalize.pkl``. The shipped policies keep that layout
-(``agents/policies/realistic_*``).
+(``agents/policies/realistic_ppo``, ``zoo_ppo_torque``, ``zoo_ppo_joint_rate``; a record JSON beside each).
 
 Torch, Stable-Baselines3 and sb3-contrib are imported only when a :class:`ZooAgent` is created.
 """
@@ -35,14 +46,23 @@ import numpy as np
 import yaml
 
 from agents.base import Agent
-from f3r_env.interfaces import MAX_JOINT_RATE, servo_parameters
+from f3r_env.interfaces import JOINT_RATE_ID, MAX_JOINT_RATE, SERVO_GAIN, FineSight, servo_parameters
 
 __all__ = ["EncoderJointRateServo", "servo_torque", "joint_rate_estimates", "ZooAgent", "ALGORITHMS",
-           "DEFAULT_REALISTIC_POLICY", "realistic_agent"]
+           "DEFAULT_REALISTIC_POLICY", "realistic_agent", "DEFAULT_TORQUE_POLICY", "DEFAULT_JOINT_RATE_POLICY",
+           "torque_agent", "joint_rate_agent", "MODEL_FREE"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_REALISTIC_POLICY = POLICY_DIR / "realistic_ppo" / "Floating3RCamera-v0.zip"
 """The shipped realistic-track policy (its record: ``realistic_ppo.json`` beside its folder)."""
+DEFAULT_TORQUE_POLICY = POLICY_DIR / "zoo_ppo_torque" / "Floating3R-v0.zip"
+"""The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3R-v0`` entry (torque interface, FineSight;
+its record: ``zoo_ppo_torque.json``)."""
+DEFAULT_JOINT_RATE_POLICY = POLICY_DIR / "zoo_ppo_joint_rate" / "Floating3RJointRate-v0.zip"
+"""The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3RJointRate-v0`` entry (joint-rate interface,
+FineSight; its record: ``zoo_ppo_joint_rate.json``)."""
+MODEL_FREE = "none (model-free)"
+"""The ``uses_model`` label of a :class:`ZooAgent`: it uses no model of the robot."""
 
 ALGORITHMS = {
     "ppo": ("stable_baselines3", "PPO"), "a2c": ("stable_baselines3", "A2C"), "sac": ("stable_baselines3", "SAC"),
@@ -127,6 +147,22 @@ class EncoderJointRateServo(gymnasium.Wrapper):
 _REWARD_ONLY_WRAPPERS = ("f3r_env.interfaces.SightRateCost",)
 """Training wrappers that change only the reward: nothing to reproduce when acting."""
 _SERVO = f"{__name__}.EncoderJointRateServo"
+_FINE_SIGHT = "f3r_env.interfaces.FineSight"
+
+
+class _ObservationOnly(gymnasium.Env):
+    """An env that is only an observation space: what :class:`FineSight` wraps so that the agent
+    calls FineSight's own ``observation`` (no second copy of its formula). Never reset or stepped."""
+
+    def __init__(self, size: int):
+        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float32)
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+
+    def step(self, action):  # pragma: no cover  (never called)
+        raise RuntimeError("an observation-space holder is not stepped")
+
+    def reset(self, *, seed=None, options=None):  # pragma: no cover  (never called)
+        raise RuntimeError("an observation-space holder is not reset")
 
 
 class _RunLoader(yaml.SafeLoader):
@@ -208,9 +244,12 @@ class ZooAgent(Agent):
         device: torch device ("cpu").
         name: the label in tables.
 
-    Attributes: ``frame_stack`` (1 if none), ``recurrent``, ``servo`` (the
-    :class:`EncoderJointRateServo` keywords, or None: the policy's action is the env's), ``env_id``
-    and ``env_kwargs`` of training (None if not recorded).
+    Attributes: ``frame_stack`` (1 if none), ``recurrent``, ``servo`` (the keywords of
+    :func:`servo_torque` that realise the policy's joint-rate command, or None: the policy's action is
+    the env's), ``joint_rate_env`` (trained on ``Floating3RJointRate-v0``), ``fine_sight`` (the
+    :class:`f3r_env.interfaces.FineSight` applied to the observation, or None), ``observation_size``
+    (values per observation the agent reads: 18 ideal, 17 sensed), ``env_id`` and ``env_kwargs`` of
+    training (None if not recorded), ``interface``, ``reads`` and ``uses_model`` (labels for reports).
 
     Raises:
         FileNotFoundError: ``path`` does not exist, or ``config.yml`` asks for normalization and
@@ -240,14 +279,28 @@ class ZooAgent(Agent):
         self.env_kwargs = config.get("env_kwargs")
         self.frame_stack = int(config.get("frame_stack") or 1)
         self.servo = None
+        fine_sight = []
         for wrapper, kwargs in _wrappers(config):
             if wrapper == _SERVO:
                 rate, gain = servo_parameters(kwargs.get("max_joint_rate", MAX_JOINT_RATE),
                                               kwargs.get("servo_gain", ENCODER_SERVO_GAIN))
                 self.servo = {"max_joint_rate": rate, "servo_gain": gain}
+            elif wrapper == _FINE_SIGHT:
+                fine_sight.append(kwargs)
             elif wrapper not in _REWARD_ONLY_WRAPPERS:
                 raise ValueError(f"{self.path}: trained with the env wrapper {wrapper}, which ZooAgent cannot "
-                                 f"reproduce (it knows {_SERVO} and the reward-only {', '.join(_REWARD_ONLY_WRAPPERS)})")
+                                 f"reproduce (it knows {_SERVO}, {_FINE_SIGHT} and the reward-only "
+                                 f"{', '.join(_REWARD_ONLY_WRAPPERS)})")
+        if len(fine_sight) > 1:
+            raise ValueError(f"{self.path}: trained with {_FINE_SIGHT} {len(fine_sight)} times; ZooAgent applies it once")
+        self.joint_rate_env = self.env_id == JOINT_RATE_ID
+        if self.joint_rate_env:
+            if self.servo is not None:
+                raise ValueError(f"{self.path}: a {JOINT_RATE_ID} run with {_SERVO} as well (two servos in series)")
+            kwargs = self.env_kwargs or {}
+            rate, gain = servo_parameters(kwargs.get("max_joint_rate", MAX_JOINT_RATE),
+                                          kwargs.get("servo_gain", SERVO_GAIN))
+            self.servo = {"max_joint_rate": rate, "servo_gain": gain}
         self.normalizer = None
         if config.get("normalize"):
             stats = self.run_dir / "vecnormalize.pkl"
@@ -272,12 +325,25 @@ class ZooAgent(Agent):
         if shape is None or len(shape) != 1 or shape[0] % self.frame_stack:
             raise ValueError(f"{self.path}: the policy observes shape {shape}, not {self.frame_stack} stacked vectors")
         self.observation_size = shape[0] // self.frame_stack
+        self.fine_sight = None
+        if fine_sight:
+            self.observation_size -= 2  # FineSight appends two values to what the agent reads
+            if self.observation_size < 2:
+                raise ValueError(f"{self.path}: the policy observes shape {shape}, too few values for {_FINE_SIGHT}")
+            self.fine_sight = FineSight(_ObservationOnly(self.observation_size), **fine_sight[0])
         if name is not None:
             self.name = name
-        interface = "joint rate (servo on the observed encoder rates)" if self.servo is not None else "the env's action"
-        self.interface = interface
-        self.reads = ("the camera sensor's 17-value observation" if self.observation_size == 17 else
-                      f"the env's {self.observation_size}-value observation")
+        if self.joint_rate_env:
+            self.interface = (f"joint rate (the env servo's law, {JOINT_RATE_ID}'s gains, closed on the observation's "
+                              "joint rates)")
+        elif self.servo is not None:
+            self.interface = "joint rate (servo on the observed encoder rates)"
+        else:
+            self.interface = "the env's action"
+        layout = ("the camera sensor's 17-value observation" if self.observation_size == 17 else
+                  f"the env's {self.observation_size}-value observation")
+        self.reads = "observation only: " + layout + (" (plus FineSight of its line of sight)" if fine_sight else "")
+        self.uses_model = MODEL_FREE
         self._state: dict[str, Any] | None = None
 
     def reset(self, env: Any = None) -> None:
@@ -287,7 +353,10 @@ class ZooAgent(Agent):
     def policy_observation(self, observation: np.ndarray, state: dict[str, Any] | None,
                            episode_start: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
         """What the policy sees for a batch of raw observations (n, size): normalized, clipped and
-        stacked as the zoo's ``VecNormalize`` then ``VecFrameStack`` made them, and the new stack."""
+        stacked as the zoo's ``VecNormalize`` then ``VecFrameStack`` made them (after the run's
+        :class:`~f3r_env.interfaces.FineSight`, row by row, if it had one), and the new stack."""
+        if self.fine_sight is not None:
+            observation = np.stack([self.fine_sight.observation(row) for row in np.asarray(observation, np.float32)])
         normalized = observation if self.normalizer is None else self.normalizer.normalize_obs(observation)
         normalized = np.asarray(normalized, dtype=np.float32)
         n, size = normalized.shape
@@ -337,4 +406,23 @@ def realistic_agent(path: str | Path = DEFAULT_REALISTIC_POLICY, **kwargs: Any) 
     """The shipped realistic-track policy (:data:`DEFAULT_REALISTIC_POLICY`) as a :class:`ZooAgent`
     labelled ``realistic-ppo``: the benchmark's factory (``agents.zoo:realistic_agent``)."""
     kwargs.setdefault("name", "realistic-ppo")
+    return ZooAgent(path, **kwargs)
+
+
+def torque_agent(path: str | Path = DEFAULT_TORQUE_POLICY, **kwargs: Any) -> ZooAgent:
+    """The shipped PPO on the torque interface (:data:`DEFAULT_TORQUE_POLICY`, ``hyperparams/ppo.yml``
+    ``Floating3R-v0``, training seed 1) as a :class:`ZooAgent` labelled ``zoo-ppo-torque``. Reads the
+    ideal 18-value observation; on the camera sensor use :func:`agents.search.searching_zoo_torque`."""
+    kwargs.setdefault("name", "zoo-ppo-torque")
+    return ZooAgent(path, **kwargs)
+
+
+def joint_rate_agent(path: str | Path = DEFAULT_JOINT_RATE_POLICY, **kwargs: Any) -> ZooAgent:
+    """The shipped PPO on the joint-rate interface (:data:`DEFAULT_JOINT_RATE_POLICY`,
+    ``hyperparams/ppo.yml`` ``Floating3RJointRate-v0``, training seed 1) as a :class:`ZooAgent`
+    labelled ``zoo-ppo-joint-rate``: its joint-rate commands are realised agent-side by the env
+    servo's law (:func:`servo_torque` at :data:`f3r_env.interfaces.SERVO_GAIN`), so it acts on the
+    torque env. Reads the ideal 18-value observation; on the camera sensor use
+    :func:`agents.search.searching_zoo_joint_rate`."""
+    kwargs.setdefault("name", "zoo-ppo-joint-rate")
     return ZooAgent(path, **kwargs)

@@ -1,0 +1,280 @@
+"""The shipped zoo-trained policies (agents/policies/zoo_ppo_torque, zoo_ppo_joint_rate) as agents:
+they load and act; ZooAgent's FineSight is the env wrapper's, value for value; its realisation of a
+joint-rate run's command is the env servo's law (the same float32 torque where the observation's
+joint rates are the simulator's, a float32 ulp or so apart otherwise: the ideal observation rounds
+them to float32); the policies succeed on held-out seeds at the order of their records; the
+batched predict is the single one per row; the search wrappers run them on the camera sensor."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+import pytest
+import yaml
+
+import f3r_env  # noqa: F401  (registers the envs)
+from agents.search import Searching, _merge_state, outside_view_target, searching_zoo_joint_rate, searching_zoo_torque
+from agents.zoo import (
+    DEFAULT_JOINT_RATE_POLICY,
+    DEFAULT_TORQUE_POLICY,
+    MODEL_FREE,
+    ZooAgent,
+    joint_rate_agent,
+    servo_torque,
+    torque_agent,
+)
+from f3r_env import seeds
+from f3r_env.interfaces import JOINT_RATE_ID, MAX_JOINT_RATE, SERVO_GAIN, FineSight, JointRateServo
+
+pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
+
+POLICIES = Path(__file__).resolve().parents[1] / "agents" / "policies"
+HELD_OUT = list(seeds.HELD_OUT)
+
+
+@pytest.fixture(scope="module")
+def torque():
+    return torque_agent()
+
+
+@pytest.fixture(scope="module")
+def joint_rate():
+    return joint_rate_agent()
+
+
+def _servo(env) -> JointRateServo:
+    while not isinstance(env, JointRateServo):
+        env = env.env
+    return env
+
+
+def _zoo_pipeline(agent: ZooAgent, env_id: str):
+    """The zoo's own way: the env (``env_id``) with the run's FineSight wrapper, the run's
+    VecNormalize statistics, the model's deterministic action given to that env."""
+    env = FineSight(gymnasium.make(env_id), **_fine_sight_kwargs(agent))
+
+    def act(observation):
+        seen = agent.normalizer.normalize_obs(observation[None])
+        action, _ = agent.model.predict(seen.astype(np.float32), deterministic=True)
+        return action[0]
+
+    return env, act
+
+
+def _fine_sight_kwargs(agent: ZooAgent) -> dict:
+    config = yaml.load((agent.run_dir / "config.yml").read_text(), Loader=yaml.UnsafeLoader)  # noqa: S506 (our file)
+    wrappers = dict(config)["env_wrapper"]
+    (kwargs,) = [item["f3r_env.interfaces.FineSight"] for item in wrappers
+                 if isinstance(item, dict) and "f3r_env.interfaces.FineSight" in item]
+    return kwargs
+
+
+@pytest.mark.parametrize("factory, path, env_id, name", [
+    (torque_agent, DEFAULT_TORQUE_POLICY, "Floating3R-v0", "zoo-ppo-torque"),
+    (joint_rate_agent, DEFAULT_JOINT_RATE_POLICY, JOINT_RATE_ID, "zoo-ppo-joint-rate")])
+def test_the_shipped_policies_load_and_act(factory, path, env_id, name):
+    agent = factory()
+    assert agent.path == path and agent.name == name and agent.env_id == env_id
+    assert agent.batched and not agent.privileged and agent.uses_model == MODEL_FREE == "none (model-free)"
+    assert agent.observation_size == 18 and agent.fine_sight is not None and agent.normalizer is not None
+    assert "observation only" in agent.reads and "18-value" in agent.reads
+    if env_id == JOINT_RATE_ID:
+        np.testing.assert_array_equal(agent.servo["servo_gain"], SERVO_GAIN)
+        np.testing.assert_array_equal(agent.servo["max_joint_rate"], MAX_JOINT_RATE)
+        assert "joint rate" in agent.interface
+    else:
+        assert agent.servo is None and agent.interface == "the env's action"
+    env = gymnasium.make("Floating3R-v0")
+    observation, _ = env.reset(seed=HELD_OUT[0])
+    agent.reset(env)
+    state = None
+    for step in range(30):
+        action, state = agent.predict(observation, state, step == 0)
+        assert action.shape == (3,) and action.dtype == np.float32
+        assert np.all(np.isfinite(action)) and np.all(np.abs(action) <= 1.0)
+        observation, *_ = env.step(action)
+    record = json.loads((POLICIES / f"{path.parent.name}.json").read_text())
+    assert record["policy"] == str(path.relative_to(POLICIES.parents[1]))
+    assert record["training_seed"] == 1 and record["privileged"] is False
+
+
+def test_fine_sight_is_the_env_wrappers_value_for_value(torque):
+    """What the policy sees is the zoo's FineSight then VecNormalize of the same observation, bit for bit."""
+    env, _ = _zoo_pipeline(torque, "Floating3R-v0")
+    wrapped, _ = env.reset(seed=HELD_OUT[1])
+    observation = wrapped[:18].copy()
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        seen, _ = torque.policy_observation(observation[None], None, np.array([True]))
+        expected = torque.normalizer.normalize_obs(wrapped[None]).astype(np.float32)
+        np.testing.assert_array_equal(seen, expected)
+        wrapped, *_ = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+        observation = wrapped[:18].copy()
+    assert torque.fine_sight.scale == pytest.approx(0.01)
+
+
+def test_the_torque_policy_acts_as_in_the_zoos_wrappers(torque):
+    """A whole episode: ZooAgent on the plain env and the zoo's pipeline (env-side FineSight) on its
+    own env give the same actions and observations, bit for bit."""
+    env, act = _zoo_pipeline(torque, "Floating3R-v0")
+    mine = gymnasium.make("Floating3R-v0")
+    theirs, _ = env.reset(seed=HELD_OUT[2])
+    observation, _ = mine.reset(seed=HELD_OUT[2])
+    torque.reset(mine)
+    for step in range(500):
+        np.testing.assert_array_equal(observation, theirs[:18])
+        action, _ = torque.predict(observation, None, step == 0)
+        np.testing.assert_array_equal(action, act(theirs))
+        observation, _, terminated, truncated, _ = mine.step(action)
+        theirs, _, done, cut, _ = env.step(act(theirs))
+        if terminated or truncated:
+            assert done or cut
+            break
+
+
+def test_the_joint_rate_realisation_is_the_env_servo_bit_for_bit(joint_rate):
+    """ZooAgent on Floating3R-v0 against the zoo's pipeline on gymnasium.make("Floating3RJointRate-v0")
+    for a whole episode, with the simulator's joint rates rounded to float32 after every step in
+    both envs (so that the observation's rates are the simulator's exactly): the same torque as
+    the env's JointRateServo applies, and the same trajectory, bit for bit."""
+    env, act = _zoo_pipeline(joint_rate, JOINT_RATE_ID)
+    servo = _servo(env)
+    mine = gymnasium.make("Floating3R-v0")
+    theirs, _ = env.reset(seed=HELD_OUT[3])
+    observation, _ = mine.reset(seed=HELD_OUT[3])
+    joint_rate.reset(mine)
+    for data in (mine.unwrapped.data, env.unwrapped.data):
+        data.qvel[6:9] = data.qvel[6:9].astype(np.float32)
+    np.testing.assert_array_equal(mine.unwrapped.data.qvel, env.unwrapped.data.qvel)
+    steps = 0
+    for step in range(500):
+        command = act(theirs)
+        torque_action, _ = joint_rate.predict(observation, None, step == 0)
+        np.testing.assert_array_equal(torque_action, servo.action(command))
+        observation, _, terminated, truncated, _ = mine.step(torque_action)
+        theirs, _, done, cut, _ = env.step(command)
+        for data in (mine.unwrapped.data, env.unwrapped.data):
+            data.qvel[6:9] = data.qvel[6:9].astype(np.float32)
+        np.testing.assert_array_equal(observation, theirs[:18])
+        np.testing.assert_array_equal(mine.unwrapped.data.qpos, env.unwrapped.data.qpos)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert steps == 500
+
+
+def test_the_joint_rate_realisation_without_rounding_is_within_a_float32_ulp(joint_rate):
+    """On the env as it is, the observation's joint rates are the simulator's rounded to float32:
+    the agent-side torque is the env servo's of the same command up to one float32 ulp (measured:
+    about a third of the steps differ in the last bit)."""
+    env = gymnasium.make(JOINT_RATE_ID)
+    servo = _servo(env)
+    observation, _ = env.reset(seed=HELD_OUT[4])
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for _ in range(200):
+        command = rng.uniform(-1.2, 1.2, 3).astype(np.float32)
+        mine = servo_torque(command, observation, **joint_rate.servo)
+        theirs = servo.action(command)
+        gap = np.abs(mine.astype(np.float64) - theirs)
+        assert np.all(gap <= np.spacing(np.maximum(np.abs(theirs), np.float32(1e-30))) * 1.0001 + 1e-12)
+        worst = max(worst, float(gap.max()))
+        observation, *_ = env.step(command)
+    assert worst < 1.2e-7
+
+
+@pytest.mark.parametrize("factory", [torque_agent, joint_rate_agent])
+def test_refuses_an_unknown_env_wrapper_and_a_second_fine_sight(factory, tmp_path):
+    shipped = factory()
+    run = tmp_path / "run"
+    shutil.copytree(shipped.path.parent, run)
+    model = run / shipped.path.name
+    config_path = run / shipped.path.stem / "config.yml"
+    config = dict(yaml.load(config_path.read_text(), Loader=yaml.UnsafeLoader))  # noqa: S506 (our file)
+    wrappers = list(config["env_wrapper"])
+    config_path.write_text(yaml.safe_dump({**config, "env_wrapper": [*wrappers, "f3r_env.wrappers.Unknown"]}))
+    with pytest.raises(ValueError, match="cannot reproduce"):
+        ZooAgent(model)
+    fine = [item for item in wrappers if isinstance(item, dict) and "f3r_env.interfaces.FineSight" in item]
+    config_path.write_text(yaml.safe_dump({**config, "env_wrapper": [*wrappers, *fine]}))
+    with pytest.raises(ValueError, match="FineSight 2 times"):
+        ZooAgent(model)
+    config_path.write_text(yaml.safe_dump({**config, "env_wrapper": wrappers}))
+    assert ZooAgent(model).fine_sight is not None  # the plain copy still loads
+
+
+def test_a_joint_rate_run_with_the_encoder_servo_too_is_refused(joint_rate, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(joint_rate.path.parent, run)
+    config_path = run / joint_rate.path.stem / "config.yml"
+    config = dict(yaml.load(config_path.read_text(), Loader=yaml.UnsafeLoader))  # noqa: S506 (our file)
+    config_path.write_text(yaml.safe_dump({**config, "env_wrapper": [*config["env_wrapper"],
+                                                                      "agents.zoo.EncoderJointRateServo"]}))
+    with pytest.raises(ValueError, match="two servos"):
+        ZooAgent(run / joint_rate.path.name)
+
+
+@pytest.mark.parametrize("which", ["torque", "joint_rate"])
+def test_batched_predict_is_the_single_predict_per_row(which, request):
+    agent = request.getfixturevalue(which)
+    envs = [gymnasium.make("Floating3R-v0") for _ in range(8)]
+    batch = np.stack([env.reset(seed=seed)[0] for env, seed in zip(envs, HELD_OUT[:8])])
+    rng = np.random.default_rng(2)
+    for _ in range(25):  # a few steps into the episodes (random torques)
+        batch = np.stack([env.step(rng.uniform(-1, 1, 3).astype(np.float32))[0] for env in envs])
+    actions, _ = agent.predict(batch, None, np.ones(8, dtype=bool))
+    single = np.stack([agent.predict(row, None, True)[0] for row in batch])
+    # the same torch forward pass on 8 rows or 1 may differ in the last bits (BLAS blocking):
+    np.testing.assert_allclose(actions, single, rtol=0, atol=1e-6)
+
+
+# Held-out success: the first 5 of seeds.HELD_OUT. The records' rates on the first 100 held-out seeds
+# are 99 % (torque) and 100 % (joint rate) on the default task; at a rate p >= 0.95 the chance of 3 or
+# fewer successes of 5 is below 2.3 %, so a bound of 4 of 5 fails only if the policy broke.
+@pytest.mark.slow
+@pytest.mark.parametrize("which", ["torque", "joint_rate"])
+def test_the_shipped_policies_succeed_on_held_out_seeds(which, request):
+    from agents.evaluation import evaluate_agent
+
+    agent = request.getfixturevalue(which)
+    summary = evaluate_agent(agent, HELD_OUT[:5], "Floating3R-v0")
+    assert int(summary.held.sum()) >= 4, summary.final_error_deg
+
+
+def test_merge_state_keeps_a_zoo_agents_rows():
+    old = {"stack": np.zeros((3, 4)), "lstm": (np.zeros((1, 3, 2)), np.zeros((1, 3, 2)))}
+    new = {"stack": np.ones((3, 4)), "lstm": (np.ones((1, 3, 2)), np.full((1, 3, 2), 2.0))}
+    rows = np.array([True, False, True])
+    merged = _merge_state(old, new, rows)
+    np.testing.assert_array_equal(merged["stack"][:, 0], [1.0, 0.0, 1.0])
+    np.testing.assert_array_equal(merged["lstm"][1][0, :, 0], [2.0, 0.0, 2.0])
+
+
+@pytest.mark.parametrize("factory, plain", [(searching_zoo_torque, torque_agent),
+                                            (searching_zoo_joint_rate, joint_rate_agent)])
+def test_the_searching_factories(factory, plain):
+    """On the ideal observation the plain agent; on the camera sensor, a batch with one target in
+    view and one outside runs (the search for one row, the policy for the other, its state merged)."""
+    agent = factory()
+    assert isinstance(agent, Searching) and agent.batched and agent.converts and not agent.fixed_sight
+    assert agent.uses_model == MODEL_FREE and "observation only" in agent.reads
+    ideal = gymnasium.make("Floating3R-v0")
+    observation, _ = ideal.reset(seed=HELD_OUT[5])
+    np.testing.assert_array_equal(agent.predict(observation, None, True)[0], plain().predict(observation, None, True)[0])
+    envs = [gymnasium.make("Floating3RCamera-v0") for _ in range(2)]
+    first = envs[0].reset(seed=HELD_OUT[6])[0]
+    hidden_target = outside_view_target(envs[1], HELD_OUT[7])
+    second = envs[1].reset(seed=HELD_OUT[7], options={"target": hidden_target})[0]
+    batch = np.stack([first, second])
+    assert batch[0, 0] == 1.0 and batch[1, 0] == 0.0
+    state, start = None, np.ones(2, dtype=bool)
+    for _ in range(30):
+        actions, state = agent.predict(batch, state, start)
+        start = np.zeros(2, dtype=bool)
+        assert actions.shape == (2, 3) and np.all(np.isfinite(actions)) and np.all(np.abs(actions) <= 1.0)
+        batch = np.stack([env.step(action)[0] for env, action in zip(envs, actions)])
+    assert isinstance(state[0], dict) and state[0]["stack"].shape == (2, 20)
