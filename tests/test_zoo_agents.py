@@ -1,8 +1,8 @@
 """The shipped zoo-trained policies (agents/policies/zoo_ppo_torque, zoo_ppo_joint_rate) as agents:
 they load and act; ZooAgent's FineSight is the env wrapper's, value for value; its realisation of a
 joint-rate run's command is the env servo's law (the same float32 torque where the observation's
-joint rates are the simulator's, a float32 ulp or so apart otherwise: the ideal observation rounds
-them to float32); the policies succeed on held-out seeds at the order of their records; the
+joint rates are the simulator's; otherwise apart by the gain times the rates' rounding plus a float32
+ulp: the ideal observation rounds them to float32); the policies succeed on held-out seeds at the order of their records; the
 batched predict is the single one per row; the search wrappers run them on the camera sensor."""
 
 from __future__ import annotations
@@ -167,24 +167,28 @@ def test_the_joint_rate_realisation_is_the_env_servo_bit_for_bit(joint_rate):
     assert steps == 500
 
 
-def test_the_joint_rate_realisation_without_rounding_is_within_a_float32_ulp(joint_rate):
+def test_the_joint_rate_realisation_without_rounding_differs_by_the_rates_float32_rounding(joint_rate):
     """On the env as it is, the observation's joint rates are the simulator's rounded to float32:
-    the agent-side torque is the env servo's of the same command up to one float32 ulp (measured:
-    about a third of the steps differ in the last bit)."""
+    the agent-side torque differs from the env servo's of the same command by at most the gain
+    times that rounding plus one float32 ulp of the torque (measured: about a third of the steps
+    differ in the last bits, by at most ~1e-7)."""
     env = gymnasium.make(JOINT_RATE_ID)
     servo = _servo(env)
     observation, _ = env.reset(seed=HELD_OUT[4])
     rng = np.random.default_rng(1)
-    worst = 0.0
+    worst, differing = 0.0, 0
     for _ in range(200):
         command = rng.uniform(-1.2, 1.2, 3).astype(np.float32)
+        rates = env.unwrapped.data.qvel[6:9].copy()
         mine = servo_torque(command, observation, **joint_rate.servo)
         theirs = servo.action(command)
         gap = np.abs(mine.astype(np.float64) - theirs)
-        assert np.all(gap <= np.spacing(np.maximum(np.abs(theirs), np.float32(1e-30))) * 1.0001 + 1e-12)
-        worst = max(worst, float(gap.max()))
+        rounding = np.abs(rates - observation[12:15].astype(np.float64))
+        bound = np.asarray(SERVO_GAIN) * rounding + np.spacing(np.maximum(np.abs(mine), np.abs(theirs)))
+        assert np.all(gap <= bound * (1 + 1e-9) + 1e-15), (gap, bound)
+        worst, differing = max(worst, float(gap.max())), differing + int(gap.max() > 0)
         observation, *_ = env.step(command)
-    assert worst < 1.2e-7
+    assert worst < 2.5e-7 and 0 < differing < 200
 
 
 @pytest.mark.parametrize("factory", [torque_agent, joint_rate_agent])
@@ -232,10 +236,10 @@ def test_batched_predict_is_the_single_predict_per_row(which, request):
     np.testing.assert_allclose(actions, single, rtol=0, atol=1e-6)
 
 
-# Held-out success: the first 5 of seeds.HELD_OUT. The records' rates on the first 100 held-out seeds
-# are 99 % (torque) and 100 % (joint rate) on the default task; at a rate p >= 0.95 the chance of 3 or
-# fewer successes of 5 is below 2.3 %, so a bound of 4 of 5 fails only if the policy broke.
-@pytest.mark.slow
+# Held-out success: the first 5 of seeds.HELD_OUT (measured: 5 of 5 for each). The records' rates on
+# the first 100 held-out seeds are 96 % (torque) and 97 % (joint rate) on the default task; at a rate
+# p >= 0.95 the chance of 3 or fewer successes of 5 is below 2.3 % (p = 0.96: 1.5 %), so the bound of
+# 4 of 5 fails only if the policy (or its FineSight, normalization or servo) broke.
 @pytest.mark.parametrize("which", ["torque", "joint_rate"])
 def test_the_shipped_policies_succeed_on_held_out_seeds(which, request):
     from agents.evaluation import evaluate_agent
@@ -254,6 +258,16 @@ def test_merge_state_keeps_a_zoo_agents_rows():
     np.testing.assert_array_equal(merged["lstm"][1][0, :, 0], [2.0, 0.0, 2.0])
 
 
+def _in_view_target(env, seed: int) -> tuple[float, ...]:
+    """A target [m, earth frame] 3 degrees off the optical axis at the start of ``reset(seed=seed)``."""
+    env.reset(seed=seed)
+    base = env.unwrapped
+    rotation = base.data.site_xmat[base.camera_site_id].reshape(3, 3)
+    direction = np.array([0.05, 0.0, 1.0]) / np.hypot(0.05, 1.0)
+    distance = float(np.sqrt(np.prod(base.target_distance_range)))
+    return tuple(float(x) for x in base.data.site_xpos[base.camera_site_id] + distance * (rotation @ direction))
+
+
 @pytest.mark.parametrize("factory, plain", [(searching_zoo_torque, torque_agent),
                                             (searching_zoo_joint_rate, joint_rate_agent)])
 def test_the_searching_factories(factory, plain):
@@ -266,15 +280,16 @@ def test_the_searching_factories(factory, plain):
     observation, _ = ideal.reset(seed=HELD_OUT[5])
     np.testing.assert_array_equal(agent.predict(observation, None, True)[0], plain().predict(observation, None, True)[0])
     envs = [gymnasium.make("Floating3RCamera-v0") for _ in range(2)]
-    first = envs[0].reset(seed=HELD_OUT[6])[0]
+    first = envs[0].reset(seed=HELD_OUT[6], options={"target": _in_view_target(envs[0], HELD_OUT[6])})[0]
     hidden_target = outside_view_target(envs[1], HELD_OUT[7])
     second = envs[1].reset(seed=HELD_OUT[7], options={"target": hidden_target})[0]
     batch = np.stack([first, second])
-    assert batch[0, 0] == 1.0 and batch[1, 0] == 0.0
-    state, start = None, np.ones(2, dtype=bool)
-    for _ in range(30):
+    state, start, merged = None, np.ones(2, dtype=bool), 0
+    for _ in range(30):  # the camera reports the target from its second frame on (its latency)
+        merged += int(state is not None and state[0] is not None and batch[0, 0] == 1.0 and batch[1, 0] == 0.0)
         actions, state = agent.predict(batch, state, start)
         start = np.zeros(2, dtype=bool)
         assert actions.shape == (2, 3) and np.all(np.isfinite(actions)) and np.all(np.abs(actions) <= 1.0)
         batch = np.stack([env.step(action)[0] for env, action in zip(envs, actions)])
+    assert merged >= 10  # calls with one row tracking (its state carried) and the other searching
     assert isinstance(state[0], dict) and state[0]["stack"].shape == (2, 20)
