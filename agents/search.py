@@ -292,30 +292,44 @@ def searching_ppo(path=None) -> Searching:
 
 _ZOO_READS = ("observation only (on the camera: the image point as a line of sight and its frame-difference rate, "
               "encoder and gyro readings in the ideal layout; trained on the ideal observation, plus FineSight)")
+_ZOO_MODEL = ("none (model-free policy; on the camera the scripted search, while the target is out of view, turns "
+              "the camera through the nominal model's camera-rate layer)")
+"""The ``uses_model`` label of the searching zoo agents: the policy's (:data:`agents.zoo.MODEL_FREE`) and the search's."""
+_ZOO_FIXED_SIGHT_MODEL = ("the nominal model's camera kinematics on the camera (the line of sight's rate of a fixed "
+                          "target, fixed_sight) and its camera-rate layer for the search; the policy model-free")
 
 
-def searching_zoo_torque(path=None) -> Searching:
+def _searching_zoo(agent, fixed_sight: bool) -> Searching:
+    return Searching(agent, converts=True, batched=True, fixed_sight=fixed_sight,
+                     reads=_ZOO_READS.replace("its frame-difference rate", "the rate of a fixed target") if fixed_sight
+                     else _ZOO_READS, uses_model=_ZOO_FIXED_SIGHT_MODEL if fixed_sight else _ZOO_MODEL)
+
+
+def searching_zoo_torque(path=None, fixed_sight: bool = False) -> Searching:
     """The shipped zoo PPO on the torque interface (:func:`agents.zoo.torque_agent`) with the sweep
     search; on the camera sensor it reads :func:`sensed_as_ideal` (it was trained on the ideal
-    observation). Model-free: no ``fixed_sight`` (that rate, ``s x w_c``, comes from the nominal
-    model's camera kinematics, and it was chosen for :func:`searching_ppo`'s camera-rate layer
-    feed-forward, which this policy does not have: it reads the line of sight's rate as an input).
-    Batched."""
-    from agents.zoo import MODEL_FREE, torque_agent
+    observation). Batched.
 
-    agent = torque_agent() if path is None else torque_agent(path)
-    return Searching(agent, converts=True, batched=True, reads=_ZOO_READS, uses_model=MODEL_FREE)
+    ``fixed_sight`` (off by default: the policy then uses no model) gives the policy, on the camera,
+    the line of sight's rate of a target fixed in space (``s x w_c``, the camera's rate from the
+    nominal model's kinematics) in place of the camera's late frame-difference rate, as
+    :func:`searching_ppo` does. Measured on ``Floating3RCamera-v0``, tuning seeds 10_600-10_639,
+    targets starting within 25 deg of the optical axis: median final error 4.4 deg off, 4.0 deg on,
+    no episode succeeded either way."""
+    from agents.zoo import torque_agent
+
+    return _searching_zoo(torque_agent() if path is None else torque_agent(path), fixed_sight)
 
 
-def searching_zoo_joint_rate(path=None) -> Searching:
+def searching_zoo_joint_rate(path=None, fixed_sight: bool = False) -> Searching:
     """The shipped zoo PPO on the joint-rate interface (:func:`agents.zoo.joint_rate_agent`: its
     commands realised agent-side by the env servo's law on the observation's joint rates, on the
     camera the encoders' rate estimates) with the sweep search, as :func:`searching_zoo_torque`
-    (ideal layout on the camera, no ``fixed_sight``, batched)."""
-    from agents.zoo import MODEL_FREE, joint_rate_agent
+    (ideal layout on the camera, batched; ``fixed_sight`` as there: measured the same way, median
+    final error 4.2 deg off, 1.9 deg on, no episode succeeded either way)."""
+    from agents.zoo import joint_rate_agent
 
-    agent = joint_rate_agent() if path is None else joint_rate_agent(path)
-    return Searching(agent, converts=True, batched=True, reads=_ZOO_READS, uses_model=MODEL_FREE)
+    return _searching_zoo(joint_rate_agent() if path is None else joint_rate_agent(path), fixed_sight)
 
 
 OUTSIDE_VIEW_MIN_DEG = 45.0

@@ -275,7 +275,8 @@ def test_the_searching_factories(factory, plain):
     view and one outside runs (the search for one row, the policy for the other, its state merged)."""
     agent = factory()
     assert isinstance(agent, Searching) and agent.batched and agent.converts and not agent.fixed_sight
-    assert agent.uses_model == MODEL_FREE and "observation only" in agent.reads
+    assert agent.uses_model.startswith("none (model-free policy") and "nominal model" in agent.uses_model
+    assert "observation only" in agent.reads and agent.name == plain().name
     ideal = gymnasium.make("Floating3R-v0")
     observation, _ = ideal.reset(seed=HELD_OUT[5])
     np.testing.assert_array_equal(agent.predict(observation, None, True)[0], plain().predict(observation, None, True)[0])
@@ -293,3 +294,5 @@ def test_the_searching_factories(factory, plain):
         batch = np.stack([env.step(action)[0] for env, action in zip(envs, actions)])
     assert merged >= 10  # calls with one row tracking (its state carried) and the other searching
     assert isinstance(state[0], dict) and state[0]["stack"].shape == (2, 20)
+    fixed = factory(fixed_sight=True)
+    assert fixed.fixed_sight and "fixed_sight" in fixed.uses_model and "fixed target" in fixed.reads
