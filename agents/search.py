@@ -34,7 +34,8 @@ from agents.base import Agent
 from f3r_env.checks import scalar
 
 __all__ = ["IDEAL_SIZE", "SENSED_SIZE", "sensed_as_ideal", "SweepSearch", "Searching", "searching_pd",
-           "searching_ppo", "OUTSIDE_VIEW_MIN_DEG", "outside_view_target"]
+           "searching_ppo", "searching_zoo_torque", "searching_zoo_joint_rate", "OUTSIDE_VIEW_MIN_DEG",
+           "outside_view_target"]
 
 IDEAL_SIZE = 18
 """Length of the ideal env's observation (``f3r_env.OBSERVATION_NAMES``)."""
@@ -247,12 +248,19 @@ class Searching(Agent):
         return fixed
 
 
-def _merge_state(old, new, rows: np.ndarray):
-    """The batched agent's state with only ``rows`` taken from ``new`` (the others kept)."""
+def _merge_state(old, new, rows: np.ndarray, axis: int = 0):
+    """The batched agent's state with only ``rows`` taken from ``new`` (the others kept): an array
+    with a row per episode along ``axis``, or a :class:`agents.zoo.ZooAgent`'s dict (its ``stack``
+    (n, ...) by rows, its ``lstm`` tuple of (layers, n, hidden) arrays along axis 1)."""
     if new is None or old is None:
         return new
+    if isinstance(new, dict):
+        return {key: _merge_state(old.get(key), value, rows, 1 if key == "lstm" else 0) for key, value in new.items()}
+    if isinstance(new, tuple):
+        return tuple(_merge_state(o, v, rows, axis) for o, v in zip(old, new))
     merged = np.array(old, dtype=float, copy=True)
-    merged[rows] = np.asarray(new)[rows]
+    index = (slice(None),) * axis + (rows,)
+    merged[index] = np.asarray(new)[index]
     return merged
 
 
@@ -280,6 +288,48 @@ def searching_ppo(path=None) -> Searching:
                      reads="observation only (on the camera: the image point as a line of sight, its rate that of a "
                            "fixed target; trained on the ideal observation)",
                      uses_model="a learned policy on the nominal model's camera-rate layer")
+
+
+_ZOO_READS = ("observation only (on the camera: the image point as a line of sight and its frame-difference rate, "
+              "encoder and gyro readings in the ideal layout; trained on the ideal observation, plus FineSight)")
+_ZOO_MODEL = ("none (model-free policy; on the camera the scripted search, while the target is out of view, turns "
+              "the camera through the nominal model's camera-rate layer)")
+"""The ``uses_model`` label of the searching zoo agents: the policy's (:data:`agents.zoo.MODEL_FREE`) and the search's."""
+_ZOO_FIXED_SIGHT_MODEL = ("the nominal model's camera kinematics on the camera (the line of sight's rate of a fixed "
+                          "target, fixed_sight) and its camera-rate layer for the search; the policy model-free")
+
+
+def _searching_zoo(agent, fixed_sight: bool) -> Searching:
+    return Searching(agent, converts=True, batched=True, fixed_sight=fixed_sight,
+                     reads=_ZOO_READS.replace("its frame-difference rate", "the rate of a fixed target") if fixed_sight
+                     else _ZOO_READS, uses_model=_ZOO_FIXED_SIGHT_MODEL if fixed_sight else _ZOO_MODEL)
+
+
+def searching_zoo_torque(path=None, fixed_sight: bool = False) -> Searching:
+    """The shipped zoo PPO on the torque interface (:func:`agents.zoo.torque_agent`) with the sweep
+    search; on the camera sensor it reads :func:`sensed_as_ideal` (it was trained on the ideal
+    observation). Batched.
+
+    ``fixed_sight`` (off by default: the policy then uses no model) gives the policy, on the camera,
+    the line of sight's rate of a target fixed in space (``s x w_c``, the camera's rate from the
+    nominal model's kinematics) in place of the camera's late frame-difference rate, as
+    :func:`searching_ppo` does. Measured on ``Floating3RCamera-v0``, tuning seeds 10_600-10_639,
+    targets starting within 25 deg of the optical axis: median final error 4.4 deg off, 4.0 deg on,
+    no episode succeeded either way."""
+    from agents.zoo import torque_agent
+
+    return _searching_zoo(torque_agent() if path is None else torque_agent(path), fixed_sight)
+
+
+def searching_zoo_joint_rate(path=None, fixed_sight: bool = False) -> Searching:
+    """The shipped zoo PPO on the joint-rate interface (:func:`agents.zoo.joint_rate_agent`: its
+    commands realised agent-side by the env servo's law on the observation's joint rates, on the
+    camera the encoders' rate estimates) with the sweep search, as :func:`searching_zoo_torque`
+    (ideal layout on the camera, batched; ``fixed_sight`` as there: measured the same way, median
+    final error 4.2 deg off, 1.9 deg on, no episode succeeded either way)."""
+    from agents.zoo import joint_rate_agent
+
+    return _searching_zoo(joint_rate_agent() if path is None else joint_rate_agent(path), fixed_sight)
 
 
 OUTSIDE_VIEW_MIN_DEG = 45.0
