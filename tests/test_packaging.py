@@ -34,6 +34,9 @@ def test_wheel_contains_the_model_xml(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     assert "f3r_env/assets/floating3r.xml" in names
     assert "f3r_env/env.py" in names and "agents/base.py" in names
+    shipped = {str(path.relative_to(ROOT)) for path in (ROOT / "agents" / "policies").rglob("*") if path.is_file()}
+    assert "agents/policies/realistic_ppo/Floating3RCamera-v0/config.yml" in shipped
+    assert shipped <= set(names), sorted(shipped - set(names))  # every shipped policy file, the zoo runs' folders too
 
 
 def _fresh_venv_with(wheel: Path, folder: Path) -> tuple[Path, Path]:
