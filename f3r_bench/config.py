@@ -66,12 +66,12 @@ AGENT_LABELS: dict[str, tuple[str, str]] = {
 """What an agent reads and what model it uses, for agents that do not say so themselves
 (attributes ``reads`` and ``model``)."""
 
-DEFAULT_EPISODES = 12
+DEFAULT_EPISODES = 10
 """Episodes per random scenario of the ideal track by default: with the realistic track's
 :data:`DEFAULT_REALISTIC_EPISODES` and the margins' :data:`DEFAULT_MARGIN_EPISODES`, sized so that
 ``python benchmark.py`` finishes in about 3 minutes on 2 cores (docs/benchmark.md); the committed
 reference run (``results/``) is larger (:data:`REFERENCE_EPISODES`)."""
-DEFAULT_REALISTIC_EPISODES = 12
+DEFAULT_REALISTIC_EPISODES = 10
 DEFAULT_MARGIN_EPISODES = 8
 REFERENCE_EPISODES = {"ideal": 40, "realistic": 40, "margins": 20}
 """``--reference``: episodes per random scenario of each track and per margin setting (with every

@@ -703,7 +703,7 @@ def test_the_margin_sweep_finds_a_known_threshold(tmp_path):
 
 
 @pytest.mark.parametrize("argv, sizes, agents", [
-    ([], (12, 12, 8), "default"),
+    ([], (10, 10, 8), "default"),
     (["--reference"], tuple(REFERENCE_EPISODES.values()), "all"),
     (["--reference", "--agents", "pd", "--realistic-episodes", "3"], (40, 3, 20), ["pd"]),
     (["--full", "--agents", "all"], (100, 100, 40), "all"),
