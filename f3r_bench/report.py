@@ -307,6 +307,12 @@ def _comparison_section(report: dict[str, Any], labels: dict[str, str]) -> list[
              "discordant episodes; final error: the median per-episode ratio A/B with its paired-bootstrap 95 % "
              "interval. Decided at 95 %: McNemar p < 0.05, or an error interval that excludes 1 (Holm: still "
              "decided after Holm's correction over all success tests of the run).", ""]
+    largest = max(c["episodes"] for c in comparisons)
+    if 2 * 0.5 ** largest >= 0.05 / len(comparisons):  # the smallest exact McNemar p there can be
+        lines += [f"With at most {largest} episodes per scenario the smallest exact McNemar p is 2·0.5^{largest} = "
+                  f"{2 * 0.5 ** largest:.2g}, not below Holm's first threshold 0.05/{len(comparisons)} = "
+                  f"{0.05 / len(comparisons):.2g}: at this size no success difference can be decided after Holm's "
+                  "correction. The reference run (`--reference`, 40 episodes per scenario) or `--full` can.", ""]
     for track, title in TRACK_TITLES.items():
         chosen = [c for c in comparisons if tracks.get(c["scenario"]) == track]
         if not chosen:

@@ -668,6 +668,8 @@ def test_an_agent_runs_only_on_the_tracks_it_acts_on(tmp_path, monkeypatch):
     assert "—: not run on this track: los" in markdown.split("## Realistic track: at a glance")[0]
     assert "—: not run on this track" not in markdown.split("## Realistic track: at a glance")[1].split("\n## ")[0]
     assert bench_config.Config.acts_on("_bench_agents:ZeroAgent", "margins")
+    # two episodes cannot decide anything after Holm's correction, and the report says so
+    assert "the smallest exact McNemar p is 2·0.5^2 = 0.5, not below Holm's first threshold 0.05/1" in markdown
 
 
 # -- the margins and the default run ----------------------------------------------------------------
