@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 import f3r_env
+from f3r_bench.config import AGENT_SETS, REFERENCE_EPISODES
 from f3r_env import seeds
 
 try:
@@ -194,7 +195,14 @@ def test_benchmark_tables_are_the_committed_reports():
     assert _report_table(report, "Margins: command delay and torque saturation") in page
     assert f"wall time **{data['meta']['wall_s']} s**" in page
     set_up = " ".join(_section(readme, "## Set-up: the two commands").split())
-    assert f"the committed run took {data['meta']['wall_s']} s on a shared 2-core machine" in set_up
+    assert (f"the committed reference run, `python benchmark.py --reference` with every agent and "
+            f"{data['meta']['episodes_per_realistic_scenario']} episodes per scenario, took {data['meta']['wall_s']} s "
+            "on the same machine") in set_up
+    assert data["meta"]["command"].startswith("python benchmark.py --reference")
+    assert set(data["agents"]) == set(AGENT_SETS["all"]) and all(info["loaded"] for info in data["agents"].values())
+    meta = data["meta"]
+    assert (meta["episodes_per_random_scenario"], meta["episodes_per_realistic_scenario"],
+            meta["episodes_per_margin_setting"]) == tuple(REFERENCE_EPISODES.values())
     assert data["meta"]["workers"] == 2 and data["meta"]["machine"].startswith("2-core")
     for path in data["figures"].values():
         assert f"(../results/{path})" in page and (ROOT / "results" / path).exists(), path
