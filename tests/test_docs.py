@@ -81,8 +81,13 @@ def _table_rows(text: str) -> list[list[str]]:
 
 
 def _report_table(report: str, heading: str) -> str:
-    """The table under ``## <heading>`` of the benchmark report."""
+    """The text under ``## <heading>`` of the benchmark report (its tables and their notes)."""
     return report.split(f"## {heading}")[1].split("\n\n", 1)[1].split("\n## ")[0].strip()
+
+
+def _first_table(text: str) -> str:
+    """The first table of ``text`` (its consecutive ``|`` lines)."""
+    return _report_table(f"## x\n\n{text}", "x").split("\n\n")[0]
 
 
 def _ignored(paths: list[Path], root: Path) -> set[Path]:
@@ -189,7 +194,7 @@ def test_benchmark_tables_are_the_committed_reports():
     readme, page = README.read_text(), (DOCS / "benchmark.md").read_text()
     for track in ("Ideal track", "Realistic track"):
         glance = _report_table(report, f"{track}: at a glance, success rate and median final error")
-        assert glance in readme and glance in page, track
+        assert _first_table(glance) in readme and glance in page, track
         for heading in ("pointing accuracy, settling and effort", "tracking and the base's reaction"):
             assert _report_table(report, f"{track}: {heading}") in page, (track, heading)
     assert _report_table(report, "Margins: command delay and torque saturation") in page
