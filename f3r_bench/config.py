@@ -20,9 +20,10 @@ from pathlib import Path
 from f3r_bench.scenarios import ScenarioSpec
 from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 
-__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS", "AGENT_LABELS", "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES",
-           "DEFAULT_MARGIN_EPISODES", "REFERENCE_EPISODES", "FULL_EPISODES", "DEFAULT_OUT", "DEFAULT_BOOTSTRAP", "EPISODES_RANGE",
-           "WORKERS_RANGE", "BOOTSTRAP_RANGE", "reference_folder", "parse_agents"]
+__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS", "AGENT_LABELS",
+           "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES", "DEFAULT_MARGIN_EPISODES", "REFERENCE_EPISODES",
+           "FULL_EPISODES", "DEFAULT_OUT", "DEFAULT_BOOTSTRAP", "EPISODES_RANGE", "WORKERS_RANGE", "BOOTSTRAP_RANGE",
+           "reference_folder", "parse_agents"]
 
 DEFAULT_AGENTS: dict[str, str] = {
     "pd": "agents.search:searching_pd",

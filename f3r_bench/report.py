@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from f3r_bench.config import REFERENCE_EPISODES
 from f3r_env import metrics
 
 __all__ = ["definitions", "render_json", "render_markdown", "agent_labels", "seed_range", "pixels"]
@@ -312,7 +313,8 @@ def _comparison_section(report: dict[str, Any], labels: dict[str, str]) -> list[
         lines += [f"With at most {largest} episodes per scenario the smallest exact McNemar p is 2·0.5^{largest} = "
                   f"{2 * 0.5 ** largest:.2g}, not below Holm's first threshold 0.05/{len(comparisons)} = "
                   f"{0.05 / len(comparisons):.2g}: at this size no success difference can be decided after Holm's "
-                  "correction. The reference run (`--reference`, 40 episodes per scenario) or `--full` can.", ""]
+                  f"correction. The reference run (`--reference`, {REFERENCE_EPISODES['realistic']} episodes per scenario) "
+                  "or `--full` can.", ""]
     for track, title in TRACK_TITLES.items():
         chosen = [c for c in comparisons if tracks.get(c["scenario"]) == track]
         if not chosen:
