@@ -233,6 +233,10 @@ def _algorithm_class(name: str):
     return getattr(importlib.import_module(package), attribute)
 
 
+_ACTING_ONLY = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
+"""What :class:`ZooAgent` loads in place of a model's training schedules (unused when acting)."""
+
+
 class ZooAgent(Agent):
     """A policy saved by ``python -m rl_zoo3.train``, acting on one env's observation (module docstring).
 
@@ -317,7 +321,9 @@ class ZooAgent(Agent):
                     from None
         cls = _algorithm_class(self.algo)
         try:
-            self.model = cls.load(self.path, device=device)
+            # Acting needs no training schedule: the zoo pickles its own (rl_zoo3.utils.linear_schedule
+            # for lin_3e-4), which would make loading import rl_zoo3 (rl_zoo3.enjoy replaces them alike).
+            self.model = cls.load(self.path, device=device, custom_objects=_ACTING_ONLY)
         except Exception as error:  # noqa: BLE001  (a damaged or foreign zip fails anywhere inside SB3)
             raise ValueError(f"{self.path}: not a readable {cls.__name__} model ({type(error).__name__}: {error})") \
                 from None

@@ -210,7 +210,10 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
     try:
         agent = _get_agent(task["agent_spec"])
     except RuntimeError as error:
-        return {**task, "load_error": str(error), "episodes": [failed_episode(s, str(error), "load") for s in seeds]}
+        episodes = [failed_episode(s, str(error), "load") for s in seeds]
+        if task["kind"] == "sweep":  # its first setting failed: the sweep ends there
+            return {**task, "load_error": str(error), "sweep_episodes": [(task["scenarios"][0].name, episodes)]}
+        return {**task, "load_error": str(error), "episodes": episodes}
     from f3r_bench.config import AGENT_LABELS
 
     reads, model = AGENT_LABELS.get(task["agent_spec"], (None, None))

@@ -196,7 +196,7 @@ def step_attribution(blocks: int, block_steps: int, seed: int = 0) -> dict[str, 
                 fixed = observer.observe()
                 observer.observe = lambda fixed=fixed: fixed  # the instance attribute wins
             elif name == "constant info":
-                unwrapped._info = lambda quantities, terms=None: {}
+                unwrapped._info = lambda *arguments: {}
             elif name == "floor":
                 unwrapped.step = floor_step  # the wrappers call env.step: the instance attribute wins
             elif name == "floor with kinematics":

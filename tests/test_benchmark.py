@@ -403,6 +403,29 @@ def test_every_default_agent_is_reported_even_when_missing(tmp_path):
         assert _rows(report)[(label, "seed-example-2")]["status"] == "ok"
 
 
+@pytest.mark.slow  # ~20 s: every named agent, one episode of two scenarios and of each margin sweep's first setting
+def test_every_named_agent_runs_and_a_missing_one_fails_only_its_own_rows(tmp_path):
+    """Every agent of ``--agents all`` loads and runs where it acts; an agent that cannot be built
+    fails its rows, its margin sweeps included, and the report is still written."""
+    from f3r_bench.config import KNOWN_AGENTS
+
+    agents = list(KNOWN_AGENTS.items()) + [("missing", "agents.does_not_exist:Nothing")]
+    config = Config(agents=agents, scenarios=parse_scenarios(["seed-example-2", "cam-in-view"]), episodes=1,
+                    realistic_episodes=1, margins=True, margin_episodes=1, out=tmp_path, workers=1, figures=False,
+                    frames=False, progress=False, bootstrap=100)
+    report = run_benchmark(config)
+    rows = _rows(report)
+    assert report["agents"]["missing"]["load_error"]
+    assert rows[("missing", "delay-0")]["status"] == rows[("missing", "cam-in-view")]["status"] == "failed"
+    for label, spec in KNOWN_AGENTS.items():
+        assert report["agents"][label]["loaded"], report["agents"][label]
+        for scenario in ("seed-example-2", "cam-in-view", "delay-0", "saturation-1"):
+            track = report["scenarios"][scenario]["track"]
+            assert ((label, scenario) in rows) == Config.acts_on(spec, track), (label, scenario)
+            if (label, scenario) in rows:
+                assert rows[(label, scenario)]["status"] == "ok", rows[(label, scenario)]["errors"]
+
+
 @pytest.mark.slow
 def test_a_worker_that_dies_is_reported_and_the_report_still_written(tmp_path):
     result = _benchmark("--agents", "zero=_bench_agents:ZeroAgent", "dies=_bench_agents:DyingAgent", "--scenarios",

@@ -296,3 +296,24 @@ def test_the_searching_factories(factory, plain):
     assert isinstance(state[0], dict) and state[0]["stack"].shape == (2, 20)
     fixed = factory(fixed_sight=True)
     assert fixed.fixed_sight and "fixed_sight" in fixed.uses_model and "fixed target" in fixed.reads
+
+
+def test_the_shipped_zoo_policies_load_and_act_without_rl_zoo3():
+    """The benchmark extra has no rl-zoo3: the zoo pickles its learning-rate schedule
+    (``rl_zoo3.utils.linear_schedule``) into the model, and ZooAgent loads the policies without it
+    (acting needs no schedule)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['rl_zoo3'] = None  # any import of rl_zoo3 now raises ImportError\n"
+        "import numpy as np\n"
+        "from agents.zoo import joint_rate_agent, realistic_agent, torque_agent\n"
+        "for factory, size in ((torque_agent, 18), (joint_rate_agent, 18), (realistic_agent, 17)):\n"
+        "    agent = factory(); agent.reset()\n"
+        "    action, _ = agent.predict(np.zeros(size, dtype=np.float32))\n"
+        "    assert action.shape == (3,) and np.all(np.isfinite(action)), action\n"
+        "print('ok')\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=Path(__file__).resolve().parents[1])
+    assert result.returncode == 0 and result.stdout.strip() == "ok", result.stderr[-2000:]
