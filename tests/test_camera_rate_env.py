@@ -14,6 +14,7 @@ import gymnasium
 import mujoco
 import numpy as np
 import pytest
+from _torque_limits import drive_at_extremes  # tests/_torque_limits.py: pytest puts tests/ on sys.path
 
 import f3r_env
 from f3r_env.interfaces import (
@@ -123,19 +124,8 @@ def test_the_stated_time_is_missed_with_a_tenth_of_the_layers_joint_rate_gain():
 def test_torque_limits_hold_under_extreme_commands(limits):
     params = None if limits is None else f3r_env.Params(torque_limits=limits)
     env = gymnasium.make(CAMERA_RATE_ID, params=params, max_camera_rate=20.0)
-    env.reset(seed=10_050)
-    data = env.unwrapped.data
-    torque_limits = np.asarray(env.unwrapped.params.torque_limits)
-    rng = np.random.default_rng(0)
-    saturated = np.zeros(3, bool)
-    for k in range(150):
-        command = rng.choice([-1.0, 1.0], 2) if k % 30 < 15 else rng.uniform(-5, 5, 2)  # out of range: clipped
-        env.step(command.astype(np.float32))
-        assert np.all(np.abs(data.ctrl) <= 1.0)
-        applied = np.abs(data.qfrc_actuator[6:9])
-        assert np.all(applied <= torque_limits * (1 + 1e-9)), (applied, torque_limits)
-        saturated |= applied >= torque_limits * (1 - 1e-6)
-    assert saturated.any()  # the check above saw the clip act
+    saturated = drive_at_extremes(env, 2)
+    assert saturated.any()  # the checks saw the clip act
 
 
 def _actions(seed: int, steps: int) -> np.ndarray:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import gymnasium
 import numpy as np
 import pytest
+from _torque_limits import drive_at_extremes  # tests/_torque_limits.py: pytest puts tests/ on sys.path
 
 import f3r_env
 from f3r_env import interfaces
@@ -81,19 +82,8 @@ def test_servo_gain_sets_the_response_speed():
 def test_torque_limit_holds_under_extreme_commands(limits, gain):
     params = None if limits is None else f3r_env.Params(torque_limits=limits)
     env = gymnasium.make(JOINT_RATE_ID, params=params, servo_gain=gain)
-    env.reset(seed=10_050)
-    data = env.unwrapped.data
-    torque_limits = np.asarray(env.unwrapped.params.torque_limits)
-    rng = np.random.default_rng(0)
-    saturated = np.zeros(3, bool)
-    for k in range(150):
-        command = rng.choice([-1.0, 1.0], 3) if k % 30 < 15 else rng.uniform(-5, 5, 3)  # out of range: clipped
-        env.step(command.astype(np.float32))
-        assert np.all(np.abs(data.ctrl) <= 1.0)
-        applied = np.abs(data.qfrc_actuator[6:9])
-        assert np.all(applied <= torque_limits * (1 + 1e-9)), (applied, torque_limits)
-        saturated |= applied >= torque_limits * (1 - 1e-6)
-    # at the stiff gains every joint asks for more than its limit: the check above saw the clip act
+    saturated = drive_at_extremes(env, 3)
+    # at the stiff gains every joint asks for more than its limit: the checks saw the clip act
     assert saturated.all() or gain == SERVO_GAIN
 
 
