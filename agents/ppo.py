@@ -3,7 +3,9 @@
 Torch and Stable-Baselines3 are imported only when a :class:`PPOAgent` is created (``import agents``
 stays light). The policy's interface to the env (its ``f3r_interface``: :func:`camera_rate_mode`,
 :func:`rate_mode` or torques) and the functions that apply it (:func:`policy_action`,
-:func:`make_action_wrapper`) need neither; ``train.py`` uses them too.
+:func:`to_env_action`) need neither. ``train.py`` trains on the env variant that realises the
+interface's action (:func:`make_training_env`: ``Floating3RJointRate-v0``, ``Floating3RCameraRate-v0``);
+the agent, which acts on the torque env, applies the same law from the observation.
 
 Evaluation: ``python -m agents.ppo --evaluate`` runs the policy through
 :func:`agents.evaluation.rollout` (the one episode recorder, every episode in lockstep), with
@@ -44,16 +46,19 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import gymnasium
 import numpy as np
 
 from agents.base import Agent
 from agents.evaluation import EvaluationSummary, evaluate_agent, rollout
 from f3r_env import metrics, seeds
 from f3r_env.checks import scalar, vector
+from f3r_env.interfaces import BASE_ID, CAMERA_RATE_ID, JOINT_RATE_ID, joint_servo_torque
 
 __all__ = ["PPOAgent", "DEFAULT_POLICY", "EVAL_SEED_START", "HELD_OUT_SEED_START", "TORQUE_MODE", "INTERFACE_MODES",
            "camera_rate_mode", "rate_mode", "CAMERA_RATE_INPUTS", "check_interface", "policy_observation",
-           "to_env_action", "normalized_observation", "policy_action", "make_action_wrapper", "vecnormalize_path",
+           "to_env_action", "normalized_observation", "policy_action", "training_env_id", "make_training_env",
+           "PolicyObservation", "vecnormalize_path",
            "rollout", "main"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
@@ -77,9 +82,12 @@ def rate_mode(rate_max=(2.5, 2.5, 2.5), rate_gain=(0.64, 0.64, 0.2), fine_scale:
     """The policy's interface to the env (saved in the model zip as ``f3r_interface``).
 
     Action: the policy's ``u`` in [-1, 1]^3 is a joint-rate command ``u * rate_max`` [rad/s],
-    realised by a fixed proportional rate loop on the observed joint rates (obs[12:15]):
-    ``action (torque / tau_max) = clip(rate_gain * (u * rate_max - rate), -1, 1)``. The gains give a ~0.1 s time
-    constant (full torque accelerates joints 1-2 at ~16 rad/s^2 and joint 3 at ~50 rad/s^2).
+    realised by the proportional joint servo ``action (torque / tau_max) = clip(rate_gain * (u *
+    rate_max - rate), -1, 1)`` (:func:`f3r_env.interfaces.joint_servo_torque`). Training runs it in
+    the env (``Floating3RJointRate-v0`` at these gains, on the simulator's joint rates); the agent
+    closes it on the observed joint rates (obs[12:15]: the same rates rounded to float32). The gains
+    give a ~0.1 s time constant (full torque accelerates joints 1-2 at ~16 rad/s^2 and joint 3 at
+    ~50 rad/s^2).
 
     Observation: the env's 18 values plus ``tanh(los_x / fine_scale), tanh(los_y / fine_scale)``
     (``fine_scale`` = 0.01 ~ 0.57 deg), which magnify the last degree of pointing error that
@@ -169,9 +177,8 @@ def to_env_action(command: np.ndarray, observation: np.ndarray, action_mode: dic
         return np.clip(command, -1.0, 1.0).astype(np.float32), None
     observation = np.asarray(observation, dtype=np.float64)
     if mode == "rate":
-        desired = np.clip(command, -1.0, 1.0) * np.asarray(action_mode["rate_max"])
-        action = np.asarray(action_mode["rate_gain"]) * (desired - observation[..., 12:15])
-        return np.clip(action, -1.0, 1.0).astype(np.float32), None
+        return joint_servo_torque(command, observation[..., 12:15], action_mode["rate_max"],
+                                  action_mode["rate_gain"]), None
     layer = _camera_layer()
     rates = np.clip(command, -1.0, 1.0) * float(action_mode["rate_max"])
     batched = observation.ndim == 2
@@ -205,37 +212,62 @@ def policy_action(policy, normalizer, interface: dict[str, Any] | None, observat
     return to_env_action(command, observation, interface, state)
 
 
-def make_action_wrapper(action_mode: dict[str, Any] | None):
-    """A ``gymnasium.Wrapper`` class applying :func:`to_env_action` (None for torque mode)."""
-    if not action_mode or action_mode.get("mode", "torque") == "torque":
-        return None
-    import gymnasium
+def training_env_id(interface: dict[str, Any] | None, env_id: str = BASE_ID) -> tuple[str, dict[str, Any]]:
+    """The registered env that realises the interface's action inside the env, and the keywords
+    that set it to the interface: ``(env id, keywords)``. What ``train.py`` trains on
+    (``gymnasium.make(id, **keywords, **env_kwargs)``, then :class:`PolicyObservation`):
 
-    class PolicyInterface(gymnasium.Wrapper):
-        """The policy's interface as a wrapper: its commands in, extended observations out."""
+    - ``torque``: ``env_id`` itself;
+    - ``rate``: ``Floating3RJointRate-v0`` (:class:`f3r_env.interfaces.JointRateServo`) at the
+      interface's ``rate_max`` and ``rate_gain``, the law the agent closes on the observation's rates;
+    - ``camera_rate``: ``Floating3RCameraRate-v0`` (model-based,
+      :class:`f3r_env.interfaces.CameraRateServo`) at the interface's ``rate_max``.
 
-        def __init__(self, env):
-            super().__init__(env)
-            extra = 2 if action_mode.get("fine_scale") else 0
-            inputs = action_mode.get("inputs")
-            low = env.observation_space.low if inputs is None else env.observation_space.low[inputs]
-            low = np.concatenate([low, -np.ones(extra, np.float32)])
-            self.observation_space = gymnasium.spaces.Box(low, -low, dtype=np.float32)
-            if action_mode["mode"] == "camera_rate":
-                self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    The variants are of ``Floating3R-v0``: ``ValueError`` naming ``env_id`` for another id with
+    ``rate`` or ``camera_rate``."""
+    mode = (interface or {}).get("mode", "torque")
+    if mode not in INTERFACE_MODES:
+        raise ValueError(f"unknown policy interface mode {mode!r}; known: {', '.join(INTERFACE_MODES)}")
+    if mode == "torque":
+        return env_id, {}
+    if env_id != BASE_ID:
+        raise ValueError(f"env_id must be {BASE_ID} for the {mode} interface (its variant realises the action), "
+                         f"got {env_id!r}")
+    if mode == "rate":
+        return JOINT_RATE_ID, {"max_joint_rate": list(interface["rate_max"]), "servo_gain": list(interface["rate_gain"])}
+    return CAMERA_RATE_ID, {"max_camera_rate": float(interface["rate_max"])}
 
-        def reset(self, **kwargs):
-            observation, info = self.env.reset(**kwargs)
-            self._observation, self._state = observation, None
-            return policy_observation(observation, action_mode), info
 
-        def step(self, action):
-            env_action, self._state = to_env_action(action, self._observation, action_mode, self._state)
-            observation, *rest = self.env.step(env_action)
-            self._observation = observation
-            return (policy_observation(observation, action_mode), *rest)
+def make_training_env(interface: dict[str, Any] | None, env_id: str = BASE_ID, **env_kwargs: Any):
+    """The env a policy with this interface trains on: the interface's registered env
+    (:func:`training_env_id`) made with ``env_kwargs``, seen through :class:`PolicyObservation`
+    (none for torque). Its spaces are the policy's; the action is realised by the env."""
+    variant, keywords = training_env_id(interface, env_id)
+    env = gymnasium.make(variant, **keywords, **env_kwargs)
+    return PolicyObservation(env, interface) if policy_observation_changes(interface) else env
 
-    return PolicyInterface
+
+def policy_observation_changes(interface: dict[str, Any] | None) -> bool:
+    """Whether the policy sees other values than the env's observation (a selection, fine features)."""
+    interface = interface or {}
+    return bool(interface.get("fine_scale")) or interface.get("inputs") is not None
+
+
+class PolicyObservation(gymnasium.ObservationWrapper):
+    """What a policy with ``interface`` sees of the env: :func:`policy_observation` (the entries it
+    reads, then its fine features). Observation only: the action goes to the env as it is."""
+
+    def __init__(self, env: gymnasium.Env, interface: dict[str, Any]):
+        super().__init__(env)
+        self.interface = interface
+        inputs = interface.get("inputs")
+        low = env.observation_space.low if inputs is None else env.observation_space.low[inputs]
+        extra = 2 if interface.get("fine_scale") else 0
+        low = np.concatenate([low, -np.ones(extra, np.float32)])
+        self.observation_space = gymnasium.spaces.Box(low, -low, dtype=np.float32)
+
+    def observation(self, observation):
+        return policy_observation(observation, self.interface)
 
 
 def check_interface(interface: Any, source: str = "f3r_interface") -> dict[str, Any]:

@@ -47,7 +47,14 @@ import numpy as np
 import yaml
 
 from agents.base import Agent
-from f3r_env.interfaces import JOINT_RATE_ID, MAX_JOINT_RATE, SERVO_GAIN, FineSight, servo_parameters
+from f3r_env.interfaces import (
+    JOINT_RATE_ID,
+    MAX_JOINT_RATE,
+    SERVO_GAIN,
+    FineSight,
+    joint_servo_torque,
+    servo_parameters,
+)
 
 __all__ = ["EncoderJointRateServo", "servo_torque", "joint_rate_estimates", "ZooAgent", "ALGORITHMS",
            "DEFAULT_REALISTIC_POLICY", "realistic_agent", "DEFAULT_TORQUE_POLICY", "DEFAULT_JOINT_RATE_POLICY",
@@ -98,12 +105,7 @@ def servo_torque(command: np.ndarray, observation: np.ndarray, max_joint_rate=MA
     (float32) with ``rate`` the observation's joint rates (:func:`joint_rate_estimates`): the
     proportional joint servo of :class:`f3r_env.interfaces.JointRateServo`, closed on what the
     observation reports instead of the simulator's true rates. Batched or not."""
-    command = np.asarray(command, dtype=np.float64)
-    if np.isnan(command).any():
-        raise ValueError(f"joint-rate command contains NaN: {command}")
-    rate = joint_rate_estimates(observation)
-    torque = np.asarray(servo_gain) * (np.clip(command, -1.0, 1.0) * np.asarray(max_joint_rate) - rate)
-    return np.clip(torque, -1.0, 1.0).astype(np.float32)
+    return joint_servo_torque(command, joint_rate_estimates(observation), max_joint_rate, servo_gain)
 
 
 class EncoderJointRateServo(gymnasium.Wrapper):

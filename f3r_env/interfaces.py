@@ -38,7 +38,7 @@ from f3r_env.checks import scalar, vector
 from f3r_env.params import Params
 
 __all__ = ["JointRateServo", "CameraRateServo", "SightRateCost", "FineSight", "make_joint_rate_env",
-           "make_camera_rate_env", "register_variants", "servo_parameters", "BASE_ID", "JOINT_RATE_ID",
+           "make_camera_rate_env", "register_variants", "servo_parameters", "joint_servo_torque", "BASE_ID", "JOINT_RATE_ID",
            "CAMERA_RATE_ID", "VARIANTS", "MAX_JOINT_RATE", "SERVO_GAIN", "MAX_CAMERA_RATE"]
 
 BASE_ID = "Floating3R-v0"
@@ -72,6 +72,22 @@ def servo_parameters(max_joint_rate, servo_gain) -> tuple[np.ndarray, np.ndarray
     keyword otherwise. Shared by :class:`JointRateServo` and the agents' observation-only servo."""
     return (np.array(vector("max_joint_rate", max_joint_rate, 3, low=0.0, low_inclusive=False, high=100.0)),
             np.array(vector("servo_gain", servo_gain, 3, low=0.0, low_inclusive=False, high=1000.0)))
+
+
+def joint_servo_torque(command, joint_rates, max_joint_rate, servo_gain) -> np.ndarray:
+    """The proportional joint servo's law: the normalized torque (float32)
+
+        clip(servo_gain * (clip(command, -1, 1) * max_joint_rate - joint_rates), -1, 1)
+
+    for the action ``command`` (3 values in [-1, 1], or a batch) and the joint rates [rad/s] it is
+    closed on. The one definition of the law: :class:`JointRateServo` closes it on the simulator's
+    rates, the agents' observation-only servos (``agents.zoo.servo_torque``, the PPO agent's ``rate``
+    interface) on the rates an observation reports. ``ValueError`` for a NaN command."""
+    command = np.asarray(command, dtype=np.float64)
+    if np.isnan(command).any():
+        raise ValueError(f"joint-rate command contains NaN: {command}")
+    torque = np.asarray(servo_gain) * (np.clip(command, -1.0, 1.0) * np.asarray(max_joint_rate) - joint_rates)
+    return np.clip(torque, -1.0, 1.0).astype(np.float32)
 
 
 class JointRateServo(gymnasium.ActionWrapper):
@@ -122,8 +138,7 @@ class JointRateServo(gymnasium.ActionWrapper):
         if np.isnan(command).any():
             raise ValueError(f"action contains NaN: {command}")
         self._command = np.clip(command, -1.0, 1.0) * self.max_joint_rate
-        torque = self.servo_gain * (self._command - self._joint_rates)
-        return np.clip(torque, -1.0, 1.0).astype(np.float32)
+        return joint_servo_torque(command, self._joint_rates, self.max_joint_rate, self.servo_gain)
 
     def step(self, action):
         observation, reward, terminated, truncated, info = super().step(action)

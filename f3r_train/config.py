@@ -129,7 +129,7 @@ class Config:
     net_arch: str | None = _option("hidden layer sizes of both the policy and value MLPs, e.g. '128,128'")
     activation: str | None = _option("tanh or relu", choices=("tanh", "relu"))
     log_std_init: float | None = _option("initial log std of the Gaussian policy", bounds=Bounds(integer=False, low=-10, high=2))
-    action_mode: str | None = _option("torque (the policy outputs the env's torques, sees the env's observation), rate (joint-rate commands through a fixed rate loop, plus magnified pointing-error features: agents.ppo.rate_mode) or camera_rate (the camera's angular velocity through the model-based CameraRateLayer, a centred policy: agents.ppo.camera_rate_mode)", choices=("torque", "rate", "camera_rate"))
+    action_mode: str | None = _option("torque (Floating3R-v0: the policy outputs the env's torques, sees the env's observation), rate (Floating3RJointRate-v0: joint-rate commands through the env's joint servo, plus magnified pointing-error features: agents.ppo.rate_mode) or camera_rate (Floating3RCameraRate-v0: the camera's angular velocity through the model-based CameraRateLayer, a centred policy: agents.ppo.camera_rate_mode)", choices=("torque", "rate", "camera_rate"))
     fine_scale: float | None = _option("rate and camera_rate modes: scale of the magnified pointing-error features tanh(los_xy / fine_scale) (0: none)",
                                           bounds=Bounds(integer=False, low=0))
     rate_max: float | None = _option("rate mode: joint-rate command at |action| = 1 [rad/s]; camera_rate mode: the camera's angular velocity at |action| = 1 [rad/s]",

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.ppo import TORQUE_MODE, camera_rate_mode, make_action_wrapper, rate_mode
+from agents.ppo import TORQUE_MODE, camera_rate_mode, make_training_env, rate_mode, training_env_id
 from f3r_env.files import atomic_write_text
 from f3r_env.machine import machine_info
 from f3r_train.checkpoints import (
@@ -61,13 +61,10 @@ def _interface(params: dict[str, Any]) -> dict[str, Any]:
 
 def _probe_env(env_id: str, env_kwargs: dict[str, Any], interface: dict[str, Any]):
     """One training env through the interface (its spaces are what the policy sees and does)."""
-    import gymnasium
-
-    import f3r_env  # noqa: F401  (registers the env)
-
-    env = gymnasium.make(env_id, **env_kwargs)
-    wrapper = make_action_wrapper(interface)
-    return wrapper(env) if wrapper is not None else env
+    try:
+        return make_training_env(interface, env_id, **env_kwargs)
+    except ValueError as error:
+        raise UsageError(f"--env-id {env_id}: {error}") from None
 
 
 def _loaded_params(model, interface: dict[str, Any]) -> dict[str, Any]:
@@ -184,6 +181,7 @@ def train(config: Config) -> Path:
                              "with them; a checkpoint is saved with its statistics beside it)")
     else:
         interface = _interface(params)
+        _probe_env(config.env_id, params["env_kwargs"], interface).close()  # the variant takes the keywords
         if run_dir.is_dir() and not is_empty(run_dir):
             raise UsageError(f"run directory {run_dir} is not empty (an earlier run's files would mix with this "
                              "one's): give a new --run-dir, or --resume <checkpoint.zip> to continue a run in it")
@@ -213,9 +211,8 @@ def _train_in(config: Config, params: dict[str, Any], interface: dict[str, Any],
     from f3r_train.callbacks import make_callbacks
 
     vec_cls = SubprocVecEnv if params["vec_env"] == "subproc" else DummyVecEnv
-    venv = make_vec_env(config.env_id, n_envs=int(params["n_envs"]), seed=config.seed,
-                        vec_env_cls=vec_cls, env_kwargs=params["env_kwargs"],
-                        wrapper_class=make_action_wrapper(interface))
+    venv = make_vec_env(make_training_env, n_envs=int(params["n_envs"]), seed=config.seed, vec_env_cls=vec_cls,
+                        env_kwargs={"interface": interface, "env_id": config.env_id, **params["env_kwargs"]})
     if statistics is not None:
         statistics.set_venv(venv)
         statistics.training = True
@@ -289,7 +286,8 @@ def _train_in(config: Config, params: dict[str, Any], interface: dict[str, Any],
     steps_done = model.num_timesteps - start_steps
     info = {
         "command": _command(),
-        "seed": config.seed, "env_id": config.env_id, "resumed_from": config.resume,
+        "seed": config.seed, "env_id": config.env_id, "training_env_id": training_env_id(interface, config.env_id)[0],
+        "resumed_from": config.resume,
         "start_timesteps": start_steps, "num_timesteps": model.num_timesteps, "interrupted": interrupted,
         "wall_time_s": round(time.time() - started, 1), "learn_time_s": round(learn_seconds, 1),
         "steps_per_s": round(steps_done / learn_seconds, 1) if learn_seconds > 0 else None,

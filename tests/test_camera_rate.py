@@ -14,7 +14,7 @@ import f3r_env  # noqa: F401
 from agents.base import Agent
 from agents.evaluation import run_episodes
 from agents.pointing import CameraRateLayer, PointingController
-from agents.ppo import CAMERA_RATE_INPUTS, camera_rate_mode, make_action_wrapper, policy_observation, to_env_action
+from agents.ppo import CAMERA_RATE_INPUTS, camera_rate_mode, make_training_env, policy_observation, to_env_action
 from f3r_env.seeds import HELD_OUT
 
 
@@ -127,21 +127,24 @@ def test_the_layer_refuses_a_broken_command_or_observation_and_outer_loop_settin
         CameraRateLayer(ctrl_dt=0.0)
 
 
-def test_the_wrapper_gives_the_policy_two_commands_and_eleven_values():
+def test_the_training_env_gives_the_policy_two_commands_and_eleven_values():
     mode = camera_rate_mode()
-    env = make_action_wrapper(mode)(gymnasium.make("Floating3R-v0"))
+    env = make_training_env(mode)
     assert env.action_space.shape == (2,) and env.observation_space.shape == (11,)
     obs, _ = env.reset(seed=1)
-    assert env._state is None
     raw = env.unwrapped._observation
     np.testing.assert_array_equal(obs, policy_observation(raw, mode))
     np.testing.assert_array_equal(obs[:9], raw[list(CAMERA_RATE_INPUTS)])  # line of sight, sin, cos
     np.testing.assert_allclose(obs[9:], np.tanh(raw[:2] / mode["fine_scale"]), rtol=1e-6)
     assert env.observation_space.contains(obs)
+    servo = env.env
+    while not hasattr(servo, "_last_joint_rate_command"):
+        servo = servo.env
+    assert servo._last_joint_rate_command is None
     env.step(np.array([0.1, 0.1], np.float32))
-    assert env._state.shape == (3,)
+    assert servo._last_joint_rate_command.shape == (3,)
     env.reset(seed=2)
-    assert env._state is None  # a new episode starts without the last one's command
+    assert servo._last_joint_rate_command is None  # a new episode starts without the last one's command
 
 
 def _policy(centre=None, **kwargs):

@@ -165,26 +165,30 @@ def test_bit_identical_to_the_agent_side_layer_driving_the_torque_env(kwargs, no
 
 
 @pytest.mark.parametrize("kwargs", [{"target_motion": "linear"}, {"params": LIGHT_ARM}])
-def test_bit_identical_to_the_ppo_agents_camera_rate_wrapper(kwargs):
-    """agents.ppo's camera_rate interface (make_action_wrapper, what train.py trains through) and
-    the variant, given the same commands: the same simulation, observations and rewards (also on a
-    mismatched robot: both act through the nominal model)."""
-    from agents.ppo import camera_rate_mode, make_action_wrapper, policy_observation
+def test_train_pys_env_is_the_variant_and_the_ppo_agents_interface_is_bit_identical(kwargs):
+    """train.py's camera_rate env (agents.ppo.make_training_env) is this variant seen through the
+    policy's observation; the PPO agent's own interface on the torque env (to_env_action, what it
+    acts with in the benchmark), given the same commands, gives the same simulation, observations
+    and rewards (also on a mismatched robot: both act through the nominal model)."""
+    from agents.ppo import PolicyObservation, camera_rate_mode, make_training_env, policy_observation, to_env_action
 
     mode = camera_rate_mode()
-    ppo_env = make_action_wrapper(mode)(gymnasium.make(f3r_env.ENV_ID, **kwargs))
-    variant = gymnasium.make(CAMERA_RATE_ID, **kwargs)
+    training = make_training_env(mode, **kwargs)
+    assert isinstance(training, PolicyObservation) and training.spec.id == CAMERA_RATE_ID
+    assert _servo(training).max_camera_rate == mode["rate_max"]
+    agent_env = gymnasium.make(f3r_env.ENV_ID, **kwargs)
     for episode in range(2):
-        seen, _ = ppo_env.reset(seed=20 + episode)
-        obs, _ = variant.reset(seed=20 + episode)
+        seen, _ = training.reset(seed=20 + episode)
+        obs, _ = agent_env.reset(seed=20 + episode)
         np.testing.assert_array_equal(seen, policy_observation(obs, mode))
+        state = None
         for action in _actions(10 + episode, 150):
-            seen, r_ppo, *end_ppo = ppo_env.step(action)
-            obs, r_var, *end_var = variant.step(action)
-            np.testing.assert_array_equal(ppo_env.unwrapped.data.qvel, variant.unwrapped.data.qvel)
+            torque, state = to_env_action(action, obs, mode, state)
+            seen, r_train, *end_train = training.step(action)
+            obs, r_agent, *end_agent = agent_env.step(torque)
+            np.testing.assert_array_equal(training.unwrapped.data.qvel, agent_env.unwrapped.data.qvel)
             np.testing.assert_array_equal(seen, policy_observation(obs, mode))
-            np.testing.assert_array_equal(ppo_env.unwrapped._observation, obs)
-            assert r_ppo == r_var and end_ppo[:2] == end_var[:2]
+            assert r_train == r_agent and end_train[:2] == end_agent[:2]
 
 
 @pytest.mark.slow

@@ -111,6 +111,7 @@ def test_tiny_run_writes_a_model_that_loads_and_acts(tmp_path):
     assert np.all((evals["success_rate"] >= 0) & (evals["success_rate"] <= 1))
     info = json.loads((run / "run_info.json").read_text())
     assert info["command"].startswith("python train.py --run-dir ") and "earlier_runs" not in info
+    assert info["training_env_id"] == "Floating3RCameraRate-v0"  # the env variant realised the commands
 
     import gymnasium
 
@@ -143,6 +144,7 @@ def test_the_joint_rate_interface_still_trains_and_acts(tmp_path):
 
     agent = PPOAgent(run / "final_model.zip")
     assert agent.interface["mode"] == "rate" and agent.obs_normalizer.norm_obs
+    assert json.loads((run / "run_info.json").read_text())["training_env_id"] == "Floating3RJointRate-v0"
     action, state = agent.predict(np.zeros(18, np.float32) + np.eye(18, dtype=np.float32)[2])
     assert action.shape == (3,) and state is None
 
