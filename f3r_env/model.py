@@ -108,9 +108,12 @@ def check_joint_stability(model: mujoco.MjModel, params: Params, configurations:
 
     The joints' linear spring-damper dynamics ``d/dt (q, v) = [[0, I], [-M^-1 K, -M^-1 C]] (q, v)``
     (M the full mass matrix, base reaction included) must lie in RK4's stability region,
-    ``|R(lambda dt)| <= 1``, at every configuration tried (theta = 0 and random ones; M depends on
-    the joint angles). Raises ``ValueError`` naming ``joint_stiffness``/``joint_damping`` and
-    ``sim_dt`` otherwise. Free of cost when K = C = 0.
+    ``|R(lambda dt)| <= 1``, at every configuration tried (M depends on the joint angles): theta = 0,
+    then ``configurations - 1`` joint angles drawn by ``np.random.default_rng(0).uniform(-pi, pi, 3)``,
+    the same on every call. A sampled check: for joint-1 damping, where the configuration matters
+    most, 300 random configurations find a boundary 0.4 % below these 8's (docs/mutation.md).
+    Raises ``ValueError`` naming ``joint_stiffness``/``joint_damping`` and ``sim_dt`` otherwise.
+    Free of cost when K = C = 0.
     """
     if not any(params.joint_stiffness) and not any(params.joint_damping):
         return

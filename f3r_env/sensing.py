@@ -145,6 +145,10 @@ def _ranges(owner: str, randomise: Any, resolve) -> tuple[tuple[str, Any, Any], 
             checked.append((name, *config._range(field, bounds)))
         except ValueError as error:
             raise ValueError(f"{owner}.randomise[{name!r}] = {bounds!r}: {error}") from None
+    names = [entry[0] for entry in checked]
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise ValueError(f"{owner}.randomise: each field may have one range, got more for {repeated}")
     return tuple(sorted(checked, key=lambda entry: entry[0]))
 
 

@@ -403,3 +403,354 @@ def test_scenario_checks_params_and_takes_an_initial_state_as_an_array():
     scenario = Scenario(initial_state=np.zeros(18), target=[1, 2, 3])
     assert isinstance(scenario.initial_state, InitialState) and scenario.initial_state == InitialState()
     assert type(scenario.target) is tuple and scenario.target == (1.0, 2.0, 3.0)  # stored as checked
+
+
+# ---------------------------------------------------------------------------------------------
+# model: where the XML is found, the drawn robot is the simulated one, the RK4 stability check's
+# boundary against an independent computation
+
+
+def test_find_xml_prefers_the_packaged_copy_then_the_repository_and_names_both(tmp_path, monkeypatch):
+    from f3r_env import model
+
+    assert model.find_xml() == model.XML_PATH and model.XML_PATH.is_file()
+    package = tmp_path / "site" / "f3r_env"
+    (package / "assets").mkdir(parents=True)
+    (tmp_path / "site" / "assets").mkdir()
+    (tmp_path / "site" / "assets" / "floating3r.xml").write_text("<mujoco/>")
+    monkeypatch.setattr(model, "__file__", str(package / "model.py"))
+    assert model.find_xml() == (tmp_path / "site" / "assets" / "floating3r.xml").resolve()  # a clone's layout
+    (package / "assets" / "floating3r.xml").write_text("<mujoco/>")
+    assert model.find_xml() == (package / "assets" / "floating3r.xml").resolve()  # a wheel's copy first
+    (package / "assets" / "floating3r.xml").unlink()
+    (package / "assets" / "floating3r.xml").mkdir()  # not a file
+    (tmp_path / "site" / "assets" / "floating3r.xml").unlink()
+    with pytest.raises(FileNotFoundError) as error:
+        model.find_xml()
+    assert str(error.value) == (f"floating3r.xml not found in {(package / 'assets').resolve()} "
+                                f"or {(tmp_path / 'site' / 'assets').resolve()}")
+
+
+@pytest.mark.parametrize("build", ["build_spec", "build_model"])
+def test_model_builders_default_to_the_seeds_params_and_name_a_wrong_type(build):
+    import mujoco
+
+    from f3r_env import Params, model
+
+    make = getattr(model, build)
+    built = make()
+    built = built.compile() if isinstance(built, mujoco.MjSpec) else built
+    reference = model.build_spec(Params()).compile()
+    np.testing.assert_array_equal(built.body_mass, reference.body_mass)
+    with pytest.raises(ValueError, match=r"^params must be an f3r_env\.Params, got str$"):
+        make("seed")
+
+
+def _segment(model, geom: str) -> tuple[np.ndarray, np.ndarray]:
+    """A capsule's two end points in its body's frame (MuJoCo keeps a ``fromto`` geom as a centre,
+    an orientation whose z axis runs along it and a half length)."""
+    import mujoco
+
+    g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
+    axis = np.zeros(9)
+    mujoco.mju_quat2Mat(axis, model.geom_quat[g])
+    half = model.geom_size[g, 1] * axis.reshape(3, 3)[:, 2]
+    return model.geom_pos[g] - half, model.geom_pos[g] + half
+
+
+@pytest.mark.parametrize("lengths", [(0.25, 0.25, 0.25), (0.4, 0.3, 0.2), (0.3, 0.2, 0.04)])
+def test_the_drawn_links_and_camera_are_where_the_joints_and_the_camera_frame_are(lengths):
+    """Each link's capsule runs from its joint to the next one; the camera housing ends 3 cm behind
+    the optical centre (at half the last link when that is shorter) and the eye camera sits at the
+    camera frame: what a viewer shows is the robot that runs."""
+    import mujoco
+
+    from f3r_env import Params
+    from f3r_env.model import CAMERA_SITE, EYE_CAMERA, build_model
+
+    l1, l2, l3 = lengths
+    model = build_model(Params(link_lengths=lengths))
+    housing = max(l3 - 0.03, 0.5 * l3)
+    for geom, end in (("link1", (l1, 0, 0)), ("link2", (0, -l2, 0)), ("link3", (0, 0, housing))):
+        ends = sorted(_segment(model, geom), key=np.linalg.norm)
+        np.testing.assert_allclose(ends[0], 0.0, atol=1e-12, err_msg=geom)
+        np.testing.assert_allclose(ends[1], end, atol=1e-12, err_msg=geom)
+    camera_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "camera_body")
+    np.testing.assert_allclose(model.geom_pos[camera_body], (0, 0, housing), atol=1e-12)
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, CAMERA_SITE)
+    eye = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, EYE_CAMERA)
+    assert model.cam_bodyid[eye] == model.site_bodyid[site]
+    np.testing.assert_allclose(model.cam_pos[eye], model.site_pos[site], atol=1e-12)
+    np.testing.assert_allclose(model.site_pos[site], (0, 0, l3), atol=1e-12)
+
+
+def test_rk4_amplification_is_the_fourth_order_taylor_polynomial_of_exp():
+    from f3r_env.model import _rk4_amplification
+
+    for z in (0.3, -2.0, 1.5j, -1.0 + 2.0j, -2.5 - 0.7j, 3.0 + 1.0j):
+        assert _rk4_amplification(z) == pytest.approx(abs(sum(z ** k / math.factorial(k) for k in range(5))), rel=1e-14)
+    # the stability region's known edges: about -2.785 on the real axis, 2 sqrt(2) on the imaginary one
+    assert _rk4_amplification(-2.78) < 1.0 < _rk4_amplification(-2.79)
+    assert _rk4_amplification(2.82j) < 1.0 < _rk4_amplification(2.84j)
+
+
+def _stability_oracle(params) -> float:
+    """The largest RK4 amplification of the joints' spring-damper modes over the configurations the
+    check documents (theta = 0, then 7 draws of ``default_rng(0).uniform(-pi, pi, 3)``), computed
+    independently: the quadratic eigenproblem ``(M lambda^2 + C lambda + K) v = 0`` as a generalized
+    eigenproblem (no mass-matrix inverse), RK4's R(z) as a Taylor sum."""
+    import mujoco
+    import scipy.linalg
+
+    from f3r_env.model import build_spec
+
+    model = build_spec(params).compile()  # unchecked
+    data = mujoco.MjData(model)
+    nv = model.nv
+    stiffness = np.diag(np.r_[np.zeros(nv - 3), params.joint_stiffness])
+    damping = np.diag(np.r_[np.zeros(nv - 3), params.joint_damping])
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for k in range(8):
+        data.qpos[:] = model.qpos0
+        data.qpos[7:10] = rng.uniform(-np.pi, np.pi, 3) if k else 0.0
+        mujoco.mj_forward(model, data)
+        mass = np.zeros((nv, nv))
+        mujoco.mj_fullM(model, data, mass)
+        a = np.block([[np.zeros((nv, nv)), np.eye(nv)], [-stiffness, -damping]])
+        b = np.block([[np.eye(nv), np.zeros((nv, nv))], [np.zeros((nv, nv)), mass]])
+        eigenvalues = scipy.linalg.eig(a, b, right=False)
+        for z in eigenvalues[np.isfinite(eigenvalues)] * model.opt.timestep:
+            worst = max(worst, abs(sum(z ** j / math.factorial(j) for j in range(5))))
+    return worst
+
+
+def test_the_stability_check_refuses_exactly_beyond_the_independent_boundary():
+    """Joint-1 damping (its effective inertia varies most with the configuration: the boundary is
+    set by one of the random configurations, 35.44 N m s/rad, where theta = 0 alone would allow
+    61): the check accepts 0.2 % below the independently computed boundary and refuses 0.2 % above,
+    with a message naming the parameters, the timestep and the way out."""
+    pytest.importorskip("scipy")
+    from f3r_env import Params
+    from f3r_env.model import build_model
+
+    low, high = 0.0, 100.0
+    for _ in range(40):
+        mid = 0.5 * (low + high)
+        low, high = (low, mid) if _stability_oracle(Params(joint_damping=(mid, 0.0, 0.0))) > 1.0 + 1e-9 else (mid, high)
+    assert 35.0 < low < 36.0
+    build_model(Params(joint_damping=(0.998 * low, 0.0, 0.0)))  # accepted
+    message = (r"^joint_stiffness = \(0\.0, 0\.0, 0\.0\) and joint_damping = \(35\.5\d*, 0\.0, 0\.0\) are too stiff "
+               r"for RK4 at sim_dt = 0\.005 s: a joint mode has lambda \* sim_dt = -2\.79, outside RK4's stability "
+               r"region \(\|lambda \* sim_dt\| must stay below about 2\.78 on the real axis\); lower "
+               r"joint_stiffness/joint_damping, raise the link inertias, or lower sim_dt$")
+    with pytest.raises(ValueError, match=message):
+        build_model(Params(joint_damping=(1.002 * low, 0.0, 0.0)))
+
+
+def test_the_stability_check_damps_and_springs_the_joints_only_not_the_free_base():
+    """A feather-light base (1 mg, 1e-6 kg m^2) with a barely damped joint is accepted: a spring or a
+    damper of 1 on the base's own coordinates would have modes far outside RK4's region."""
+    from f3r_env import Params
+    from f3r_env.model import build_model
+
+    build_model(Params(base_mass=1e-6, base_inertia=1e-6, joint_damping=(1e-6, 0.0, 0.0)))
+    build_model(Params(base_mass=1e-6, base_inertia=1e-6, joint_stiffness=(1e-6, 0.0, 0.0)))
+
+
+def test_the_stability_check_tries_theta_zero_then_seven_seeded_draws(monkeypatch):
+    """The configurations the check evaluates, recorded where it takes each mass matrix: the
+    documented theta = 0 and 7 draws of ``default_rng(0).uniform(-pi, pi, 3)``, the same on every
+    call (a check that depends on luck would accept a model on one run and refuse it on the next)."""
+    import mujoco
+
+    from f3r_env import Params
+    from f3r_env.model import build_spec, check_joint_stability
+
+    params = Params(joint_damping=(0.1, 0.0, 0.0))
+    model = build_spec(params).compile()
+    seen = []
+    full_mass = mujoco.mj_fullM
+
+    def spy(m, data, mass):
+        seen.append(np.array(data.qpos[7:10]))
+        return full_mass(m, data, mass)
+
+    monkeypatch.setattr(mujoco, "mj_fullM", spy)
+    check_joint_stability(model, params)
+    rng = np.random.default_rng(0)
+    expected = [np.zeros(3)] + [rng.uniform(-np.pi, np.pi, 3) for _ in range(7)]
+    assert len(seen) == 8
+    for got, want in zip(seen, expected):
+        np.testing.assert_array_equal(got, want)
+    check_joint_stability(model, params)
+    np.testing.assert_array_equal(np.array(seen[8:]), np.array(seen[:8]))
+
+
+# ---------------------------------------------------------------------------------------------
+# sensing: configs stored as checked and bounded at both ends, the randomisation ranges (their
+# forms, order, messages), the sensor models' noise, bias and quantisation exactly as documented
+
+
+def test_sensing_configs_store_each_checked_value():
+    from f3r_env.sensing import CameraConfig, EncoderConfig, GyroConfig
+
+    camera = CameraConfig(image_width=np.int64(640), image_height=np.int64(480), fovy_deg=np.int64(60),
+                          frame_rate=np.int64(30), centroid_noise_px=np.int64(0), quantisation_px=np.int64(1))
+    for name, kind in (("image_width", int), ("image_height", int), ("fovy_deg", float), ("frame_rate", float),
+                       ("centroid_noise_px", float), ("quantisation_px", float), ("latency_frames", int)):
+        assert type(getattr(camera, name)) is kind, name
+    encoders = EncoderConfig(counts_per_revolution=np.int64(4096), noise_deg=np.int64(0))
+    assert type(encoders.counts_per_revolution) is int and type(encoders.noise_deg) is float
+    gyro = GyroConfig(noise_density_deg=np.int64(0), bias_std_deg=np.int64(0), bias_walk_deg=np.int64(0))
+    for name in ("noise_density_deg", "bias_std_deg", "bias_walk_deg"):
+        assert type(getattr(gyro, name)) is float, name
+    assert camera.to_dict() == {"image_width": 640, "image_height": 480, "fovy_deg": 60.0, "frame_rate": 30.0,
+                                "latency_frames": 1, "centroid_noise_px": 0.0, "quantisation_px": 1.0,
+                                "when_lost": "zeros"}
+
+
+def test_sensing_config_bounds_at_both_ends():
+    from f3r_env.sensing import CameraConfig, EncoderConfig, GyroConfig, check_fovy_deg
+
+    assert CameraConfig(image_height=1).image_height == 1 and CameraConfig(image_height=100_000).image_height == 100_000
+    with pytest.raises(ValueError, match=r"^image_height must be an integer in \[1, 100000\], got 100001$"):
+        CameraConfig(image_height=100_001)
+    assert EncoderConfig(counts_per_revolution=2 ** 32).counts_per_revolution == 2 ** 32
+    with pytest.raises(ValueError, match=r"^counts_per_revolution must be an integer in \[2, 4294967296\]"):
+        EncoderConfig(counts_per_revolution=2 ** 32 + 1)
+    assert GyroConfig(bias_std_deg=100.0).bias_std_deg == 100.0
+    for bad in (-0.1, 100.5):
+        with pytest.raises(ValueError, match=r"^bias_std_deg must be in \[0.0, 100.0\]"):
+            GyroConfig(bias_std_deg=bad)
+    assert check_fovy_deg(0.5) == 0.5  # any angle in (0, 180)
+    for bad in ("60", True, 0.0, 180.0):
+        with pytest.raises(ValueError, match=r"^fovy_deg must be a number in \(0, 180\) degrees"):
+            check_fovy_deg(bad)
+
+
+def test_is_number_takes_real_numbers_but_not_booleans_or_strings():
+    from f3r_env.sensing import _is_number
+
+    assert _is_number(1) and _is_number(0.5) and _is_number(np.float32(2)) and _is_number(np.int8(3))
+    assert not _is_number(True) and not _is_number(np.bool_(False)) and not _is_number("1") and not _is_number(None)
+
+
+def test_randomisation_ranges_forms_order_and_messages():
+    from f3r_env.actuation import ActuationConfig
+    from f3r_env.sensing import SensingConfig
+
+    given = {"gyro.bias_std_deg": (0.0, 0.1), "camera.latency_frames": (2, 2), "encoders.noise_deg": (0.05, 0.0625)}
+    config = SensingConfig(randomise=given)
+    assert config.randomise == (("camera.latency_frames", 2, 2), ("encoders.noise_deg", 0.05, 0.0625),
+                                ("gyro.bias_std_deg", 0.0, 0.1))  # sorted by name (not as given, not by low)
+    assert SensingConfig(randomise=config.randomise) == config  # the stored form is accepted as it is
+    assert SensingConfig().replace(randomise=given).randomise == config.randomise
+    with pytest.raises(ValueError, match=r"^SensingConfig\.randomise: each field may have one range, got more for "
+                                         r"\['camera\.latency_frames'\]$"):
+        SensingConfig(randomise=(("camera.latency_frames", 0, 2), ("camera.latency_frames", 1, 1)))
+    cases = [({3: (0, 1)}, r"^SensingConfig\.randomise: field names must be strings, got 3$"),
+             ({"camera.latency_frames": (-1, 2)}, r"^SensingConfig\.randomise\['camera\.latency_frames'\] = \(-1, 2\): "
+                                                  r"latency_frames range low must be an integer"),
+             ({"camera.centroid_noise_px": ("a", 1)}, r"^SensingConfig\.randomise\[.*\] = .*: centroid_noise_px range low must"),
+             ({"camera.centroid_noise_px": (0.1, "b")}, r"^SensingConfig\.randomise\[.*\] = .*: centroid_noise_px range high must"),
+             ({"camera.a.b": (0, 1)}, r"cannot randomise CameraConfig\.a\.b: randomisable fields are")]
+    for randomise, message in cases:
+        with pytest.raises(ValueError, match=message):
+            SensingConfig(randomise=randomise)
+    with pytest.raises(ValueError, match=r"^camera must be an f3r_env\.sensing\.CameraConfig or a dict, got int$"):
+        SensingConfig(camera=5)
+    joints = ActuationConfig(randomise={"torque_saturation": ([0.5, 0.6, 0.7], 1.0)}).randomise
+    assert joints == (("torque_saturation", (0.5, 0.6, 0.7), (1.0, 1.0, 1.0)),)  # a list end, a scalar end
+    for bounds, end in ((("x", 1.0), "low"), ((0.5, [1.0, "y", 1.0]), "high")):
+        with pytest.raises(ValueError, match=rf"torque_saturation range {end} must be 3 real numbers"):
+            ActuationConfig(randomise={"torque_saturation": bounds})
+    assert ActuationConfig(randomise={"delay_steps": (1, 1)}).randomise == (("delay_steps", 1, 1),)  # low == high
+
+
+def test_an_integer_range_draws_from_its_low_end_up():
+    from f3r_env.sensing import SensingConfig
+
+    config = SensingConfig(randomise={"camera.latency_frames": (2, 3)})
+    rng = np.random.default_rng(0)
+    drawn = {config.sample(rng).camera.latency_frames for _ in range(40)}
+    assert drawn == {2, 3}
+
+
+def _camera(**changes):
+    from f3r_env.sensing import CameraConfig, CameraSensor
+
+    return CameraSensor(CameraConfig.ideal(**changes), 0.02, 60.0)
+
+
+def test_sensor_models_name_ctrl_dt_and_keep_their_config():
+    from f3r_env.sensing import CameraConfig, CameraSensor, EncoderConfig, Encoders, Gyro, GyroConfig
+
+    configs = {"camera": CameraConfig(), "encoders": EncoderConfig(), "gyro": GyroConfig()}
+    makers = {"camera": lambda dt: CameraSensor(configs["camera"], dt, 60.0),
+              "encoders": lambda dt: Encoders(configs["encoders"], dt), "gyro": lambda dt: Gyro(configs["gyro"], dt)}
+    for name, make in makers.items():
+        assert make(0.02).config is configs[name], name
+        for bad in (0.0, -0.02):
+            with pytest.raises(ValueError, match=r"^ctrl_dt must be in \(0\.0, inf\], got"):
+                make(bad)
+    with pytest.raises(ValueError, match=r"^fovy_deg: the camera config has none, so the MJCF camera's must be given$"):
+        CameraSensor(CameraConfig(), 0.02)
+    assert CameraSensor(CameraConfig(), 0.02, 60.0).output == (0.0, 0.0, 0.0, 0.0, 0.0)  # nothing before reset
+    assert Gyro(GyroConfig(), 0.02).bias == (0.0, 0.0, 0.0)  # no bias before reset draws one
+
+
+def test_camera_sees_a_near_target_measures_its_rate_from_zero_and_quantises_both_axes():
+    rng = np.random.default_rng(0)
+    camera = _camera()
+    assert camera.in_view(0.0, 0.0, 0.5)  # half a metre ahead, on the axis
+    assert camera.reset(rng, (0.0, 0.0, 0.5)) == (1.0, 0.0, 0.0, 0.0, 0.0)
+    visible, x, y, rate_x, rate_y = camera.step(rng, (0.01, 0.02, 0.5))
+    assert (visible, x, y) == (1.0, 0.02, 0.04)
+    assert rate_x == pytest.approx(0.02 / 0.02) and rate_y == pytest.approx(0.04 / 0.02)  # from x = 0 too
+    coarse = _camera(quantisation_px=2.0)
+    f = coarse.focal_px
+    _, x, y, _, _ = coarse.reset(rng, (3.3 / f, 2.9 / f, 1.0))
+    assert (x * f, y * f) == pytest.approx((4.0, 2.0))  # 3.3 px and 2.9 px on a 2-pixel grid
+
+
+def test_camera_noise_is_the_generators_normal_draws_added():
+    camera = _camera(centroid_noise_px=0.5)
+    f = camera.focal_px
+    _, x, y, _, _ = camera.reset(np.random.default_rng(7), (10.0 / f, -20.0 / f, 1.0))
+    nx, ny = np.random.default_rng(7).standard_normal(2)
+    assert (x * f, y * f) == pytest.approx((10.0 + 0.5 * nx, -20.0 + 0.5 * ny), abs=1e-9)
+
+
+def test_encoders_add_the_generators_noise_and_count_every_joint_from_zero():
+    from f3r_env.sensing import EncoderConfig, Encoders
+
+    noisy = Encoders(EncoderConfig(counts_per_revolution=None, noise_deg=1.0), 0.02)
+    reading = noisy.measure(np.random.default_rng(3), (0.1, 0.2, 0.3))
+    expected = np.array([0.1, 0.2, 0.3]) + math.radians(1.0) * np.random.default_rng(3).standard_normal(3)
+    np.testing.assert_allclose(reading, expected, rtol=0, atol=1e-15)
+    counted = Encoders(EncoderConfig(counts_per_revolution=8, noise_deg=0.0), 0.02)
+    step = 2 * math.pi / 8
+    angles = (-0.1, 7.0, -7.0)  # below zero and beyond a turn: wrapped into [0, 2 pi)
+    expected = [(math.floor(a / step) * step) % (2 * math.pi) for a in angles]
+    np.testing.assert_allclose(counted.measure(None, angles), expected, rtol=0, atol=1e-12)
+
+
+def test_gyro_reads_rate_plus_bias_plus_the_generators_noise_and_walks_by_its_draws():
+    from f3r_env.sensing import Gyro, GyroConfig
+
+    omega = (0.1, -0.2, 0.3)
+    biased = Gyro(GyroConfig(noise_density_deg=0.0, bias_std_deg=1.0, bias_walk_deg=0.0), 0.02)
+    reading = biased.reset(np.random.default_rng(5), omega)
+    bias = math.radians(1.0) * np.random.default_rng(5).standard_normal(3)
+    np.testing.assert_allclose(biased.bias, bias, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(reading, np.add(omega, bias), rtol=0, atol=1e-15)
+    white = Gyro(GyroConfig(noise_density_deg=1.0, bias_std_deg=0.0, bias_walk_deg=0.0), 0.02)
+    reading = white.reset(np.random.default_rng(5), omega)  # no bias drawn: the first draws are the noise
+    noise = math.radians(1.0) / math.sqrt(0.02) * np.random.default_rng(5).standard_normal(3)
+    np.testing.assert_allclose(reading, np.add(omega, noise), rtol=0, atol=1e-14)
+    walking = Gyro(GyroConfig(noise_density_deg=0.0, bias_std_deg=0.0, bias_walk_deg=1.0), 0.02)
+    walking.reset(np.random.default_rng(9), omega)
+    walking.step(np.random.default_rng(9), omega)
+    walk = math.radians(1.0) * math.sqrt(0.02) * np.random.default_rng(9).standard_normal(3)
+    np.testing.assert_allclose(walking.bias, walk, rtol=0, atol=1e-15)
