@@ -754,3 +754,147 @@ def test_gyro_reads_rate_plus_bias_plus_the_generators_noise_and_walks_by_its_dr
     walking.step(np.random.default_rng(9), omega)
     walk = math.radians(1.0) * math.sqrt(0.02) * np.random.default_rng(9).standard_normal(3)
     np.testing.assert_allclose(walking.bias, walk, rtol=0, atol=1e-15)
+
+
+# ---------------------------------------------------------------------------------------------
+# env: the action's accepted forms, the divergence and reset messages, reset_model, the target in
+# the camera frame, deep copies, human rendering on step, the image-centre cross
+
+
+def _env(**kwargs):
+    import gymnasium
+
+    import f3r_env  # noqa: F401
+
+    return gymnasium.make("Floating3R-v0", **kwargs).unwrapped
+
+
+def test_actions_as_object_arrays_of_numbers_are_taken_and_booleans_refused():
+    env = _env()
+    env.reset(seed=0)
+    as_objects = np.array([0.5, 0, np.float32(-0.25)], dtype=object)
+    assert env._check_action(as_objects) == [0.5, 0.0, -0.25]
+    env.step(as_objects)
+    np.testing.assert_array_equal(env.data.ctrl, [0.5, 0.0, -0.25])
+    for refused in (np.array([True, 0.0, 0.0], dtype=object), np.array([True, False, True])):
+        with pytest.raises(ValueError, match=r"^action must be 3 real numbers \(int or float\) in \[-1, 1\], got array"):
+            env.step(refused)
+    with pytest.raises(ValueError, match=r"^action must be 3 real numbers \(int or float\) in \[-1, 1\], got \[\[1, 2\], 3\]$"):
+        env.step([[1, 2], 3])  # ragged: numpy cannot make an array of it
+
+
+def test_divergence_names_mujocos_warnings_or_the_health_limits():
+    import mujoco
+
+    from f3r_env.env import RATE_LIMIT, VELOCITY_LIMIT
+
+    env = _env()
+    env.reset(seed=0)
+    assert env._divergence() == (f"a velocity beyond {VELOCITY_LIMIT:g}, a line-of-sight rate of {RATE_LIMIT:g} or "
+                                 "more (|r1| + |r2| + |r3|), or a non-finite state")
+    env.data.warning.number[int(mujoco.mjtWarning.mjWARN_BADQACC)] = 1
+    env.data.warning.number[int(mujoco.mjtWarning.mjWARN_BADCTRL)] = 2
+    assert env._divergence() == "MuJoCo warning: mjWARN_BADQACC, mjWARN_BADCTRL"
+
+
+def test_a_step_before_reset_says_what_reset_sets():
+    from gymnasium.error import ResetNeeded
+
+    with pytest.raises(ResetNeeded) as error:
+        _env().step(np.zeros(3))
+    assert str(error.value) == ("Floating3REnv.step() before reset(): call reset() first (it sets the initial state "
+                                "and the target)")
+
+
+@pytest.mark.parametrize("sensing", [None, "camera"])
+def test_reset_model_gives_the_observation_of_the_envs_kind(sensing):
+    env = _env(sensing=sensing)
+    env.reset(seed=0)
+    observation = env.reset_model()
+    assert observation.shape == env.observation_space.shape == ((18,) if sensing is None else (17,))
+    assert np.all(np.isfinite(observation)) and env.observation_space.contains(observation)
+    if sensing is not None:
+        np.testing.assert_array_equal(observation, env._sensed)
+
+
+def test_target_in_camera_is_the_target_seen_from_the_camera_site():
+    import mujoco
+
+    from f3r_env.model import CAMERA_SITE
+
+    env = _env()
+    env.reset(seed=4)
+    env.step(np.array([0.3, -0.2, 0.1]))
+    site = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_SITE, CAMERA_SITE)
+    rotation = env.data.site_xmat[site].reshape(3, 3)
+    expected = rotation.T @ (env.target_position - env.data.site_xpos[site])
+    np.testing.assert_allclose(env.target_in_camera(), expected, rtol=0, atol=1e-12)
+    assert np.linalg.norm(expected) > 0.1
+
+
+def test_a_deep_copy_keeps_the_keywords_shared_objects_and_the_sensed_observation():
+    import copy
+
+    env = _env(precision_weight=0.5, target_motion="linear", sensing="camera")
+    env.reset(seed=2)
+    env.step(np.array([0.2, 0.1, 0.0]))
+    twin, generator = copy.deepcopy([env, env.np_random])
+    assert twin.precision_weight == 0.5 and twin.target_motion == "linear"
+    assert twin.np_random is generator and generator is not env.np_random  # one copy of a shared object
+    np.testing.assert_array_equal(twin._sensed, env._sensed)
+    for _ in range(3):
+        a, b = env.step(np.array([0.1, 0.0, -0.1])), twin.step(np.array([0.1, 0.0, -0.1]))
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1] == b[1]
+
+
+def test_a_human_render_mode_renders_after_each_step():
+    env = _env(render_mode="human")
+    calls = []
+    env.render = lambda: calls.append(env.data.time)  # no window here: count the calls
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+    env.step(np.zeros(3))
+    assert len(calls) == 3 and calls[1] < calls[2]
+
+
+def _expected_cross(height: int, width: int) -> np.ndarray:
+    """The documented cross, pixel by pixel: arms of max(3, min/20) px, a gap of max(2, min/60) px."""
+    mask = np.zeros((height, width), bool)
+    cy, cx = (height - 1) / 2, (width - 1) / 2
+    short = min(height, width)
+    arm, gap = max(3, short // 20), max(2, short // 60)
+    for r in range(height):
+        if gap <= abs(r - cy) <= arm:
+            mask[r, int(round(cx))] = True
+    for c in range(width):
+        if gap <= abs(c - cx) <= arm:
+            mask[int(round(cy)), c] = True
+    return mask
+
+
+@pytest.mark.parametrize("size", [(480, 640), (48, 64), (31, 17), (120, 120), (600, 200)])
+def test_the_image_centre_cross_is_green_where_documented_and_nothing_else(size):
+    from f3r_env.env import _mark_image_centre
+
+    image = np.full((*size, 3), 7, np.uint8)
+    _mark_image_centre(image)
+    mask = _expected_cross(*size)
+    np.testing.assert_array_equal(image[mask], np.tile([0, 255, 0], (mask.sum(), 1)))
+    np.testing.assert_array_equal(image[~mask], 7)
+
+
+def test_only_the_eye_cameras_colour_image_gets_the_cross():
+    from f3r_env.model import EXTERNAL_CAMERA
+
+    cross = _expected_cross(48, 64)
+    eye = _env(render_mode="rgb_array", width=64, height=48)
+    eye.reset(seed=0)
+    image = eye.render()
+    assert np.all(image[cross] == [0, 255, 0])
+    external = _env(render_mode="rgb_array", width=64, height=48, camera_name=EXTERNAL_CAMERA)
+    external.reset(seed=0)
+    assert not np.all(external.render()[cross] == [0, 255, 0])
+    depth = _env(render_mode="depth_array", width=64, height=48)
+    depth.reset(seed=0)
+    assert depth.render().shape == (48, 64)  # a depth image is left as measured
