@@ -898,3 +898,33 @@ def test_only_the_eye_cameras_colour_image_gets_the_cross():
     depth = _env(render_mode="depth_array", width=64, height=48)
     depth.reset(seed=0)
     assert depth.render().shape == (48, 64)  # a depth image is left as measured
+
+
+def test_a_reset_draws_angles_rates_and_base_rate_as_documented_and_reports_no_sight_rate_cost():
+    from gymnasium.utils import seeding
+
+    env = _env(joint_rate_std=0.1, base_angular_velocity_std=0.05)
+    _, info = env.reset(seed=11)
+    rng, _ = seeding.np_random(11)
+    angles = rng.uniform(-env.joint_angle_range, env.joint_angle_range, size=3)
+    rates = rng.normal(0.0, 0.1, size=3)
+    omega = rng.normal(0.0, 0.05, size=3)
+    np.testing.assert_allclose(env.data.qpos[7:10], angles, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(env.data.qvel[6:9], rates, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(env.data.qvel[3:6], omega, rtol=0, atol=1e-15)  # the level base: body = earth frame
+    assert info["reward_sight_rate"] == 0.0 and info["reward_pointing"] == 0.0
+
+
+def test_the_marker_is_drawn_on_the_line_of_sight_to_the_target():
+    import mujoco
+
+    from f3r_env.model import CAMERA_SITE, TARGET_MARKER
+
+    env = _env()
+    env.reset(seed=0, options={"target": (1.0, 2.0, 3.0)})
+    site = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_SITE, CAMERA_SITE)
+    camera = env.data.site_xpos[site]
+    marker = env.model.body_mocapid[mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, TARGET_MARKER)]
+    sight = np.array([1.0, 2.0, 3.0]) - camera
+    expected = camera + env.marker_distance * sight / np.linalg.norm(sight)
+    np.testing.assert_allclose(env.data.mocap_pos[marker], expected, rtol=0, atol=1e-12)
