@@ -928,3 +928,28 @@ def test_the_marker_is_drawn_on_the_line_of_sight_to_the_target():
     sight = np.array([1.0, 2.0, 3.0]) - camera
     expected = camera + env.marker_distance * sight / np.linalg.norm(sight)
     np.testing.assert_allclose(env.data.mocap_pos[marker], expected, rtol=0, atol=1e-12)
+
+
+def test_a_target_at_the_camera_stays_put_and_its_marker_is_on_the_optical_axis():
+    env = _env(target_motion="linear")
+    env.reset(seed=0)
+    camera = env._camera_pos.copy()  # the same start again: the same seed
+    observation, _ = env.reset(seed=0, options={"target": tuple(camera)})
+    assert np.all(np.isfinite(observation)) and np.all(env.target_velocity() == 0.0)
+    axis = env._camera_rot.reshape(3, 3)[:, 2]
+    marker = env.model.body_mocapid[env.model.body("target_marker").id]
+    np.testing.assert_allclose(env.data.mocap_pos[marker], camera + env.marker_distance * axis, rtol=0, atol=1e-12)
+    env.step(np.zeros(3))
+    assert np.all(np.isfinite(env.target_position))
+
+
+@pytest.mark.parametrize("direction", [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.6, 0.0, 0.8)])
+def test_a_linear_target_moves_across_the_line_of_sight_at_the_stated_rate_also_along_the_x_axis(direction):
+    env = _env(target_motion="linear")
+    env.reset(seed=0)
+    camera = env._camera_pos.copy()
+    env.reset(seed=0, options={"target": tuple(camera + 2.0 * np.array(direction))})
+    velocity = env.target_velocity()
+    assert np.all(np.isfinite(velocity))
+    assert abs(velocity @ direction) < 1e-12  # across the line of sight
+    assert np.linalg.norm(velocity) == pytest.approx(env.target_angular_speed * 2.0, rel=1e-12)
