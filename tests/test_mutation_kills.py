@@ -953,3 +953,57 @@ def test_a_linear_target_moves_across_the_line_of_sight_at_the_stated_rate_also_
     assert np.all(np.isfinite(velocity))
     assert abs(velocity @ direction) < 1e-12  # across the line of sight
     assert np.linalg.norm(velocity) == pytest.approx(env.target_angular_speed * 2.0, rel=1e-12)
+
+
+def test_the_documented_keyword_defaults_are_the_constructors():
+    """The env docstring's table (Parameter | Type | Default | Description) against the signature."""
+    import ast
+    import inspect
+
+    from f3r_env.env import Floating3REnv
+
+    signature = inspect.signature(Floating3REnv.__init__).parameters
+    lines = [line.strip() for line in Floating3REnv.__doc__.splitlines()]
+    start = lines.index("| Parameter | Type | Default | Description |") + 2  # after the header and its rule
+    documented = {}
+    for row in lines[start:]:
+        if not row.startswith("| "):
+            break
+        name, _, default = (cell.strip() for cell in row.strip("|").split("|")[:3])
+        documented[name] = ast.literal_eval(default)
+    assert len(documented) >= 20 and set(documented) <= set(signature)
+    for name, default in documented.items():
+        assert signature[name].default == default, name
+
+
+def test_image_sizes_of_one_pixel_are_whole_numbers():
+    from f3r_env.env import _pixels
+
+    assert _pixels("width", 1) == 1 and _pixels("height", 2.0) == 2
+    with pytest.raises(ValueError, match=r"^width must be a whole number of pixels >= 1, got 0$"):
+        _pixels("width", 0)
+
+
+def test_reset_options_message_and_a_scenario_given_as_an_object():
+    from f3r_env.params import scenario
+
+    env = _env()
+    with pytest.raises(ValueError) as error:
+        env.reset(options="seed-example-1")
+    assert str(error.value) == ("options must be a mapping (None or a dict with keys from ['scenario', 'initial_state', "
+                                "'target', 'target_velocity']), got str 'seed-example-1'; e.g. options={'scenario': "
+                                "'seed-example-1'}")
+    by_name, _ = env.reset(seed=0, options={"scenario": "seed-example-1"})
+    as_object, _ = env.reset(seed=0, options={"scenario": scenario("seed-example-1")})
+    np.testing.assert_array_equal(by_name, as_object)
+
+
+def test_a_reset_state_beyond_float32_is_refused_with_the_way_out():
+    state = np.zeros(18)
+    state[15] = 1e39  # a joint rate beyond float32's range: the observation would be infinite
+    with pytest.raises(ValueError) as error:
+        _env().reset(seed=0, options={"initial_state": state})
+    assert str(error.value) == (
+        "the reset state gives a non-finite observation: initial_state velocities must be finite and far below "
+        "float32's range (episodes end above VELOCITY_LIMIT = 1e+06), and target / target_velocity must keep the "
+        "line-of-sight rate finite")
