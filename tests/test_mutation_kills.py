@@ -1007,3 +1007,30 @@ def test_a_reset_state_beyond_float32_is_refused_with_the_way_out():
         "the reset state gives a non-finite observation: initial_state velocities must be finite and far below "
         "float32's range (episodes end above VELOCITY_LIMIT = 1e+06), and target / target_velocity must keep the "
         "line-of-sight rate finite")
+
+
+def test_copies_and_pickles_keep_every_keyword():
+    import copy
+    import pickle
+
+    from f3r_env import Params
+
+    keywords = dict(params=Params(base_mass=10.0), sim_dt=0.0025, ctrl_dt=0.01, pointing_weight=0.9,
+                    ctrl_cost_weight=0.02, precision_weight=0.3, precision_scale_deg=2.0, sight_rate_cost_weight=0.1,
+                    target_motion="circular", target_angular_speed=0.2, target_circle_angle=0.05,
+                    target_distance_range=(3.0, 30.0), max_initial_pointing_error_deg=90.0, joint_angle_range=1.0,
+                    joint_rate_std=0.1, base_angular_velocity_std=0.01, marker_distance=2.0, render_mode="rgb_array",
+                    width=64, height=48, camera_name="external", sensing="camera", actuation="realistic")
+    env = _env(**keywords)
+    for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        for name in keywords:
+            assert getattr(twin, name) == getattr(env, name), name
+
+
+def test_env_ranges_and_messages_of_the_timesteps_and_params():
+    _env(ctrl_dt=10.0)  # the longest control period
+    for bad in (10.5, 0.001):  # above 10 s, below sim_dt
+        with pytest.raises(ValueError, match=rf"^ctrl_dt must be in \[0\.005, 10\.0\], got {bad}$"):
+            _env(ctrl_dt=bad)
+    with pytest.raises(ValueError, match=r"^params must be an f3r_env\.Params, a dict or None, got int$"):
+        _env(params=5)
