@@ -1034,3 +1034,42 @@ def test_env_ranges_and_messages_of_the_timesteps_and_params():
             _env(ctrl_dt=bad)
     with pytest.raises(ValueError, match=r"^params must be an f3r_env\.Params, a dict or None, got int$"):
         _env(params=5)
+
+
+_ENV_RANGES = [  # keyword, values accepted at the ends of its range, refused values, the range as the message gives it
+    ("pointing_weight", [0.0], [-0.1], r"\[0\.0, inf\]"),
+    ("ctrl_cost_weight", [0.0], [-0.1], r"\[0\.0, inf\]"),
+    ("precision_weight", [0.0], [-0.1], r"\[0\.0, inf\]"),
+    ("precision_scale_deg", [1e-6, 180.0], [0.0, 181.0], r"\(0\.0, 180\.0\]"),
+    ("sight_rate_cost_weight", [0.0, 1e6], [-1.0, 2e6], r"\[0\.0, 1000000\.0\]"),
+    ("target_angular_speed", [0.0, 100.0], [-0.1, 100.5], r"\[0\.0, 100\.0\]"),
+    ("target_circle_angle", [1e-6, 1.0], [0.0, 1.5], r"\(0\.0, 1\.0\]"),
+    ("max_initial_pointing_error_deg", [0.0, 180.0], [-1.0, 181.0], r"\[0\.0, 180\.0\]"),
+    ("joint_angle_range", [0.0, math.pi], [-0.1, 3.2], r"\[0\.0, 3\.14159\d*\]"),
+    ("joint_rate_std", [0.0, 100.0], [-1.0, 100.5], r"\[0\.0, 100\.0\]"),
+    ("base_angular_velocity_std", [0.0, 100.0], [-1.0, 100.5], r"\[0\.0, 100\.0\]"),
+    ("marker_distance", [1e-6], [0.0], r"\(0\.0, inf\]"),
+]
+
+
+@pytest.mark.parametrize(("name", "accepted", "refused", "accepted_range"), _ENV_RANGES, ids=[r[0] for r in _ENV_RANGES])
+def test_env_keyword_ranges_at_both_ends(name, accepted, refused, accepted_range):
+    for value in accepted:
+        assert getattr(_env(**{name: value}), name) == value
+    for value in refused:
+        with pytest.raises(ValueError, match=rf"^{name} must be in {accepted_range}, got {value}$"):
+            _env(**{name: value})
+
+
+def test_timesteps_and_the_distance_range_at_their_ends():
+    assert _env(sim_dt=1.0, ctrl_dt=1.0).sim_dt == 1.0
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match=rf"^sim_dt must be in \(0\.0, 1\.0\], got {bad}$"):
+            _env(sim_dt=bad, ctrl_dt=2.0)
+    with pytest.raises(ValueError, match=r"^ctrl_dt must be a whole multiple of sim_dt = 0\.005, got 0\.020000001$"):
+        _env(ctrl_dt=0.020000001)  # 5e-8 of a step off: beyond the 1e-9 relative tolerance
+    assert _env(target_distance_range=(1.0, 1.0)).target_distance_range == (1.0, 1.0)
+    with pytest.raises(ValueError, match=r"^target_distance_range\[0\] must be in \(0\.0, inf\], got 0\.0$"):
+        _env(target_distance_range=(0.0, 1.0))
+    with pytest.raises(ValueError, match=r"^target_distance_range must be \(low, high\) with low <= high, got \(2\.0, 1\.0\)$"):
+        _env(target_distance_range=(2.0, 1.0))
