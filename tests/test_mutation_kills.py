@@ -1073,3 +1073,40 @@ def test_timesteps_and_the_distance_range_at_their_ends():
         _env(target_distance_range=(0.0, 1.0))
     with pytest.raises(ValueError, match=r"^target_distance_range must be \(low, high\) with low <= high, got \(2\.0, 1\.0\)$"):
         _env(target_distance_range=(2.0, 1.0))
+
+
+def test_the_spaces_are_float32():
+    for env in (_env(), _env(sensing="camera")):
+        assert env.observation_space.dtype == np.float32 and env.action_space.dtype == np.float32
+
+
+def test_the_external_camera_renders_another_view_than_the_eye():
+    from f3r_env.model import EXTERNAL_CAMERA
+
+    images = []
+    for name in ("eye", EXTERNAL_CAMERA):
+        env = _env(render_mode="rgb_array", width=64, height=48, camera_name=name)
+        env.reset(seed=0)
+        image = env.render()
+        image[_expected_cross(48, 64)] = 0  # the eye view's cross aside
+        images.append(image.astype(int))
+    assert np.abs(images[0] - images[1]).mean() > 5.0
+
+
+def test_a_model_with_its_joints_elsewhere_is_refused(monkeypatch):
+    from f3r_env import env as env_module
+
+    monkeypatch.setattr(env_module, "JOINTS", ("theta2", "theta1", "theta3"))
+    with pytest.raises(RuntimeError) as error:
+        _env()
+    assert str(error.value) == "floating3r.xml: expected the joints at qpos 7..9 after the free joint"
+
+
+def test_a_diverged_step_earns_the_worst_reward_of_the_weights():
+    state = np.zeros(18)
+    state[15] = 2e6  # a joint rate above VELOCITY_LIMIT: the first step diverges
+    env = _env(pointing_weight=2.0, ctrl_cost_weight=0.01, precision_weight=0.5)
+    env.reset(seed=0, options={"initial_state": state})
+    _, reward, terminated, _, info = env.step(np.ones(3))
+    assert terminated and info["diverged"]
+    assert reward == pytest.approx(-4.0 * 2.0 - 3.0 * 0.01 - 0.5, abs=1e-12)
