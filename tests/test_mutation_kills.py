@@ -873,7 +873,9 @@ def _expected_cross(height: int, width: int) -> np.ndarray:
     return mask
 
 
-@pytest.mark.parametrize("size", [(480, 640), (48, 64), (31, 17), (120, 120), (600, 200)])
+@pytest.mark.parametrize("size", [(480, 640), (48, 64), (31, 17), (120, 120), (600, 200), (130, 130), (151, 151)])
+# (130: an arm of 130 / 20 = 6.5 px would reach the rows 6.5 px from an even image's centre; 151: a gap
+# of 151 / 60 = 2.5 px would leave out the rows 2 px from an odd image's centre: the floors decide)
 def test_the_image_centre_cross_is_green_where_documented_and_nothing_else(size):
     from f3r_env.env import _mark_image_centre
 
@@ -1110,3 +1112,17 @@ def test_a_diverged_step_earns_the_worst_reward_of_the_weights():
     _, reward, terminated, _, info = env.step(np.ones(3))
     assert terminated and info["diverged"]
     assert reward == pytest.approx(-4.0 * 2.0 - 3.0 * 0.01 - 0.5, abs=1e-12)
+
+
+def test_gyro_reads_rate_plus_bias_plus_noise_when_both_are_on():
+    """Bias and white noise together (each alone is pinned above): the turn-on bias's three draws
+    come first, then the reading's noise."""
+    from f3r_env.sensing import Gyro, GyroConfig
+
+    omega = (0.1, -0.2, 0.3)
+    gyro = Gyro(GyroConfig(noise_density_deg=1.0, bias_std_deg=1.0, bias_walk_deg=0.0), 0.02)
+    reading = gyro.reset(np.random.default_rng(5), omega)
+    draws = np.random.default_rng(5).standard_normal(6)
+    bias = math.radians(1.0) * draws[:3]
+    noise = math.radians(1.0) / math.sqrt(0.02) * draws[3:]
+    np.testing.assert_allclose(reading, np.add(omega, bias) + noise, rtol=0, atol=1e-14)
