@@ -974,8 +974,11 @@ def test_the_documented_keyword_defaults_are_the_constructors():
         name, _, default = (cell.strip() for cell in row.strip("|").split("|")[:3])
         documented[name] = ast.literal_eval(default)
     assert len(documented) >= 20 and set(documented) <= set(signature)
+    made = Floating3REnv()  # the defaults as the constructor applies them
     for name, default in documented.items():
         assert signature[name].default == default, name
+        if name != "params":  # None: the seed's values, Params()
+            assert getattr(made, name) == default, name
 
 
 def test_image_sizes_of_one_pixel_are_whole_numbers():
