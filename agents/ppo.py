@@ -244,10 +244,10 @@ def make_training_env(interface: dict[str, Any] | None, env_id: str = BASE_ID, *
     (none for torque). Its spaces are the policy's; the action is realised by the env."""
     variant, keywords = training_env_id(interface, env_id)
     env = gymnasium.make(variant, **keywords, **env_kwargs)
-    return PolicyObservation(env, interface) if policy_observation_changes(interface) else env
+    return PolicyObservation(env, interface) if _sees_more_than_the_env(interface) else env
 
 
-def policy_observation_changes(interface: dict[str, Any] | None) -> bool:
+def _sees_more_than_the_env(interface: dict[str, Any] | None) -> bool:
     """Whether the policy sees other values than the env's observation (a selection, fine features)."""
     interface = interface or {}
     return bool(interface.get("fine_scale")) or interface.get("inputs") is not None
