@@ -64,7 +64,7 @@ def _probe_env(env_id: str, env_kwargs: dict[str, Any], interface: dict[str, Any
     try:
         return make_training_env(interface, env_id, **env_kwargs)
     except ValueError as error:
-        raise UsageError(f"--env-id {env_id}: {error}") from None
+        raise UsageError(f"the training env of --action-mode {interface.get('mode', 'torque')}: {error}") from None
 
 
 def _loaded_params(model, interface: dict[str, Any]) -> dict[str, Any]:

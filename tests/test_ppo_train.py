@@ -237,13 +237,15 @@ def test_resume_accepts_options_equal_to_the_checkpoints_interface(checkpoint, t
     (["--seed", "499999"], ["seed rule"]),
     (["--n-envs", "1", "--n-steps", "1"], ["--n-steps", "at least 2"]),
     (["--action-mode", "camera_rate", "--normalize-obs"], ["camera_rate", "--no-normalize-obs"]),
+    (["--action-mode", "camera_rate", "--no-normalize-obs", "--env-kwargs", '{"sensing": "camera"}'],
+     ["training env of --action-mode camera_rate", "sensing must be None"]),
     (["--exp-name", "a/b"], ["--exp-name"]),
     (["--export", "policy.pkl"], ["--export", ".zip"]),
     (["--env-id", "Nope-v0"], ["--env-id", "Nope-v0"]),
     (["--no-such-option"], ["unrecognized arguments"]),
 ], ids=["activation", "vec-env", "net-arch", "net-arch-zero", "env-kwargs-json", "env-kwargs-list",
         "env-kwargs-range", "env-kwargs-unknown", "negative-seed", "seed-too-big", "one-step-rollout",
-        "camera-rate-normalized", "exp-name", "export-suffix", "env-id", "unknown-option"])
+        "camera-rate-normalized", "camera-rate-sensed", "exp-name", "export-suffix", "env-id", "unknown-option"])
 def test_invalid_options_are_refused_before_the_run_directory_exists(tmp_path, capsys, options, words):
     run = tmp_path / "run"
     refused_in_process(capsys, ["--run-dir", str(run), *TINY, "--total-timesteps", "256", *options], *words)
