@@ -494,11 +494,17 @@ def test_rk4_amplification_is_the_fourth_order_taylor_polynomial_of_exp():
     assert _rk4_amplification(2.82j) < 1.0 < _rk4_amplification(2.84j)
 
 
-def _stability_oracle(params) -> float:
-    """The largest RK4 amplification of the joints' spring-damper modes over the configurations the
-    check documents (theta = 0, then 7 draws of ``default_rng(0).uniform(-pi, pi, 3)``), computed
-    independently: the quadratic eigenproblem ``(M lambda^2 + C lambda + K) v = 0`` as a generalized
-    eigenproblem (no mass-matrix inverse), RK4's R(z) as a Taylor sum."""
+def _documented_configurations() -> list[np.ndarray]:
+    """The joint angles the check documents: theta = 0, then 7 draws of ``default_rng(0).uniform(-pi, pi, 3)``."""
+    rng = np.random.default_rng(0)
+    return [np.zeros(3)] + [rng.uniform(-np.pi, np.pi, 3) for _ in range(7)]
+
+
+def _stability_oracle(params, configurations=None) -> float:
+    """The largest RK4 amplification of the joints' spring-damper modes over ``configurations``
+    (joint angles; default the documented ones), computed independently: the quadratic eigenproblem
+    ``(M lambda^2 + C lambda + K) v = 0`` as a generalized eigenproblem (no mass-matrix inverse),
+    RK4's R(z) as a Taylor sum."""
     import mujoco
     import scipy.linalg
 
@@ -509,11 +515,10 @@ def _stability_oracle(params) -> float:
     nv = model.nv
     stiffness = np.diag(np.r_[np.zeros(nv - 3), params.joint_stiffness])
     damping = np.diag(np.r_[np.zeros(nv - 3), params.joint_damping])
-    rng = np.random.default_rng(0)
     worst = 0.0
-    for k in range(8):
+    for angles in _documented_configurations() if configurations is None else configurations:
         data.qpos[:] = model.qpos0
-        data.qpos[7:10] = rng.uniform(-np.pi, np.pi, 3) if k else 0.0
+        data.qpos[7:10] = angles
         mujoco.mj_forward(model, data)
         mass = np.zeros((nv, nv))
         mujoco.mj_fullM(model, data, mass)
@@ -525,6 +530,36 @@ def _stability_oracle(params) -> float:
     return worst
 
 
+def _joint1_damping_boundary(configurations=None, steps: int = 40) -> float:
+    """The largest joint-1 damping [N m s/rad] that RK4 integrates at 5 ms over ``configurations``
+    (by bisection on :func:`_stability_oracle`)."""
+    from f3r_env import Params
+
+    low, high = 0.0, 100.0
+    for _ in range(steps):
+        mid = 0.5 * (low + high)
+        unstable = _stability_oracle(Params(joint_damping=(mid, 0.0, 0.0)), configurations) > 1.0 + 1e-9
+        low, high = (low, mid) if unstable else (mid, high)
+    return low
+
+
+@pytest.mark.slow
+def test_the_stability_checks_sample_of_configurations_is_within_half_a_percent():
+    """The figures of ``check_joint_stability``'s docstring and docs/mutation.md: for joint-1
+    damping the documented 8 configurations give 35.44 N m s/rad (theta = 0 alone would allow 61);
+    300 further random configurations find a boundary at most 0.5 % lower (0.4 % measured)."""
+    pytest.importorskip("scipy")
+    sampled = _joint1_damping_boundary()
+    assert 35.4 < sampled < 35.5
+    assert 60.0 < _joint1_damping_boundary([np.zeros(3)]) < 62.0
+    rng = np.random.default_rng(123)
+    dense = _joint1_damping_boundary(_documented_configurations() + [rng.uniform(-np.pi, np.pi, 3) for _ in range(300)],
+                                     steps=30)
+    assert 0.995 * sampled < dense < sampled
+    print(f"joint-1 damping boundary: 8 configurations {sampled:.4f}, 308 configurations {dense:.4f} "
+          f"({100 * (1 - dense / sampled):.2f} % lower)")
+
+
 def test_the_stability_check_refuses_exactly_beyond_the_independent_boundary():
     """Joint-1 damping (its effective inertia varies most with the configuration: the boundary is
     set by one of the random configurations, 35.44 N m s/rad, where theta = 0 alone would allow
@@ -534,10 +569,7 @@ def test_the_stability_check_refuses_exactly_beyond_the_independent_boundary():
     from f3r_env import Params
     from f3r_env.model import build_model
 
-    low, high = 0.0, 100.0
-    for _ in range(40):
-        mid = 0.5 * (low + high)
-        low, high = (low, mid) if _stability_oracle(Params(joint_damping=(mid, 0.0, 0.0))) > 1.0 + 1e-9 else (mid, high)
+    low = _joint1_damping_boundary()
     assert 35.0 < low < 36.0
     build_model(Params(joint_damping=(0.998 * low, 0.0, 0.0)))  # accepted
     message = (r"^joint_stiffness = \(0\.0, 0\.0, 0\.0\) and joint_damping = \(35\.5\d*, 0\.0, 0\.0\) are too stiff "
@@ -578,8 +610,7 @@ def test_the_stability_check_tries_theta_zero_then_seven_seeded_draws(monkeypatc
 
     monkeypatch.setattr(mujoco, "mj_fullM", spy)
     check_joint_stability(model, params)
-    rng = np.random.default_rng(0)
-    expected = [np.zeros(3)] + [rng.uniform(-np.pi, np.pi, 3) for _ in range(7)]
+    expected = _documented_configurations()
     assert len(seen) == 8
     for got, want in zip(seen, expected):
         np.testing.assert_array_equal(got, want)
