@@ -109,7 +109,7 @@ class EpisodeResult:
         or has no samples, counts as a failure at :data:`FAILED_ANGLE_DEG`."""
         if not self.completed or len(self.angle) == 0:
             return FAILED_ANGLE_DEG, False, math.inf, FAILED_ANGLE_DEG
-        return metrics.pointing_metrics(self.time, self.angle_deg)
+        return metrics.pointing_metrics(self.time, angle_deg=self.angle_deg)
 
 
 class EpisodeRecorder:

@@ -3,19 +3,23 @@
 Every function takes plain arrays (no env, no MuJoCo), so each can be checked on synthetic
 trajectories with known answers. Conventions:
 
-* ``time``: sample times [s], increasing; ``angle``: the pointing angle at those times
-  (:func:`f3r_env.geometry.pointing_angle`) in whatever unit the threshold is given in;
+* ``time``: sample times [s], increasing; ``angle_deg``: the pointing angle at those times
+  (:func:`f3r_env.geometry.pointing_angle`) in **degrees**, as the thresholds are. The env's
+  ``info["pointing_angle"]`` is in radians: pass ``angle_deg=np.degrees(angles)``. The functions
+  with a threshold take the angle only as the keyword ``angle_deg`` and the threshold as
+  ``threshold_deg``, so that every call names the unit (a positional angle raises ``TypeError``);
+  :func:`final_value` and :func:`rms_over_window` return the unit they are given;
 * ``torque``: the joint torques applied over each control interval [N m], shape (n, 3), held
   constant over an interval of length ``dt`` (zero-order hold, as the env applies them);
 * a trajectory's last sample is the end of the episode.
 
 The definitions (also in ``docs/benchmark.md``, "Metrics"):
 
-* **success**: the pointing angle is below ``threshold`` (0.5 deg) at every sample of the final
+* **success**: the pointing angle is below ``threshold_deg`` (0.5 deg) at every sample of the final
   ``hold`` seconds (1 s), the half-open window ``time > time[-1] - hold`` (:func:`hold_window`:
   exactly 50 samples at 0.02 s steps) -- "reached and held";
-* **settling time**: the earliest sample time from which the angle stays below ``threshold`` up to
-  the end; ``inf`` if the final sample is not below it;
+* **settling time**: the earliest sample time from which the angle stays below ``threshold_deg``
+  up to the end; ``inf`` if the final sample is not below it;
 * **RMS tracking error**: the root mean square of the angle over the samples of the final
   ``window`` seconds, the same half-open convention ``time > time[-1] - window`` (5 s: 250
   samples at 0.02 s; the first half of an episode is left for acquisition);
@@ -78,17 +82,17 @@ def _as_1d(name: str, values) -> np.ndarray:
     return array
 
 
-def _time_and_angle(time, angle) -> tuple[np.ndarray, np.ndarray]:
-    time, angle = _as_1d("time", time), _as_1d("angle", angle)
+def _time_and_angle(time, angle, name: str = "angle") -> tuple[np.ndarray, np.ndarray]:
+    time, angle = _as_1d("time", time), _as_1d(name, angle)
     if time.shape != angle.shape:
-        raise ValueError(f"time and angle must have the same shape, got {time.shape} and {angle.shape}")
+        raise ValueError(f"time and {name} must have the same shape, got {time.shape} and {angle.shape}")
     if time.size > 1 and np.any(np.diff(time) <= 0):
         raise ValueError("time must be strictly increasing")
     return time, angle
 
 
 def final_value(angle) -> float:
-    """The last sample (the final pointing error)."""
+    """The last sample (the final pointing error), in the unit of ``angle``."""
     return float(_as_1d("angle", angle)[-1])
 
 
@@ -108,42 +112,46 @@ def tracking_window(time, window: float = TRACKING_WINDOW_S) -> np.ndarray:
     return _final_window(_as_1d("time", time), window)
 
 
-def success(time, angle, threshold: float = SUCCESS_THRESHOLD_DEG, hold: float = HOLD_S) -> bool:
-    """True if ``angle < threshold`` at every sample with ``time > time[-1] - hold``
-    (:func:`hold_window`).
+def success(time, *, angle_deg, threshold_deg: float = SUCCESS_THRESHOLD_DEG, hold: float = HOLD_S) -> bool:
+    """True if ``angle_deg < threshold_deg`` at every sample with ``time > time[-1] - hold``
+    (:func:`hold_window`); both angles in degrees, ``time`` and ``hold`` in seconds.
 
     An episode shorter than ``hold`` cannot succeed (the hold was not observed)."""
-    time, angle = _time_and_angle(time, angle)
+    time, angle_deg = _time_and_angle(time, angle_deg, "angle_deg")
     if time[-1] - time[0] < hold - _TIME_TOL:
         return False
-    return bool(np.all(angle[_final_window(time, hold)] < threshold))
+    return bool(np.all(angle_deg[_final_window(time, hold)] < threshold_deg))
 
 
-def settling_time(time, angle, threshold: float = SUCCESS_THRESHOLD_DEG) -> float:
-    """Earliest ``time[k]`` such that ``angle[j] < threshold`` for every ``j >= k``, measured from
-    ``time[0]``; ``inf`` if the last sample is not below the threshold."""
-    time, angle = _time_and_angle(time, angle)
-    outside = np.flatnonzero(~(angle < threshold))  # NaN counts as outside
+def settling_time(time, *, angle_deg, threshold_deg: float = SUCCESS_THRESHOLD_DEG) -> float:
+    """Earliest ``time[k]`` [s] such that ``angle_deg[j] < threshold_deg`` for every ``j >= k``
+    (both in degrees), measured from ``time[0]``; ``inf`` if the last sample is not below the
+    threshold."""
+    time, angle_deg = _time_and_angle(time, angle_deg, "angle_deg")
+    outside = np.flatnonzero(~(angle_deg < threshold_deg))  # NaN counts as outside
     if outside.size == 0:
         return 0.0
     last = outside[-1]
-    if last == angle.size - 1:
+    if last == angle_deg.size - 1:
         return math.inf
     return float(time[last + 1] - time[0])
 
 
 def rms_over_window(time, angle, window: float = TRACKING_WINDOW_S) -> float:
     """Root mean square of ``angle`` over the samples with ``time > time[-1] - window``
-    (:func:`tracking_window`; with ``window`` = 5 s and 0.02 s steps: the final 250 samples)."""
+    (:func:`tracking_window`; with ``window`` = 5 s and 0.02 s steps: the final 250 samples), in
+    the unit of ``angle``."""
     time, angle = _time_and_angle(time, angle)
     chosen = angle[_final_window(time, window)]
     return float(np.sqrt(np.mean(chosen * chosen)))
 
 
-def pointing_metrics(time, angle) -> tuple[float, bool, float, float]:
-    """One episode's (final value, success, settling time [s], RMS over the tracking window) of
-    its pointing angle [deg] at the sample times [s], with this module's constants."""
-    return final_value(angle), success(time, angle), settling_time(time, angle), rms_over_window(time, angle)
+def pointing_metrics(time, *, angle_deg) -> tuple[float, bool, float, float]:
+    """One episode's (final value [deg], success, settling time [s], RMS over the tracking window
+    [deg]) of its pointing angle ``angle_deg`` [deg] at the sample times ``time`` [s], with this
+    module's constants."""
+    return (final_value(angle_deg), success(time, angle_deg=angle_deg), settling_time(time, angle_deg=angle_deg),
+            rms_over_window(time, angle_deg))
 
 
 def _torques(torque) -> np.ndarray:

@@ -206,7 +206,7 @@ def evaluate(run: str, episodes: int = 100, seeds: str = "evaluation", env_kwarg
                 diverged[i] = info["diverged"]
                 traces[i].append(info.get("time", math.nan))
                 angles[i].append(math.degrees(info.get("pointing_angle", math.pi)))
-    final, held = zip(*[(180.0, False) if bad else metrics.pointing_metrics(t, a)[:2]
+    final, held = zip(*[(180.0, False) if bad else metrics.pointing_metrics(t, angle_deg=a)[:2]
                         for t, a, bad in zip(traces, angles, diverged)])
     final = np.array(final)
     result = {"run": str(folder), "env_kwargs": {**interface, **(env_kwargs or {})}, "seeds": f"{seeds} {first}..{first + episodes - 1}",

@@ -13,25 +13,25 @@ T = np.round(np.arange(501) * DT, 10)  # 0, 0.02, ..., 10 s: an episode's sample
 
 def test_settling_time_of_an_exponential_decay():
     angle = 10.0 * np.exp(-T)  # crosses 0.5 deg at ln(20) = 2.9957 s; first sample below: 3.00 s
-    assert metrics.settling_time(T, angle) == pytest.approx(3.0)
+    assert metrics.settling_time(T, angle_deg=angle) == pytest.approx(3.0)
 
 
 def test_settling_time_restarts_after_a_late_excursion():
     angle = 10.0 * np.exp(-T)
     angle[T == 5.0] = 1.0  # one sample back above the threshold at 5 s
-    assert metrics.settling_time(T, angle) == pytest.approx(5.02)
+    assert metrics.settling_time(T, angle_deg=angle) == pytest.approx(5.02)
 
 
 def test_settling_time_never_and_immediately():
-    assert metrics.settling_time(T, np.full_like(T, 0.6)) == math.inf
+    assert metrics.settling_time(T, angle_deg=np.full_like(T, 0.6)) == math.inf
     angle = np.full_like(T, 0.1)
     angle[-1] = 0.5  # the threshold itself is not "below"
-    assert metrics.settling_time(T, angle) == math.inf
-    assert metrics.settling_time(T, np.full_like(T, 0.49)) == 0.0
+    assert metrics.settling_time(T, angle_deg=angle) == math.inf
+    assert metrics.settling_time(T, angle_deg=np.full_like(T, 0.49)) == 0.0
     angle = np.full_like(T, 0.1)
     angle[100] = np.nan  # NaN counts as outside
-    assert metrics.settling_time(T, angle) == pytest.approx(T[101])
-    assert metrics.settling_time(T + 7.0, 10.0 * np.exp(-T)) == pytest.approx(3.0)  # measured from time[0]
+    assert metrics.settling_time(T, angle_deg=angle) == pytest.approx(T[101])
+    assert metrics.settling_time(T + 7.0, angle_deg=10.0 * np.exp(-T)) == pytest.approx(3.0)  # measured from time[0]
 
 
 def test_success_hold_window_is_the_last_50_samples():
@@ -41,14 +41,14 @@ def test_success_hold_window_is_the_last_50_samples():
     rounded = np.cumsum(np.full(500, DT))  # times by repeated addition (as the simulator's), t = 0 left out
     assert int(metrics.hold_window(np.concatenate([[0.0], rounded])).sum()) == 50
     angle = np.where(T > 9.0, 0.1, 5.0)  # above up to and including t = t_end - 1 s exactly
-    assert metrics.success(T, angle)
-    assert metrics.success(T, np.where(np.isclose(T, 9.0), 5.0, 0.1))  # above only at t_end - 1 s
-    assert not metrics.success(T, np.where(np.isclose(T, 9.02), 5.0, 0.1))  # above only at the next sample
+    assert metrics.success(T, angle_deg=angle)
+    assert metrics.success(T, angle_deg=np.where(np.isclose(T, 9.0), 5.0, 0.1))  # above only at t_end - 1 s
+    assert not metrics.success(T, angle_deg=np.where(np.isclose(T, 9.02), 5.0, 0.1))  # above only at the next sample
     angle = np.where(T > 9.02, 0.1, 5.0)  # the next sample (the window's first) is above
-    assert not metrics.success(T, angle)
-    assert not metrics.success(T, np.full_like(T, 0.1) + (T == 10.0))  # the final sample above
-    assert not metrics.success(T[:30], np.zeros(30))  # 0.58 s long: the hold was never observed
-    assert metrics.success(T[:51], np.zeros(51))  # exactly 1 s observed
+    assert not metrics.success(T, angle_deg=angle)
+    assert not metrics.success(T, angle_deg=np.full_like(T, 0.1) + (T == 10.0))  # the final sample above
+    assert not metrics.success(T[:30], angle_deg=np.zeros(30))  # 0.58 s long: the hold was never observed
+    assert metrics.success(T[:51], angle_deg=np.zeros(51))  # exactly 1 s observed
 
 
 def test_final_value():
@@ -130,9 +130,9 @@ def test_percentile95():
 
 def test_bad_inputs_raise():
     with pytest.raises(ValueError):
-        metrics.settling_time([0.0, 1.0], [1.0])
+        metrics.settling_time([0.0, 1.0], angle_deg=[1.0])
     with pytest.raises(ValueError):
-        metrics.settling_time([1.0, 0.0], [1.0, 1.0])
+        metrics.settling_time([1.0, 0.0], angle_deg=[1.0, 1.0])
     with pytest.raises(ValueError):
         metrics.final_value([])
     with pytest.raises(ValueError):

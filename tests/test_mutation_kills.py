@@ -23,10 +23,10 @@ from f3r_env import metrics
     (lambda: metrics.final_value([]), r"^angle must be a non-empty 1-D array"),
     (lambda: metrics.hold_window([[0.0, 1.0]]), r"^time must be a non-empty 1-D array"),
     (lambda: metrics.tracking_window([]), r"^time must be a non-empty 1-D array"),
-    (lambda: metrics.success([], [0.0]), r"^time must be a non-empty 1-D array"),
-    (lambda: metrics.success([0.0], []), r"^angle must be a non-empty 1-D array"),
-    (lambda: metrics.success([0.0, 1.0], [0.0]), r"^time and angle must have the same shape"),
-    (lambda: metrics.settling_time([0.0, 0.0], [0.0, 0.0]), r"^time must be strictly increasing$"),
+    (lambda: metrics.success([], angle_deg=[0.0]), r"^time must be a non-empty 1-D array"),
+    (lambda: metrics.success([0.0], angle_deg=[]), r"^angle_deg must be a non-empty 1-D array"),
+    (lambda: metrics.success([0.0, 1.0], angle_deg=[0.0]), r"^time and angle_deg must have the same shape"),
+    (lambda: metrics.settling_time([0.0, 0.0], angle_deg=[0.0, 0.0]), r"^time must be strictly increasing$"),
     (lambda: metrics.control_effort([[1.0]], 0.0), r"^dt must be > 0, got 0.0"),
     (lambda: metrics.control_effort(np.zeros((0, 3)), 1.0), r"^torque must have shape \(n, joints\) with n > 0"),
     (lambda: metrics.peak_torque(np.zeros((2, 2, 2))), r"^torque must have shape \(n, joints\) with n > 0"),
@@ -48,13 +48,13 @@ def test_bootstrap_confidence_outside_the_open_unit_interval_is_refused(confiden
 def test_repeated_sample_times_are_refused():
     # strictly increasing: an equal pair is as wrong as a decreasing one
     with pytest.raises(ValueError, match="strictly increasing"):
-        metrics.success([0.0, 1.0, 1.0, 2.0], [0.0] * 4)
+        metrics.success([0.0, 1.0, 1.0, 2.0], angle_deg=[0.0] * 4)
 
 
 def test_integer_inputs_are_computed_in_floating_point():
     # unsigned integers would wrap around (decreasing time looks increasing, 16**2 == 0 in uint8)
     with pytest.raises(ValueError, match="strictly increasing"):
-        metrics.success(np.array([2, 1], dtype=np.uint8), [0.0, 0.0])
+        metrics.success(np.array([2, 1], dtype=np.uint8), angle_deg=[0.0, 0.0])
     assert metrics.control_effort(np.array([[16]], dtype=np.uint8), 1.0) == 256.0
     assert metrics.induced_base_rate(np.array([[1, 0, 0], [0, 0, 0]], dtype=np.uint8)) == 1.0
 
@@ -71,23 +71,23 @@ def test_final_window_excludes_a_sample_exactly_at_its_start():
 
 def test_success_needs_the_angle_strictly_below_the_threshold():
     time = np.arange(0, 100) * 0.02
-    assert not metrics.success(time, np.full(100, 0.5), threshold=0.5)
-    assert metrics.success(time, np.full(100, np.nextafter(0.5, 0.0)), threshold=0.5)
+    assert not metrics.success(time, angle_deg=np.full(100, 0.5), threshold_deg=0.5)
+    assert metrics.success(time, angle_deg=np.full(100, np.nextafter(0.5, 0.0)), threshold_deg=0.5)
 
 
 def test_success_measures_the_episode_length_from_its_first_sample():
     # 0.5 s observed, starting at t = 5 s: shorter than the hold, so no success
-    assert not metrics.success([5.0, 5.25, 5.5], [0.0, 0.0, 0.0], hold=1.0)
+    assert not metrics.success([5.0, 5.25, 5.5], angle_deg=[0.0, 0.0, 0.0], hold=1.0)
     # exactly the hold (up to the tolerance) is long enough
-    assert metrics.success([0.0, 1.0 - 1e-9], [0.0, 0.0], hold=1.0)
+    assert metrics.success([0.0, 1.0 - 1e-9], angle_deg=[0.0, 0.0], hold=1.0)
 
 
 def test_pointing_metrics_are_the_four_single_metrics():
     time = np.arange(0, 400) * 0.02
     angle = np.where(time < 3.0, 10.0, 0.1) + 0.01 * np.sin(time)
-    expected = (metrics.final_value(angle), metrics.success(time, angle), metrics.settling_time(time, angle),
+    expected = (metrics.final_value(angle), metrics.success(time, angle_deg=angle), metrics.settling_time(time, angle_deg=angle),
                 metrics.rms_over_window(time, angle))
-    assert metrics.pointing_metrics(time, angle) == expected
+    assert metrics.pointing_metrics(time, angle_deg=angle) == expected
     assert expected[0] == pytest.approx(0.1 + 0.01 * math.sin(time[-1]))
     assert expected[1] is True
     assert expected[2] == pytest.approx(3.0)

@@ -109,8 +109,8 @@ def test_evaluation_summary_and_metrics_agree_on_one_trace():
     for bad_time, held in ((9.0, True), (9.02, False)):  # above 0.5 deg only at t_end - 1 s / the next sample
         angle_deg = np.where(np.isclose(t, bad_time), 2.0, 0.1)
         summary = summarize_episodes([_episode(t, angle_deg)])
-        assert bool(summary.held[0]) is held is metrics.success(t, angle_deg)
-        assert summary.settle_time_s[0] == pytest.approx(metrics.settling_time(t, angle_deg))
+        assert bool(summary.held[0]) is held is metrics.success(t, angle_deg=angle_deg)
+        assert summary.settle_time_s[0] == pytest.approx(metrics.settling_time(t, angle_deg=angle_deg))
         assert summary.steady_error_deg[0] == pytest.approx(metrics.rms_over_window(t, angle_deg))
     diverged = summarize_episodes([_episode([0.0], [0.1], status="diverged")])
     assert math.isinf(diverged.settle_time_s[0]) and diverged.final_error_deg[0] == 180.0
@@ -123,8 +123,8 @@ def test_evaluation_summary_and_metrics_agree_on_one_trace():
     assert episode.time[0] == 0.0 and episode.time.size == 501 and episode.steps == 500
     summary = evaluate_agent(SeedPD(), [seed])
     deg = episode.angle_deg
-    assert bool(summary.held[0]) == metrics.success(episode.time, deg)
-    assert summary.settle_time_s[0] == metrics.settling_time(episode.time, deg)
+    assert bool(summary.held[0]) == metrics.success(episode.time, angle_deg=deg)
+    assert summary.settle_time_s[0] == metrics.settling_time(episode.time, angle_deg=deg)
     assert summary.steady_error_deg[0] == metrics.rms_over_window(episode.time, deg)
     assert summary.final_error_deg[0] == metrics.final_value(deg)
     assert set(summary.as_dict()) >= {"success_rate", "median_final_error_deg", "p90_settle_time_s", "diverged"}

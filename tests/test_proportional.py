@@ -179,7 +179,7 @@ def test_the_search_finds_targets_outside_the_view():
         assert math.degrees(info["pointing_angle"]) >= OUTSIDE_VIEW_MIN_DEG - 1e-9 and not info["target_in_view"]
         episode = record_episode(agent, env, seed, options={"target": target})
         found += bool(np.any(episode.angle_deg < 20.0))
-        held += metrics.success(episode.time, episode.angle_deg)
+        held += metrics.success(episode.time, angle_deg=episode.angle_deg)
     assert found >= 8 and held >= 6, (found, held)
 
 
