@@ -17,7 +17,7 @@ by episode:
 
 A claim "A beats B" is **decided at 95 %** when the McNemar p-value is below 0.05 (success) or
 the error interval excludes 0 with at least :data:`MIN_ERROR_PAIRS` shared episodes (error); the
-report also gives the Holm-adjusted decision over all
+report also gives the Holm-adjusted decision (and p-value) over all
 success tests of the run (many pairs and scenarios are tested at once).
 
 **Margins** (:func:`margins`). For each agent and sweep, the success rate at each setting, and the
@@ -40,7 +40,7 @@ from agents.evaluation import FAILED_ANGLE_DEG
 from f3r_bench.scenarios import MARGIN_SUCCESS
 
 __all__ = ["CONFIDENCE", "MIN_ERROR_PAIRS", "ERROR_FLOOR_DEG", "mcnemar_p", "paired_bootstrap", "compare_pair", "paired_comparisons",
-           "holm", "margins", "margin_of"]
+           "holm", "holm_adjusted", "margins", "margin_of"]
 
 CONFIDENCE = 0.95
 MIN_ERROR_PAIRS = 10
@@ -117,7 +117,9 @@ def _better(sign: float, decided: bool, a: dict[str, Any], b: dict[str, Any]) ->
 
 
 def holm(p_values: Sequence[float], alpha: float = 1 - CONFIDENCE) -> list[bool]:
-    """Holm's step-down decisions (True: rejected at family-wise level ``alpha``) for ``p_values``."""
+    """Holm's step-down decisions (True: rejected at family-wise level ``alpha``) for ``p_values``,
+    in their order: the smallest p-values are tested first, against ``alpha / m``, ``alpha / (m - 1)``,
+    ..., up to the first that is not below its threshold (it and every larger one are not rejected)."""
     order = sorted(range(len(p_values)), key=lambda i: p_values[i])
     decided = [False] * len(p_values)
     for rank, i in enumerate(order):
@@ -127,10 +129,24 @@ def holm(p_values: Sequence[float], alpha: float = 1 - CONFIDENCE) -> list[bool]
     return decided
 
 
+def holm_adjusted(p_values: Sequence[float]) -> list[float]:
+    """Holm's adjusted p-values, in the order of ``p_values``: the ``k``-th smallest becomes
+    ``min(1, max over j <= k of (m - j + 1) p_(j))``, so they never decrease in the sorted order,
+    and a test is rejected by :func:`holm` at ``alpha`` exactly when its adjusted p-value is
+    ``<= alpha`` (up to rounding at the threshold)."""
+    order = sorted(range(len(p_values)), key=lambda i: p_values[i])
+    adjusted = [1.0] * len(p_values)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(p_values) - rank) * float(p_values[i])))
+        adjusted[i] = running
+    return adjusted
+
+
 def paired_comparisons(rows: Sequence[dict[str, Any]], agents: Sequence[str], bootstrap: int = 2000) -> list[dict[str, Any]]:
     """Every pair of ``agents`` (in that order) on every scenario of ``rows`` where both have
-    episodes; each success test's Holm-adjusted decision over the whole list is added
-    (``success.decided_holm``)."""
+    episodes; each success test's Holm-adjusted decision and p-value over the whole list are added
+    (``success.decided_holm``, ``success.p_value_holm``)."""
     by_key = {(row["scenario"], row["agent"]): row for row in rows if row.get("per_episode")}
     scenarios = list(dict.fromkeys(row["scenario"] for row in rows))
     out = []
@@ -141,8 +157,10 @@ def paired_comparisons(rows: Sequence[dict[str, Any]], agents: Sequence[str], bo
                 result = compare_pair(by_key[(scenario, a)], by_key[(scenario, b)], bootstrap, seed)
                 if result is not None:
                     out.append(result)
-    for result, decided in zip(out, holm([r["success"]["p_value"] for r in out])):
+    p_values = [r["success"]["p_value"] for r in out]
+    for result, decided, adjusted in zip(out, holm(p_values), holm_adjusted(p_values)):
         result["success"]["decided_holm"] = decided
+        result["success"]["p_value_holm"] = adjusted
     return out
 
 

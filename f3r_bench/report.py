@@ -52,7 +52,8 @@ def definitions(bootstrap: int) -> dict[str, str]:
         "paired_success": "exact McNemar test on the episodes where exactly one of the two agents succeeds "
                           "(scipy.stats.binomtest of the discordant counts, p = 0.5, two-sided); the difference of "
                           "the success rates with a paired-bootstrap interval; decided at 95 % if p < 0.05, also "
-                          "given after Holm's correction over every success test of the run",
+                          "given after Holm's correction over every success test of the run (the decision and the "
+                          "Holm-adjusted p-value)",
         "paired_error": "median over the shared episodes of log10(final error A / final error B) (a failed or "
                         "diverged episode at 180 deg), with a paired-bootstrap interval, shown as the ratio "
                         "10^median: below 1 A points more finely; decided at 95 % if the interval excludes 1 and at least "
