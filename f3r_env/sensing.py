@@ -37,7 +37,7 @@ from f3r_env.checks import config, count, scalar, vector
 
 __all__ = ["CameraConfig", "EncoderConfig", "GyroConfig", "SensingConfig", "SENSING_PRESETS",
            "SENSED_OBSERVATION_NAMES", "CameraSensor", "Encoders", "Gyro", "Sensors", "sensing_config",
-           "count", "check_fovy_deg", "RandomisedConfig"]
+           "count", "check_fovy_deg", "check_latency", "EPISODE_S", "RandomisedConfig"]
 
 LOST_OUTPUTS = ("zeros", "hold")
 SENSED_OBSERVATION_NAMES = (
@@ -54,10 +54,31 @@ image coordinates, the seed's error1/error2 as measured) and its rate estimate [
 encoders' sin/cos and joint rate estimates [rad/s]; the gyro's base angular velocity [rad/s, base
 frame {0}]."""
 
+EPISODE_S = 10.0
+"""The registered episode [s]: ``f3r_env.MAX_EPISODE_STEPS`` = 500 steps of the default
+``ctrl_dt`` = 0.02 s. A camera latency (``latency_frames / frame_rate``) this long or longer would
+deliver no frame the agent could act on, and is refused."""
+
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
 _sin, _cos, _floor = math.sin, math.cos, math.floor  # bound once: the models' step runs every control step
 _STEP_TOLERANCE = 1e-9
 """Frame schedules compare ``k * steps_per_frame`` with whole steps to this tolerance."""
+
+
+def check_latency(frame_rate: float | None, latency_frames: int, where: str = "") -> None:
+    """``ValueError`` if frames ``latency_frames`` late at ``frame_rate`` [Hz] arrive
+    :data:`EPISODE_S` or more after their exposure (the camera would deliver nothing within an
+    episode), naming the frame rate, the latency, the delay [s] and the episode. With
+    ``frame_rate`` None (a frame per control step) the delay is at most 100 of the episode's 500
+    steps: always accepted."""
+    if frame_rate is None:
+        return
+    delay = latency_frames / frame_rate
+    if delay >= EPISODE_S:
+        raise ValueError(f"{where}latency_frames={latency_frames} at frame_rate={frame_rate:g} Hz is a delay of "
+                         f"{delay:g} s, not shorter than the {EPISODE_S:g} s episode (f3r_env.MAX_EPISODE_STEPS = 500 "
+                         f"steps of 0.02 s): the camera would deliver no frame in time; latency_frames / frame_rate "
+                         f"must be below {EPISODE_S:g} s")
 
 
 def check_fovy_deg(value: Any) -> float:
@@ -169,7 +190,8 @@ class CameraConfig(RandomisedConfig):
             frame per control step. Default 30 (machine-vision VGA cameras run at 30-60 fps).
         latency_frames: frames between a frame's exposure and its measurement reaching the
             controller (exposure, readout, transfer, centroiding), an integer in [0, 100];
-            default 1 (about one frame period for such a pipeline).
+            default 1 (about one frame period for such a pipeline). The delay
+            ``latency_frames / frame_rate`` must be below the 10 s episode (:data:`EPISODE_S`).
         centroid_noise_px: standard deviation of the Gaussian centroid noise per image axis
             [px], in [0, 100]; default 0.25 (a well-exposed blob's centroid, of order 0.1-0.5 px).
         quantisation_px: the measured centroid is reported on a grid of this step about the
@@ -206,6 +228,7 @@ class CameraConfig(RandomisedConfig):
                                            high=1000.0)
         if self.when_lost not in LOST_OUTPUTS:
             raise ValueError(f"when_lost must be one of {LOST_OUTPUTS}, got {self.when_lost!r}")
+        check_latency(checked.get("frame_rate"), checked["latency_frames"])
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 
@@ -314,6 +337,10 @@ class SensingConfig:
                                  f"got {type(value).__name__}")
             object.__setattr__(self, name, value)
         object.__setattr__(self, "randomise", _ranges("SensingConfig", self.randomise, self._resolve))
+        ranges = {name: (low, high) for name, low, high in self.randomise}
+        if "camera.frame_rate" in ranges and "camera.latency_frames" in ranges:  # one alone: checked at its ends
+            check_latency(ranges["camera.frame_rate"][0], ranges["camera.latency_frames"][1],
+                          "SensingConfig.randomise: the slowest frame rate with the longest latency, ")
 
     def _resolve(self, name: str) -> tuple[RandomisedConfig, str]:
         sensor, _, field = name.partition(".")
