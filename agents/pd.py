@@ -57,7 +57,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent
-from agents.search import SENSED_SIZE
+from agents.search import IDEAL_SIZE, SENSED_SIZE
 from f3r_env import Params, geometry
 from f3r_env.checks import scalar, vector
 
@@ -84,7 +84,8 @@ class SeedPD(Agent):
 
     Raises:
         ValueError: a negative or non-finite gain, a non-positive limit, or a wrong shape
-            (naming the parameter).
+            (naming the parameter); in :meth:`predict` and :meth:`torques`, an observation that is
+            neither layout (18 ideal or 17 sensed values).
     """
 
     name = "seed-pd"
@@ -110,11 +111,14 @@ class SeedPD(Agent):
         camera sensor's 17 (``f3r_env.sensing.SENSED_OBSERVATION_NAMES``), whose image point is the
         seed's (error1, error2) as measured and its rate estimate their rates; while the camera does
         not see the target these read 0 and only the roll hold acts (:mod:`agents.search` adds a
-        search)."""
+        search). ``ValueError`` for an observation of any other shape."""
         obs = np.asarray(observation, dtype=float)
         if obs.shape == (SENSED_SIZE,):  # the camera sensor: the image point is (error1, error2)
             error1, error2, rate1, rate2 = obs[1], obs[2], obs[3], obs[4]
             sin_t, cos_t, dtheta = obs[5:8], obs[8:11], obs[11:14]
+        elif obs.shape != (IDEAL_SIZE,):
+            raise ValueError(f"observation must have {IDEAL_SIZE} (ideal) or {SENSED_SIZE} (sensed) values, got shape "
+                             f"{np.shape(observation)}")
         else:
             u, du = obs[0:3], obs[3:6]
             sin_t, cos_t, dtheta = obs[6:9], obs[9:12], obs[12:15]
