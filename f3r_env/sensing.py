@@ -197,8 +197,8 @@ class CameraConfig(RandomisedConfig):
         quantisation_px: the measured centroid is reported on a grid of this step about the
             image centre [px], in [0, 100]; 0 = not quantised. Default 1 (whole pixels).
         when_lost: what the image point and its rate read while the target is not visible:
-            ``"zeros"`` (default) or ``"hold"`` (the last visible measurement); the visibility
-            flag is 0 either way.
+            ``"zeros"`` (default) or ``"hold"`` (the last visible measurement and its rate
+            estimate, both held); the visibility flag is 0 either way.
     """
 
     image_width: int = 640
@@ -411,11 +411,17 @@ class CameraSensor:
     A frame sees the target when it is in front of the camera (``e3 > 0``) and projects inside the
     image, ``|e1/e3| <= image_width / (2 f)`` and ``|e2/e3| <= image_height / (2 f)`` (edges
     included) with ``f`` the focal length in pixels. Its measurement is the image point
-    ``f (e1/e3, e2/e3)`` [px] plus the centroid noise, kept inside the image, rounded to the
-    ``quantisation_px`` grid about the image centre and divided by ``f``: normalised image
-    coordinates, the seed's (error1, error2) as measured. The rate estimate is the difference of
-    this and the previous measurement over their exposure times' difference [1/s] when both frames
-    saw the target, else 0.
+    ``f (e1/e3, e2/e3)`` [px] plus the centroid noise, rounded to the ``quantisation_px`` grid
+    about the image centre, then clipped to the image (in that order: a point rounded or pushed
+    beyond an edge reads the edge, ``image_width / 2`` or ``image_height / 2`` px, which lies off
+    the grid when the step does not divide it) and divided by ``f``: normalised image coordinates,
+    the seed's (error1, error2) as measured. The rate estimate is the difference of this and the
+    previous measurement over the difference of the times of the control steps the two frames
+    imaged [1/s] (not of their exposure times ``k / frame_rate``: at 30 fps and 50 Hz the imaged
+    steps are 0.02 or 0.04 s apart, the exposures 1/30 s), when both frames saw the target, else 0.
+    While the target is lost the flag reads 0 and the image point and rate read 0
+    (``when_lost="zeros"``) or keep their last values, the rate included (``"hold"``); the first
+    frame that sees it again has rate 0 (its predecessor did not see it).
 
     Args:
         config: the camera's config (``fovy_deg`` None takes ``fovy_deg`` here).
