@@ -47,6 +47,7 @@ import numpy as np
 import yaml
 
 from agents.base import Agent
+from f3r_env.env import OBSERVATION_NAMES
 from f3r_env.interfaces import (
     JOINT_RATE_ID,
     MAX_JOINT_RATE,
@@ -55,6 +56,7 @@ from f3r_env.interfaces import (
     joint_servo_torque,
     servo_parameters,
 )
+from f3r_env.sensing import SENSED_OBSERVATION_NAMES
 
 __all__ = ["EncoderJointRateServo", "servo_torque", "joint_rate_estimates", "ZooAgent", "ALGORITHMS",
            "DEFAULT_REALISTIC_POLICY", "realistic_agent", "DEFAULT_TORQUE_POLICY", "DEFAULT_JOINT_RATE_POLICY",
@@ -79,9 +81,12 @@ ALGORITHMS = {
 }
 """The zoo's algorithm names this module loads: name -> (package, class)."""
 
-_RATES = {17: slice(11, 14), 18: slice(12, 15)}
-"""Where the joint rates are in an observation of each size: the sensed layout's encoder rate
-estimates (``f3r_env.sensing.SENSED_OBSERVATION_NAMES``), the ideal layout's joint rates."""
+_RATE_NAMES = ("theta1_rate", "theta2_rate", "theta3_rate")
+_RATES = {len(names): [names.index(name) for name in _RATE_NAMES]
+          for names in (SENSED_OBSERVATION_NAMES, OBSERVATION_NAMES)}
+"""Where the joint rates are in an observation of each size, found by name: the sensed layout's
+encoder rate estimates (:data:`f3r_env.sensing.SENSED_OBSERVATION_NAMES`, 17 values), the ideal
+layout's joint rates (:data:`f3r_env.env.OBSERVATION_NAMES`, 18)."""
 
 
 ENCODER_SERVO_GAIN = (3.0, 3.0, 0.6)
