@@ -234,10 +234,10 @@ def take_lock(path: str | os.PathLike, holder: str) -> int:
         # The previous holder removes the file as it releases it: a lock taken on a file removed
         # meanwhile locks nothing, so take it again on the file now at that name.
         try:
-            current = os.stat(path).st_ino
+            current = os.stat(path)
         except FileNotFoundError:
             current = None
-        if current == os.fstat(fd).st_ino:
+        if current is not None and os.path.samestat(current, os.fstat(fd)):  # same device and inode
             break
         os.close(fd)
     os.ftruncate(fd, 0)
