@@ -33,11 +33,12 @@ from typing import Any
 import numpy as np
 
 from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
+from f3r_env.sensing import EPISODE_S
 
 __all__ = ["ScenarioSpec", "TRACKS", "IDEAL_SCENARIOS", "REALISTIC_SCENARIOS", "BENCHMARK_SCENARIOS",
            "MARGIN_DELAYS", "MARGIN_SATURATIONS", "MARGIN_INDEX", "MARGIN_SUCCESS", "margin_scenarios",
            "FRAME_SCENARIO", "FRAME_TIMES", "IN_VIEW_DEG", "episode_seeds", "reset_options", "perturbed_params",
-           "parse_scenarios", "PIXELS_PER_RAD"]
+           "parse_scenarios", "PIXELS_PER_RAD", "linear_apparent_rate", "CIRCLE_ANGLE"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,6 +79,37 @@ class ScenarioSpec:
     sweep: tuple[str, float] | None = None
 
 
+def linear_apparent_rate(speed: float, time: float) -> float:
+    """The apparent angular rate [rad/s] at ``time`` [s] of the env's ``"linear"`` target of
+    ``target_angular_speed=speed`` [rad/s], seen from the camera's starting position.
+
+    The target moves at the constant velocity ``speed * d`` across the starting line of sight, at
+    the distance ``d``, so the line of sight turns by ``atan(speed t)`` at the rate
+    ``speed / (1 + (speed t)^2)``: ``speed`` only at the start, then slower as the target recedes
+    (0.1 rad/s: 0.055-0.050 rad/s in the final second of the 10 s episode; 0.3 rad/s:
+    0.036-0.030 rad/s). In that final second, where success is judged, the rate is largest at
+    ``speed`` = 0.1 rad/s: a faster start ends slower."""
+    return speed / (1.0 + (speed * time) ** 2)
+
+
+CIRCLE_ANGLE = 0.1
+"""The env's default ``target_circle_angle`` [rad], which the circular scenarios keep: the circle's
+radius over the target's distance. Its target goes round a circle through the starting line of
+sight, at most ``atan(2 CIRCLE_ANGLE)`` = 11.3 deg off it, once every ``2 pi CIRCLE_ANGLE / speed``
+s, its apparent rate within 2 % of ``speed`` throughout."""
+
+
+def _motion(motion: str, speed: float) -> str:
+    """What a moving target of ``target_angular_speed=speed`` [rad/s] does over the episode."""
+    if motion == "linear":
+        end = linear_apparent_rate(speed, EPISODE_S)
+        late = linear_apparent_rate(speed, EPISODE_S - 1.0)
+        return (f"target at constant velocity across the line of sight, {speed:g} rad/s apparent at the start and "
+                f"slowing as it recedes, {late:.3f}-{end:.3f} rad/s in the final second")
+    period = 2.0 * math.pi * CIRCLE_ANGLE / speed
+    return f"target on a circle, {speed:g} rad/s apparent throughout (within 2 %), once round every {period:.1f} s"
+
+
 IN_VIEW_DEG = 25.0
 """Starts "inside the view": the target within this angle [deg] of the optical axis (inside the
 60 deg camera's image, whose narrower half-extent is 30 deg)."""
@@ -92,9 +124,9 @@ IDEAL_SCENARIOS: tuple[ScenarioSpec, ...] = (
     ScenarioSpec("seed-example-2", "the seed's example 2: target (300, 400, 5) m, base at z = 500 m",
                  reset_options={"scenario": "seed-example-2"}, episodes=1, full_traces=True),
     ScenarioSpec("acquisition", "random starts of the default distribution (target anywhere on the sphere)"),
-    ScenarioSpec("moving-linear", "target at constant velocity, 0.1 rad/s across the line of sight; starts <= 20 deg off",
+    ScenarioSpec("moving-linear", f"{_motion('linear', 0.1)}; starts <= 20 deg off",
                  env_kwargs={"target_motion": "linear", **_IN_VIEW}),
-    ScenarioSpec("moving-circular", "target on a circle, 0.1 rad/s apparent speed; starts <= 20 deg off",
+    ScenarioSpec("moving-circular", f"{_motion('circular', 0.1)}; starts <= 20 deg off",
                  env_kwargs={"target_motion": "circular", **_IN_VIEW}),
     ScenarioSpec("tumbling", "tumbling base: initial base angular velocity ~ N(0, 0.2^2) rad/s per axis",
                  env_kwargs={"base_angular_velocity_std": 0.2}),
@@ -112,8 +144,9 @@ def _camera(name: str, description: str, **fields: Any) -> ScenarioSpec:
 
 
 def _moving(motion: str, speed: float) -> ScenarioSpec:
-    what = "at constant velocity" if motion == "linear" else "on a circle"
-    return _camera(f"cam-{motion}-{speed:g}", f"target {what}, {speed:g} rad/s across the line of sight; starts in view",
+    # The name's number is target_angular_speed, the apparent rate at the start; a linear target's
+    # slows as it recedes, and the description says how much (linear_apparent_rate).
+    return _camera(f"cam-{motion}-{speed:g}", f"{_motion(motion, speed)}; starts in view",
                    env_kwargs={"target_motion": motion, "target_angular_speed": speed, **_CAMERA_IN_VIEW})
 
 
