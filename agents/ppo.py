@@ -207,7 +207,12 @@ def policy_action(policy, normalizer, interface: dict[str, Any] | None, observat
     afresh); what :class:`PPOAgent` and ``train.py``'s periodic evaluation both act with."""
     if state is not None and episode_start is not None:
         state = np.array(state, dtype=float)
-        state[np.asarray(episode_start, dtype=bool)] = np.nan
+        starts = np.asarray(episode_start, dtype=bool).reshape(-1)
+        if state.ndim == 1:  # one episode: episode_start True (or SB3's array of one flag) starts it
+            if starts.any():
+                state[:] = np.nan
+        else:
+            state[np.broadcast_to(starts, (len(state),))] = np.nan
     command, _ = policy.predict(normalized_observation(observation, normalizer, interface), deterministic=deterministic)
     return to_env_action(command, observation, interface, state)
 
