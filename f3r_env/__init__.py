@@ -4,7 +4,10 @@
 and moved as a real camera arm: ``sensing="camera", actuation="realistic"``, see
 ``f3r_env.sensing``, ``f3r_env.actuation``); ``gymnasium.make("f3r_env:Floating3R-v0")`` imports
 and registers them in one go. It also registers the action-interface variants of
-:mod:`f3r_env.interfaces` (``Floating3RJointRate-v0``, ``Floating3RCameraRate-v0``). This package never imports torch.
+:mod:`f3r_env.interfaces` (``Floating3RJointRate-v0``, ``Floating3RCameraRate-v0``) and the v1 ids
+(``Floating3R-v1``, ``Floating3RJointRate-v1``, ``Floating3RCameraRate-v1``, ``Floating3RCamera-v1``:
+the same envs with the reward and observation of :data:`V1_DEFAULTS`, the ones to learn on). This
+package never imports torch.
 """
 
 from gymnasium.envs.registration import register, registry
@@ -13,7 +16,7 @@ from f3r_env import geometry
 from f3r_env.params import SCENARIOS, InitialState, Params, Scenario, scenario, scenario_names
 
 __all__ = ["Params", "InitialState", "Scenario", "SCENARIOS", "scenario", "scenario_names", "geometry",
-           "ENV_ID", "CAMERA_ENV_ID", "MAX_EPISODE_STEPS", "make_env"]
+           "ENV_ID", "CAMERA_ENV_ID", "MAX_EPISODE_STEPS", "V1_DEFAULTS", "V1_IDS", "make_env"]
 __version__ = "0.2.0"
 
 ENV_ID = "Floating3R-v0"
@@ -30,7 +33,7 @@ if CAMERA_ENV_ID not in registry:
     register(id=CAMERA_ENV_ID, entry_point="f3r_env.env:Floating3REnv", max_episode_steps=MAX_EPISODE_STEPS,
              kwargs={"sensing": "camera", "actuation": "realistic"})
 
-from f3r_env.interfaces import register_variants  # noqa: E402  (needs Floating3R-v0 registered)
+from f3r_env.interfaces import V1_DEFAULTS, V1_IDS, register_variants  # noqa: E402  (needs Floating3R-v0 registered)
 
 register_variants()
 

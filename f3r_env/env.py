@@ -33,7 +33,7 @@ from f3r_env.params import InitialState, Params, Scenario, scenario
 from f3r_env.sensing import SENSED_OBSERVATION_NAMES, Sensors, sensing_config
 
 __all__ = ["Floating3REnv", "TARGET_MOTIONS", "OBSERVATION_NAMES", "SENSED_OBSERVATION_NAMES", "RESET_OPTIONS",
-           "VELOCITY_LIMIT", "sight_rate_term"]
+           "VELOCITY_LIMIT", "FINE_SIGHT_NAMES", "SENSED_FINE_SIGHT_NAMES", "sight_rate_term", "observation_names"]
 
 TARGET_MOTIONS = ("static", "linear", "circular")
 RESET_OPTIONS = ("scenario", "initial_state", "target", "target_velocity")
@@ -45,18 +45,34 @@ OBSERVATION_NAMES = (
     "theta1_rate", "theta2_rate", "theta3_rate",
     "base_omega_x", "base_omega_y", "base_omega_z",
 )
+FINE_SIGHT_NAMES = ("fine_los_x", "fine_los_y")
+"""The two entries ``fine_sight_scale`` > 0 appends to the ideal observation: tanh(los_x / scale), tanh(los_y / scale)."""
+SENSED_FINE_SIGHT_NAMES = ("fine_image_x", "fine_image_y")
+"""The same two entries of the sensed observation, of its measured image point (entries 1 and 2)."""
+
+
+def observation_names(sensed: bool = False, fine_sight: bool = False) -> tuple[str, ...]:
+    """The names of the observation's entries, in order: the ideal 18 (or the sensed 17), then the
+    two fine-sight entries when ``fine_sight_scale`` > 0 (the v1 ids)."""
+    names = SENSED_OBSERVATION_NAMES if sensed else OBSERVATION_NAMES
+    if fine_sight:
+        names = names + (SENSED_FINE_SIGHT_NAMES if sensed else FINE_SIGHT_NAMES)
+    return tuple(names)
+
+
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target_start", "_target_velocity", "_circle_axes",
                   "_circle_radius", "_circle_rate", "_motion", "_diverged", "_needs_reset")
 _SHARED_BUFFERS = ("_target_state", "_observation")  # held by the Observer too
 _mj_step = mujoco.mj_step  # bound once: step runs it every control step
 
 
-def sight_rate_term(weight: float, observation: np.ndarray) -> float:
-    """The reward term ``-weight * |d(los)/dt|^2`` of an 18-value observation: ``d(los)/dt`` its
-    entries 3:6 (the line of sight's rate in the camera frame {4}, 1/s) in float64, ``weight`` in
-    s^2. The env's ``reward_sight_rate`` and :class:`f3r_env.interfaces.SightRateCost`'s added term."""
+def sight_rate_term(weight: float, observation: np.ndarray, limit: float = math.inf) -> float:
+    """The reward term ``-weight * min(|d(los)/dt|, limit)^2`` of an 18-value observation:
+    ``d(los)/dt`` its entries 3:6 (the line of sight's rate in the camera frame {4}, 1/s) in
+    float64, ``weight`` in s^2, ``limit`` in 1/s (inf: unbounded). The env's ``reward_sight_rate``
+    and :class:`f3r_env.interfaces.SightRateCost`'s added term."""
     rate = observation[3:6].astype(np.float64)
-    return -weight * float(rate @ rate)
+    return -weight * min(float(rate @ rate), limit * limit)
 
 
 class Floating3REnv(MujocoEnv, utils.EzPickle):
@@ -118,6 +134,23 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     optical centre (no direction exists there). The base angular velocity is what the base's
     IMU gyro (sensor ``base_gyro``) reads.
 
+    ## Fine-sight entries (v1)
+
+    With ``fine_sight_scale`` > 0 (every ``-v1`` id: 0.01) two entries follow the others
+    (``FINE_SIGHT_NAMES``; the ideal observation is then ``Box((20,))``):
+
+    | Num | Observation | Min | Max | Unit | Frame |
+    |-----|-------------|-----|-----|------|-------|
+    | 18 | tanh(los_x / fine_sight_scale) | -1 | 1 | 1 | camera {4} |
+    | 19 | tanh(los_y / fine_sight_scale) | -1 | 1 | 1 | camera {4} |
+
+    Near the target ``los_x`` and ``los_y`` are the pointing error itself (0.0087 at 0.5 degrees)
+    and a network sees them only faintly beside entries of order 1; these two magnify the last
+    degree (scale 0.01 ~ 0.57 degrees) and saturate at +-1 beyond a few scales. With ``sensing``
+    they are ``tanh(image_x / scale)``, ``tanh(image_y / scale)`` of the measured image point
+    (entries 1 and 2; 0 while the target is not seen), appended as entries 17 and 18
+    (``SENSED_FINE_SIGHT_NAMES``). ``observation_names(sensed, fine_sight)`` lists every layout.
+
     ## Observation with Sensing
 
     With ``sensing`` on (``Floating3RCamera-v0``) the observation is what a real camera arm's
@@ -176,9 +209,11 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
       [-precision_weight, 0]; off by default. Near the target it too is proportional to
       ``angle^2`` to leading order, with a curvature ``1/precision_scale^2`` that rewards fine
       pointing more sharply (a shaping term for learning agents).
-    - ``reward_sight_rate = -sight_rate_cost_weight * |d(los)/dt|^2``, with ``d(los)/dt`` the
-      line of sight's rate in {4} (the ideal observation's entries 3:6, 1/s; the true rate, also
-      with ``sensing`` on); off by default (0.0, and then the reward is the other three terms'
+    - ``reward_sight_rate = -sight_rate_cost_weight * min(|d(los)/dt|, sight_rate_limit)^2``, with
+      ``d(los)/dt`` the line of sight's rate in {4} (the ideal observation's entries 3:6, 1/s; the
+      true rate, also with ``sensing`` on), bounded by ``-sight_rate_cost_weight *
+      sight_rate_limit^2`` (unbounded at the default limit, None; 10 1/s in v1); off by default
+      (0.0, and then the reward is the other three terms'
       sum, bit for bit). The image's motion: zero while the camera holds a target still in view,
       also a moving one it tracks; a shaping term that damps the free-floating arm for learning
       agents, the same term, bit for bit, as ``f3r_env.interfaces.SightRateCost`` adds to the
@@ -223,7 +258,9 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     state is never silently replaced. Then ``info["diverged"]`` is True, ``info["divergence"]``
     says why, the observation is the last finite one, the reward is the worst possible
     (``-4 pointing_weight - 3 ctrl_cost_weight - precision_weight``; plus ``reward_sight_rate`` of
-    that observation when ``sight_rate_cost_weight`` > 0) and the env must be reset.
+    that observation when ``sight_rate_cost_weight`` > 0) and the env must be reset. With a finite
+    ``sight_rate_limit`` every step's reward lies in ``[-4 pointing_weight - 3 ctrl_cost_weight -
+    precision_weight - sight_rate_cost_weight sight_rate_limit^2, 0]`` (the v1 ids: [-10.03, 0]).
     No exception and no NaN reaches the caller. ``reset`` refuses, with ``ValueError``, a state
     whose observation would not be finite in float32.
 
@@ -250,6 +287,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     | precision_weight | float | 0.0 | weight of the precision term |
     | precision_scale_deg | float | 1.0 | angular scale of the precision term [deg] |
     | sight_rate_cost_weight | float | 0.0 | weight of the line-of-sight rate cost abs(d(los)/dt)^2 [s^2], in [0, 1e6] |
+    | sight_rate_limit | float or None | None | the rate [1/s] above which that cost stops growing, in (0, 1e6]; None: unbounded |
+    | fine_sight_scale | float | 0.0 | scale of the two fine-sight observation entries, in [0, 1]; 0: none |
     | target_motion | str | 'static' | 'static', 'linear' or 'circular' |
     | target_angular_speed | float | 0.1 | apparent angular speed of a moving target [rad/s] |
     | target_circle_angle | float | 0.1 | circle radius over target distance [rad] |
@@ -277,6 +316,13 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     ## Version History
 
+    - v1 (``Floating3R-v1`` and its variants, :data:`f3r_env.V1_DEFAULTS`): the same dynamics,
+      with a reward and an observation that standard RL learns from: the precision term on
+      (``precision_weight=1``, 1 degree), the line-of-sight rate cost on
+      (``sight_rate_cost_weight=0.05``, bounded at ``sight_rate_limit=10`` 1/s) and the two fine-sight
+      entries (``fine_sight_scale=0.01``).
+      Every one of them stays a keyword; ``gymnasium.make("Floating3R-v1", precision_weight=0)``
+      turns the term off. The class defaults stay v0's.
     - v0: first version. The ``sensing`` and ``actuation`` keywords (default off) and
       ``Floating3RCamera-v0`` were added without changing v0's default behaviour (bit-identical).
     """
@@ -308,6 +354,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         sensing: Any = None,
         actuation: Any = None,
         sight_rate_cost_weight: float = 0.0,
+        fine_sight_scale: float = 0.0,
+        sight_rate_limit: float | None = None,
     ):
         utils.EzPickle.__init__(
             self, params, sim_dt, ctrl_dt, pointing_weight, ctrl_cost_weight, precision_weight,
@@ -315,7 +363,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             target_angular_speed, target_circle_angle, target_distance_range,
             max_initial_pointing_error_deg, joint_angle_range, joint_rate_std,
             base_angular_velocity_std, marker_distance, render_mode, width, height, camera_name,
-            sensing, actuation, sight_rate_cost_weight,
+            sensing, actuation, sight_rate_cost_weight, fine_sight_scale, sight_rate_limit,
         )
         if params is None:
             params = Params()
@@ -336,6 +384,12 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
                                            low_inclusive=False, high=180.0)
         self._precision_scale = math.radians(self.precision_scale_deg)
         self.sight_rate_cost_weight = scalar("sight_rate_cost_weight", sight_rate_cost_weight, low=0.0, high=1e6)
+        self.fine_sight_scale = scalar("fine_sight_scale", fine_sight_scale, low=0.0, high=1.0)
+        self.sight_rate_limit = sight_rate_limit
+        if sight_rate_limit is not None:
+            self.sight_rate_limit = scalar("sight_rate_limit", sight_rate_limit, low=0.0, low_inclusive=False,
+                                           high=1e6)
+        self._sight_rate_limit = math.inf if sight_rate_limit is None else self.sight_rate_limit
         if target_motion not in TARGET_MOTIONS:
             raise ValueError(f"target_motion must be one of {TARGET_MOTIONS}, got {target_motion!r}")
         self.target_motion = target_motion
@@ -406,6 +460,13 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             low, high = self._sensors.observation_bounds()
             self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
             self._sensed = np.zeros(len(SENSED_OBSERVATION_NAMES), dtype=np.float32)  # the last healthy one
+        self._fine_entries = None  # the raw observation's entries the fine-sight features magnify
+        if self.fine_sight_scale:
+            self._fine_entries = slice(0, 2) if self._sensors is None else slice(1, 3)
+            space = self.observation_space
+            self.observation_space = spaces.Box(low=np.concatenate([space.low, -np.ones(2, np.float32)]),
+                                                high=np.concatenate([space.high, np.ones(2, np.float32)]),
+                                                dtype=np.float32)
         if self.actuation is not None:  # the action through the actuator models
             self._actuator = Actuator(self.actuation)
             self._joint_dofs = [int(model.joint(j).dofadr[0]) for j in JOINTS]
@@ -555,14 +616,22 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         reward, terms = self._get_rew(quantities[9], quantities[8], a0 * a0 + a1 * a1 + a2 * a2)
         sight_rate = 0.0
         if self.sight_rate_cost_weight:  # added last: the order SightRateCost adds it in
-            sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation)
+            sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation, self._sight_rate_limit)
             reward = reward + sight_rate
         info = self._info(quantities, terms, sight_rate)
         if self.render_mode == "human":
             self.render()
         if self._sensors is None:
-            return self._observation.copy(), reward, False, False, info
-        return self._sense(self._sensors.step, quantities, info), reward, False, False, info
+            return self._output(self._observation.copy()), reward, False, False, info
+        return self._output(self._sense(self._sensors.step, quantities, info)), reward, False, False, info
+
+    def _output(self, observation: np.ndarray) -> np.ndarray:
+        """The observation the caller gets: ``observation`` (a fresh array), with the two
+        fine-sight entries appended when ``fine_sight_scale`` > 0."""
+        if self._fine_entries is None:
+            return observation
+        fine = np.tanh(observation[self._fine_entries].astype(np.float64) / self.fine_sight_scale)
+        return np.concatenate([observation, fine.astype(np.float32)])
 
     def _sense(self, read, quantities: tuple[float, ...], info: dict[str, Any]) -> np.ndarray:
         """The sensed observation of the current (healthy) state through ``read`` (the sensors'
@@ -580,12 +649,12 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         pointing, ctrl, precision = self._worst_terms
         reward, sight_rate = self._worst_reward, 0.0
         if self.sight_rate_cost_weight:  # of the last healthy observation, returned again
-            sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation)
+            sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation, self._sight_rate_limit)
             reward = reward + sight_rate
         info = {"diverged": True, "divergence": self._diverged, "reward_pointing": pointing, "reward_ctrl": ctrl,
                 "reward_precision": precision, "reward_sight_rate": sight_rate}
         last = self._observation if self._sensors is None else self._sensed
-        return last.copy(), reward, True, False, info
+        return self._output(last.copy()), reward, True, False, info
 
     # -- reset --------------------------------------------------------------------------------
 
@@ -604,13 +673,13 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             info["actuation"] = self._actuator.episode
         if self.render_mode == "human":
             self.render()
-        return observation, info
+        return self._output(observation), info
 
     def reset_model(self) -> np.ndarray:
         observation, quantities = self._reset_state({})
         if self._sensors is not None:
             observation = self._sense(self._sensors.reset, quantities, {})
-        return observation
+        return self._output(observation)
 
     def _reset_state(self, options: dict[str, Any]) -> tuple[np.ndarray, tuple[float, ...]]:
         """The new episode's state from the checked ``options``; the env steps only once it succeeded."""

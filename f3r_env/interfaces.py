@@ -39,7 +39,7 @@ from f3r_env.params import Params
 
 __all__ = ["JointRateServo", "CameraRateServo", "SightRateCost", "FineSight", "make_joint_rate_env",
            "make_camera_rate_env", "register_variants", "servo_parameters", "joint_servo_torque", "BASE_ID", "JOINT_RATE_ID",
-           "CAMERA_RATE_ID", "VARIANTS", "MAX_JOINT_RATE", "SERVO_GAIN", "MAX_CAMERA_RATE"]
+           "CAMERA_RATE_ID", "VARIANTS", "V1_DEFAULTS", "V1_IDS", "MAX_JOINT_RATE", "SERVO_GAIN", "MAX_CAMERA_RATE"]
 
 BASE_ID = "Floating3R-v0"
 JOINT_RATE_ID = "Floating3RJointRate-v0"
@@ -199,7 +199,7 @@ class CameraRateServo(gymnasium.Wrapper):
         from f3r_env.camera_rate import CameraRateLayer  # here: ``import f3r_env`` stays without the model
 
         base = env.unwrapped
-        if getattr(base, "sensing", None) is not None or env.observation_space.shape != (18,):
+        if getattr(base, "sensing", None) is not None or env.observation_space.shape not in ((18,), (20,)):
             raise ValueError(f"sensing must be None for {CAMERA_RATE_ID} (its model-based layer reads the ideal "
                              f"18-value observation), got sensing={getattr(base, 'sensing', None)!r}")
         self.max_camera_rate = scalar("max_camera_rate", max_camera_rate, low=0.0, low_inclusive=False, high=100.0)
@@ -234,7 +234,7 @@ class CameraRateServo(gymnasium.Wrapper):
         if self._observation is None:
             raise gymnasium.error.ResetNeeded(f"{CAMERA_RATE_ID}: call reset() before step()")
         self._command = np.clip(command, -1.0, 1.0) * self.max_camera_rate
-        torque, self._last_joint_rate_command = self.layer.action(self._observation, self._command,
+        torque, self._last_joint_rate_command = self.layer.action(self._observation[:18], self._command,
                                                                   self._last_joint_rate_command)
         return torque
 
@@ -329,9 +329,23 @@ VARIANTS = {JOINT_RATE_ID: "f3r_env.interfaces:make_joint_rate_env",
             CAMERA_RATE_ID: "f3r_env.interfaces:make_camera_rate_env"}
 """The registered variants beside ``Floating3R-v0``: env id -> entry point."""
 
+V1_DEFAULTS = {"precision_weight": 1.0, "sight_rate_cost_weight": 0.05, "sight_rate_limit": 10.0,
+               "fine_sight_scale": 0.01}
+"""The keywords every ``-v1`` id sets on :class:`f3r_env.env.Floating3REnv` (its "Version History"):
+the precision term, the line-of-sight rate cost (bounded) and the two fine-sight observation entries."""
+
+V1_IDS = {
+    "Floating3R-v1": ("f3r_env.env:Floating3REnv", {}),
+    "Floating3RJointRate-v1": ("f3r_env.interfaces:make_joint_rate_env", {}),
+    "Floating3RCameraRate-v1": ("f3r_env.interfaces:make_camera_rate_env", {}),
+    "Floating3RCamera-v1": ("f3r_env.env:Floating3REnv", {"sensing": "camera", "actuation": "realistic"}),
+}
+"""The v1 ids: env id -> (entry point, the keywords it sets beside :data:`V1_DEFAULTS`). Each is its
+v0 id with the v1 reward and observation; keywords given to ``gymnasium.make`` override them."""
+
 
 def register_variants() -> None:
-    """Register every id of :data:`VARIANTS` (those already registered are left as they are), with
+    """Register every id of :data:`VARIANTS` and :data:`V1_IDS` (those already registered are left as they are), with
     the base env's time limit (``Floating3R-v0``'s spec, which must be registered first)."""
     if BASE_ID not in registry:
         raise RuntimeError(f"register {BASE_ID} before its variants (import f3r_env)")
@@ -339,3 +353,6 @@ def register_variants() -> None:
     for env_id, entry_point in VARIANTS.items():
         if env_id not in registry:
             register(id=env_id, entry_point=entry_point, max_episode_steps=steps)
+    for env_id, (entry_point, kwargs) in V1_IDS.items():
+        if env_id not in registry:
+            register(id=env_id, entry_point=entry_point, max_episode_steps=steps, kwargs={**V1_DEFAULTS, **kwargs})

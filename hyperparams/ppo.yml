@@ -44,3 +44,17 @@ Floating3RJointRate-v0:
   learning_rate: lin_3e-4       # measured 78 % -> 94 % (stiff servo)
   policy: 'MlpPolicy'
   n_timesteps: !!float 3e5
+
+# The v1 ids: their own reward and observation (f3r_env.V1_DEFAULTS) teach, so the recipe holds
+# hyperparameters only (no env_wrapper, no env_kwargs). results/zoo_v1.md: the held-out results.
+Floating3R-v1: &v1
+  normalize: true               # zoo MuJoCo (observation and reward)
+  n_envs: 8
+  n_steps: 256                  # 8 x 256 = 2048 steps a rollout
+  learning_rate: lin_3e-4       # zoo (HalfCheetah, Ant)
+  policy: 'MlpPolicy'
+  n_timesteps: !!float 3e5
+
+Floating3RJointRate-v1: *v1
+
+Floating3RCameraRate-v1: *v1

@@ -30,3 +30,14 @@ Floating3RJointRate-v0:
   policy_kwargs: "dict(net_arch=[64, 64])"
   n_timesteps: !!float 5e4
   learning_starts: 10000
+
+# The v1 ids: hyperparameters only (their reward and observation are the env's, f3r_env.V1_DEFAULTS).
+Floating3R-v1: &v1
+  policy: 'MlpPolicy'
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  n_timesteps: !!float 1e5
+  learning_starts: 10000
+
+Floating3RJointRate-v1: *v1
+
+Floating3RCameraRate-v1: *v1

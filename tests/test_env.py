@@ -47,9 +47,10 @@ def test_gymnasium_check_env_with_an_explicit_allow_list():
     from gymnasium.utils.env_checker import check_env
 
     allowed = [r".*Box observation space (minimum|maximum) value is -?infinity.*"]
+    env = make().unwrapped  # outside: gymnasium.make notes that v1 exists
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(make().unwrapped, skip_render_check=True)
+        check_env(env, skip_render_check=True)
     unexpected = [str(w.message) for w in caught if not any(re.match(p, str(w.message), re.S) for p in allowed)]
     assert unexpected == []
 
@@ -58,9 +59,10 @@ def test_sb3_check_env():
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_checker import check_env
 
+    env = make().unwrapped  # outside: gymnasium.make notes that v1 exists
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(make().unwrapped, warn=True)
+        check_env(env, warn=True)
 
 
 def test_reward_is_the_sum_of_its_info_terms():
@@ -564,7 +566,7 @@ NUMERIC_KEYWORDS = [name for name, parameter in inspect.signature(Floating3REnv.
 def test_every_numeric_keyword_is_listed():
     assert {"sim_dt", "ctrl_dt", "ctrl_cost_weight", "precision_scale_deg", "target_distance_range", "width",
             "height", "marker_distance"} <= set(NUMERIC_KEYWORDS)
-    assert len(NUMERIC_KEYWORDS) == 17
+    assert len(NUMERIC_KEYWORDS) == 18
 
 
 @pytest.mark.parametrize("keyword", NUMERIC_KEYWORDS)

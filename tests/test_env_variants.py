@@ -108,9 +108,10 @@ def test_check_env_passes_with_sensing_and_actuation():
 
     allowed = r".*Box observation space (minimum|maximum) value is -?infinity.*"
     import warnings
+    env = gymnasium.make("Floating3RCamera-v0").unwrapped  # outside: gymnasium.make notes that v1 exists
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(gymnasium.make("Floating3RCamera-v0").unwrapped, skip_render_check=True)
+        check_env(env, skip_render_check=True)
     assert [str(w.message) for w in caught if not re.match(allowed, str(w.message), re.S)] == []
 
 

@@ -32,11 +32,22 @@ def _zoo():
     return pytest.importorskip("rl_zoo3", reason="rl_zoo3 is not installed: pip install rl-zoo3 sb3-contrib")
 
 
+V1_IDEAL = {"Floating3R-v1", "Floating3RJointRate-v1", "Floating3RCameraRate-v1"}
+
+
 @pytest.mark.parametrize("algo", ALGOS)
-def test_every_file_covers_both_interfaces_by_their_registered_ids(algo):
+def test_every_file_covers_the_interfaces_by_their_registered_ids(algo):
     env_ids = {env_id for a, env_id in ENTRIES if a == algo}
-    assert env_ids == {f3r_env.ENV_ID, "Floating3RJointRate-v0"}
+    assert env_ids == {f3r_env.ENV_ID, "Floating3RJointRate-v0"} | V1_IDEAL
     assert env_ids <= set(gymnasium.registry)
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+@pytest.mark.parametrize("env_id", sorted(V1_IDEAL))
+def test_the_v1_entries_hold_hyperparameters_only(algo, env_id):
+    """No shaping in a v1 recipe: no wrapper, no env keyword; the policy sees the env's observation."""
+    entry = _entry(algo, env_id)
+    assert "env_wrapper" not in entry and "env_kwargs" not in entry and "frame_stack" not in entry
 
 
 @pytest.mark.parametrize("algo, env_id", ENTRIES)
@@ -103,7 +114,7 @@ def test_zoo_trains_a_few_thousand_steps_from_the_shipped_file(monkeypatch, tmp_
     assert env.observation_space.shape == model.observation_space.shape
     observation, _ = env.reset(seed=0)
     action, _ = model.predict(observation, deterministic=True)
-    assert action.shape == (3,) and np.all(np.abs(action) <= 1.0)
+    assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
 
 
 @pytest.mark.slow  # ~40-60 s: two zoo processes of two tiny trials each
