@@ -13,6 +13,7 @@ from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
 
 import pytest
+from _timing import HANG_GUARD  # tests/ is on sys.path
 
 import f3r_env
 from f3r_bench.config import AGENT_SETS, REFERENCE_EPISODES
@@ -449,7 +450,7 @@ def test_documented_test_counts_are_what_pytest_collects():
     assert claims  # agents.md and reliability.md state counts
     files = sorted({str(path.relative_to(ROOT)) for _, pattern, _ in claims for path in ROOT.glob(pattern)})
     result = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", *files],
-                            cwd=ROOT, capture_output=True, text=True, timeout=300)
+                            cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD)
     assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
     collected = [line.split("::")[0] for line in result.stdout.splitlines() if "::" in line]
     for page, pattern, documented in claims:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _timing import HANG_GUARD  # tests/ is on sys.path
 
 pytest.importorskip("stable_baselines3")
 
@@ -26,7 +27,7 @@ META = DEFAULT_POLICY.with_suffix(".json")
 def test_import_agents_stays_free_of_torch():
     code = ("import sys, agents, agents.ppo; assert 'torch' not in sys.modules, 'torch imported';"
             "assert 'stable_baselines3' not in sys.modules; agents.PPOAgent; print('ok')")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD)
     assert out.returncode == 0 and "ok" in out.stdout, out.stderr
 
 
@@ -288,7 +289,7 @@ def test_the_shipped_record_says_no_observation_is_normalized():
 
 def _ppo_cli(*args, cwd=ROOT):
     return subprocess.run([sys.executable, "-m", "agents.ppo", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=120)
+                          timeout=HANG_GUARD)
 
 
 def _assert_one_line_error(result, *needles):

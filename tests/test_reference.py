@@ -13,6 +13,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from _timing import HANG_GUARD  # tests/ is on sys.path
 
 from f3r_env import geometry
 from f3r_env import reference as ref
@@ -50,7 +51,7 @@ def test_reference_runs_with_mujoco_unavailable():
         "assert np.isfinite(a).all() and 'mujoco' not in [m for m in sys.modules if sys.modules[m] is not None]\n"
         "print('ok')\n"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_GUARD)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "ok"
 
@@ -283,7 +284,7 @@ def test_integrator_table_separates_rk4_from_euler():
 def test_validate_command_writes_table_json_and_figures(tmp_path):
     command = [sys.executable, "-m", "f3r_env.validate", "--out", str(tmp_path), "--states", "4",
                "--duration", "0.2", "--conservation-duration", "0.2"]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=240, cwd=Path(__file__).parent.parent)
+    result = subprocess.run(command, capture_output=True, text=True, timeout=HANG_GUARD, cwd=Path(__file__).parent.parent)
     assert result.returncode in (0, 1), result.stderr
     assert "| Check | Measured | Required | Pass |" in result.stdout
     data = json.loads((tmp_path / "validation.json").read_text())

@@ -28,6 +28,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from _crash import killed_at_move  # noqa: E402  (tests/ is on sys.path)
+from _timing import HANG_GUARD  # noqa: E402  (tests/ is on sys.path)
 from _train_cli import refused_in_process  # noqa: E402  (tests/ is on sys.path)
 
 from f3r_train.cli import main  # noqa: E402
@@ -40,7 +41,7 @@ TINY = ["--n-envs", "2", "--no-progress-bar", "--no-tensorboard", "--eval-freq",
 ENV = {**os.environ, "PYTHONHASHSEED": "0", "OMP_NUM_THREADS": "1"}
 
 
-def _train(run_dir: Path, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+def _train(run_dir: Path, *args: str, timeout: float = HANG_GUARD) -> subprocess.CompletedProcess:
     """train.py with the tiny settings (the PPO ones only for a fresh run: --resume refuses them)."""
     model = [] if "--resume" in args else MODEL
     return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *model, *args],
@@ -60,15 +61,15 @@ def _interrupt(run: Path, signum: int, checkpoints: int = 2) -> tuple[subprocess
                              "--total-timesteps", "10000000", "--checkpoint-freq", "256"],
                             cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.time() + 90
-        while len(_checkpoints(run)) < checkpoints and time.time() < deadline and proc.poll() is None:
+        deadline = time.monotonic() + HANG_GUARD
+        while len(_checkpoints(run)) < checkpoints and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.1)
         assert proc.poll() is None, proc.stderr.read()[-2000:]
-        assert len(_checkpoints(run)) >= checkpoints, "no checkpoints within 90 s"
+        assert len(_checkpoints(run)) >= checkpoints, f"no {checkpoints} checkpoints in {HANG_GUARD} s: hung"
         second = _train(run, "--total-timesteps", "100000", "--resume", str(_checkpoints(run)[0]))
         assert proc.poll() is None, "the first run stopped while the second was refused"
         proc.send_signal(signum)
-        stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=HANG_GUARD)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -295,15 +296,15 @@ def test_a_run_into_a_claimed_run_directory_is_refused_naming_the_holder(tmp_pat
 # the claim file it left is reused, not counted as content.
 def test_a_claim_held_by_a_killed_process_is_not_stale(tmp_path):
     run = tmp_path / "run"
-    code = ("import sys, time\nfrom f3r_train.rundir import RunDirClaim\n"
-            "RunDirClaim(sys.argv[1]).__enter__()\nprint('held', flush=True)\ntime.sleep(120)\n")
+    code = ("import signal, sys\nfrom f3r_train.rundir import RunDirClaim\n"
+            "RunDirClaim(sys.argv[1]).__enter__()\nprint('held', flush=True)\nsignal.pause()\n")  # until killed
     holder = subprocess.Popen([sys.executable, "-c", code, str(run)], stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "held"
         with pytest.raises(RunDirInUse, match=f"pid {holder.pid} "):
             RunDirClaim(run).__enter__()
         holder.kill()
-        holder.wait(timeout=30)
+        holder.wait(timeout=HANG_GUARD)
     finally:
         if holder.poll() is None:
             holder.kill()

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from _timing import HANG_GUARD  # tests/ is on sys.path
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -14,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.mark.slow
 def test_speed_script_writes_its_table_and_json(tmp_path):
     result = subprocess.run([sys.executable, str(ROOT / "scripts" / "speed.py"), "--quick", "--out", str(tmp_path)],
-                            capture_output=True, text=True, timeout=600)
+                            capture_output=True, text=True, timeout=HANG_GUARD)
     assert result.returncode == 0, result.stderr
     figures = json.loads((tmp_path / "speed.json").read_text())
     step = figures["step"]
@@ -57,8 +58,8 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
 
 def test_speed_script_defaults_to_runs_and_refuses_two_destinations():
     result = subprocess.run([sys.executable, str(ROOT / "scripts" / "speed.py"), "--reference", "--out", "x"],
-                            capture_output=True, text=True, timeout=60)
+                            capture_output=True, text=True, timeout=HANG_GUARD)
     assert result.returncode == 2 and "not allowed with" in result.stderr
     result = subprocess.run([sys.executable, str(ROOT / "scripts" / "speed.py"), "--help"],
-                            capture_output=True, text=True, timeout=60)
+                            capture_output=True, text=True, timeout=HANG_GUARD)
     assert result.returncode == 0 and "runs/speed" in result.stdout and "--reference" in result.stdout

@@ -13,6 +13,7 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
+from _timing import HANG_GUARD  # tests/ is on sys.path
 
 import f3r_env
 
@@ -137,7 +138,7 @@ def test_optuna_search_with_a_shared_storage_from_two_processes(tmp_path):
     optuna.create_study(study_name="f3r-ppo", storage=storage, direction="maximize")  # as the doc's first process would
     processes = [subprocess.Popen([*command, "--seed", str(seed)], cwd=root, stdout=subprocess.PIPE,
                                   stderr=subprocess.STDOUT, text=True) for seed in (1, 2)]
-    outputs = [process.communicate(timeout=600)[0] for process in processes]
+    outputs = [process.communicate(timeout=HANG_GUARD)[0] for process in processes]
     assert [process.returncode for process in processes] == [0, 0], outputs[0][-2000:] + outputs[1][-2000:]
     study = optuna.load_study(study_name="f3r-ppo", storage=storage)
     complete = [trial for trial in study.trials if trial.state == optuna.trial.TrialState.COMPLETE]

@@ -12,6 +12,7 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
+from _timing import HANG_GUARD  # tests/ is on sys.path
 
 import f3r_env  # noqa: F401  (registers the envs)
 from agents.zoo import EncoderJointRateServo, ZooAgent, servo_torque
@@ -44,7 +45,7 @@ def _train(folder: Path, algo: str, extra: str, policy: str) -> Path:
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", ENV_ID, "--gym-packages", "f3r_env",
                "--conf-file", str(conf), "-n", "256", "--seed", "0", "--num-threads", "1", "--eval-freq", "-1",
                "-f", str(folder / "logs")]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(command, capture_output=True, text=True, timeout=HANG_GUARD)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     model = folder / "logs" / algo / f"{ENV_ID}_1" / f"{ENV_ID}.zip"
     assert model.is_file()
