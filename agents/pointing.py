@@ -130,6 +130,8 @@ class PointingController(Agent, ComputedTorque):
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         if self._env is None:
             raise RuntimeError("call reset(env) before predict()")
+        if episode_start is not None and np.any(episode_start):  # a new episode: no feed-forward memory
+            self._last_dtheta_des = None
         env = self._env
         return self.action(env.data.qpos, env.data.qvel, env.target_position, env.target_velocity()), state
 

@@ -10,10 +10,14 @@ the same envs with the reward and observation of :data:`V1_DEFAULTS`, the ones t
 package never imports torch.
 """
 
-from gymnasium.envs.registration import register, registry
+from f3r_env.headless import choose_gl_backend
 
-from f3r_env import geometry
-from f3r_env.params import SCENARIOS, InitialState, Params, Scenario, scenario, scenario_names
+choose_gl_backend()  # MUJOCO_GL=egl (or osmesa) where there is no display, before mujoco is imported
+
+from gymnasium.envs.registration import register, registry  # noqa: E402
+
+from f3r_env import geometry  # noqa: E402  (imports mujoco)
+from f3r_env.params import SCENARIOS, InitialState, Params, Scenario, scenario, scenario_names  # noqa: E402
 
 __all__ = ["Params", "InitialState", "Scenario", "SCENARIOS", "scenario", "scenario_names", "geometry",
            "ENV_ID", "CAMERA_ENV_ID", "MAX_EPISODE_STEPS", "V1_DEFAULTS", "V1_IDS", "make_env"]

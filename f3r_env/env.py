@@ -18,6 +18,7 @@ from gymnasium.error import ResetNeeded
 from f3r_env import geometry
 from f3r_env.actuation import Actuator, actuation_config
 from f3r_env.checks import scalar, vector
+from f3r_env.headless import no_backend_message
 from f3r_env.model import (
     CAMERA_SITE,
     EXTERNAL_CAMERA,
@@ -782,7 +783,12 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
                              f"{', '.join(map(repr, self.metadata['render_modes']))} (it was made with render_mode=None)")
         self._place_marker()
         mujoco.mj_kinematics(self.model, self.data)  # moves the marker body to its mocap pose
-        image = self.mujoco_renderer.render(self.render_mode)
+        try:
+            image = self.mujoco_renderer.render(self.render_mode)
+        except Exception as error:
+            if self.mujoco_renderer.viewer is not None:  # the context was open: not a backend failure
+                raise
+            raise RuntimeError(no_backend_message(error)) from error
         if image is None:
             return None
         image = np.array(image)

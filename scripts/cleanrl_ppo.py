@@ -126,8 +126,11 @@ def _normalizer(env) -> gym.wrappers.NormalizeObservation:
     return env
 
 
-def train(args: Args, log=print) -> Trained:
-    """CleanRL's PPO loop; ``log`` gets a line per update with the mean return of finished episodes."""
+def train(args: Args, log=print, timings: dict[str, float] | None = None) -> Trained:
+    """CleanRL's PPO loop; ``log`` gets a line per update with the mean return of finished episodes;
+    ``timings`` (optional) accumulates the seconds in the envs' step (``env_step``) and in the
+    gradient updates (``update``)."""
+    timings = {"env_step": 0.0, "update": 0.0} if timings is None else timings
     started = time.perf_counter()
     np.random.seed(args.seed)
     torch.manual_seed(args.seed)
@@ -154,7 +157,9 @@ def train(args: Args, log=print) -> Trained:
             with torch.no_grad():
                 action, logprob, _, value = agent.get_action_and_value(next_obs)
             values[step], actions[step], logprobs[step] = value.flatten(), action, logprob
+            stepped = time.perf_counter()
             next_obs, reward, terminations, truncations, infos = envs.step(action.numpy())
+            timings["env_step"] += time.perf_counter() - stepped
             rewards[step] = torch.as_tensor(reward, dtype=torch.float32)
             next_obs = torch.as_tensor(next_obs, dtype=torch.float32)
             next_done = torch.as_tensor(np.logical_or(terminations, truncations), dtype=torch.float32)
@@ -174,6 +179,7 @@ def train(args: Args, log=print) -> Trained:
         b_logprobs, b_advantages = logprobs.reshape(-1), advantages.reshape(-1)
         b_returns, b_values = returns.reshape(-1), values.reshape(-1)
         b_inds = np.arange(batch_size)
+        updating = time.perf_counter()
         for _epoch in range(args.update_epochs):
             np.random.shuffle(b_inds)
             for start in range(0, batch_size, minibatch_size):
@@ -196,6 +202,7 @@ def train(args: Args, log=print) -> Trained:
                 loss.backward()
                 nn.utils.clip_grad_norm_(agent.parameters(), args.max_grad_norm)
                 optimizer.step()
+        timings["update"] += time.perf_counter() - updating
         if returns_seen:
             log(f"iteration {iteration}/{num_iterations}: {iteration * batch_size} steps, "
                 f"mean return of the last 20 episodes {np.mean(returns_seen[-20:]):.1f}")

@@ -18,14 +18,16 @@ client        what is set
 Every (client, env id, seed) run is one row of ``results/outside_clients.json`` (kept across
 invocations: a row is replaced only by a run of the same client, env id, seed and steps) and the
 table ``results/outside_clients.md`` is rewritten from all rows: steps, training wall time, steps/s,
-the machine, held-out success with its 95 % Wilson interval and the median final error. Torch runs
-on one thread. ``--out`` writes elsewhere (the tests use a temporary folder).
+where the training time went (the vector env's step, the gradient updates, and the rest: policy
+forward passes, buffers, callbacks), the machine, held-out success with its 95 % Wilson interval and
+the median final error. Torch runs on one thread. ``--out`` writes elsewhere (the tests use a temporary folder).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -45,8 +47,26 @@ DEFAULT_OUT = ROOT / "results"
 Policy = Callable[..., tuple[np.ndarray, object]]
 
 
-def train(client: str, env_id: str, steps: int, seed: int) -> tuple[Policy, int]:
-    """Train ``client`` on ``env_id`` for ``steps`` environment steps; (policy for rollout, steps run)."""
+class Timer:
+    """Seconds spent inside the functions it wraps, by part (``env_step``, ``update``)."""
+
+    def __init__(self):
+        self.seconds = {"env_step": 0.0, "update": 0.0}
+
+    def wrap(self, part: str, function: Callable) -> Callable:
+        def timed(*args, **kwargs):
+            started = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                self.seconds[part] += time.perf_counter() - started
+
+        return timed
+
+
+def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None = None) -> tuple[Policy, int]:
+    """Train ``client`` on ``env_id`` for ``steps`` environment steps; (policy for rollout, steps run).
+    ``timer`` (optional) gets the time in the vector env's step and in the gradient updates."""
     import torch
 
     torch.set_num_threads(1)
@@ -62,10 +82,14 @@ def train(client: str, env_id: str, steps: int, seed: int) -> tuple[Policy, int]
         model = SAC("MlpPolicy", gymnasium.make(env_id), seed=seed, verbose=0)
     elif client == "cleanrl":
         cleanrl_ppo = _cleanrl()
-        trained = cleanrl_ppo.train(cleanrl_ppo.Args(env_id=env_id, seed=seed, total_timesteps=steps), log=lambda _: None)
+        trained = cleanrl_ppo.train(cleanrl_ppo.Args(env_id=env_id, seed=seed, total_timesteps=steps), log=lambda _: None,
+                                    timings=None if timer is None else timer.seconds)
         return trained.predict, trained.steps
     else:
         raise ValueError(f"client must be one of {CLIENTS}, got {client!r}")
+    if timer is not None:  # VecEnv.step calls step_wait, learn calls train: the instance attributes win
+        model.env.step_wait = timer.wrap("env_step", model.env.step_wait)
+        model.train = timer.wrap("update", model.train)
     model.learn(total_timesteps=steps)
 
     def policy(observations, state, episode_start):
@@ -80,6 +104,7 @@ def _cleanrl():
 
     spec = importlib.util.spec_from_file_location("cleanrl_ppo", Path(__file__).with_name("cleanrl_ppo.py"))
     module = importlib.util.module_from_spec(spec)
+    sys.modules["cleanrl_ppo"] = module  # dataclasses look their module up there
     spec.loader.exec_module(module)
     return module
 
@@ -94,14 +119,18 @@ def wilson(successes: int, n: int) -> tuple[float, float]:
 
 def run(client: str, env_id: str, steps: int, seed: int, episodes: int) -> dict:
     """One training run and its held-out evaluation, as a row of the results."""
+    timer = Timer()
     started = time.perf_counter()
-    policy, steps_run = train(client, env_id, steps, seed)
+    policy, steps_run = train(client, env_id, steps, seed, timer)
     wall = time.perf_counter() - started
+    share = {part: round(seconds / wall, 3) for part, seconds in timer.seconds.items()}
+    share["policy_and_rest"] = round(1.0 - sum(share.values()), 3)
     summary = rollout(policy, seed_ranges.HELD_OUT[:episodes], env_id)
     successes = int(np.sum(summary.held))
     low, high = wilson(successes, episodes)
     return {"client": client, "env_id": env_id, "seed": seed, "steps": steps, "steps_run": steps_run,
-            "train_wall_s": round(wall, 1), "steps_per_s": round(steps_run / wall, 1), "episodes": episodes,
+            "train_wall_s": round(wall, 1), "steps_per_s": round(steps_run / wall, 1), "time_share": share,
+            "episodes": episodes,
             "success_rate": successes / episodes, "success_ci95": [low, high],
             "median_final_error_deg": summary.median_final_error_deg, "machine": machine_info(),
             "torch_threads": 1, "measured": time.strftime("%Y-%m-%d")}
@@ -113,17 +142,25 @@ def _key(row: dict) -> tuple:
 
 def table(rows: Sequence[dict]) -> str:
     """The markdown table of every row, grouped by env id and client."""
-    lines = ["| env id | client | seed | steps | train wall time | steps/s | held-out success (95 % CI) | median final |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| env id | client | seed | steps | train wall time | steps/s | env / update / rest | "
+             "held-out success (95 % CI) | median final |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for row in sorted(rows, key=lambda r: (r["env_id"], r["client"], r["steps"], r["seed"])):
         low, high = row["success_ci95"]
         lines.append(f"| {row['env_id']} | {row['client']} | {row['seed']} | {row['steps_run']:,} | "
-                     f"{row['train_wall_s']:.0f} s | {row['steps_per_s']:.0f} | {row['success_rate']:.0%} "
+                     f"{row['train_wall_s']:.0f} s | {row['steps_per_s']:.0f} | {_shares(row)} | {row['success_rate']:.0%} "
                      f"({low:.0%}-{high:.0%}) of {row['episodes']} | {row['median_final_error_deg']:.3g} deg |")
     machines = sorted({f"{r['machine']['cpu']}, {r['machine']['cores']} cores" for r in rows})
     return ("Held-out seeds (`f3r_env.seeds.HELD_OUT`), success: pointing angle < 0.5 deg over the final 1 s. "
             f"Written by `python scripts/outside_clients.py`; machine(s): {'; '.join(machines)}; torch on 1 thread.\n\n"
             + "\n".join(lines) + "\n")
+
+
+def _shares(row: dict) -> str:
+    share = row.get("time_share")
+    if not share:
+        return "-"
+    return " / ".join(f"{share[k]:.0%}" for k in ("env_step", "update", "policy_and_rest"))
 
 
 def write(rows_new: Sequence[dict], out: Path) -> None:

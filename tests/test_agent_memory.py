@@ -102,8 +102,6 @@ def test_the_search_wrapper_drops_its_search_and_its_agents_state_at_an_episode_
     _check_fresh_start(agent, searching_proportional(), observation, state)
 
 
-@pytest.mark.xfail(strict=True, reason="agents/pointing.py ignores episode_start: its acceleration feed-forward's "
-                                       "last desired joint rate (_last_dtheta_des) is dropped only by reset(env)")
 def test_the_pointing_controller_drops_its_feedforward_memory_at_an_episode_start():
     """The privileged controller keeps its memory inside (``state`` passes through): an episode
     start without ``reset(env)`` should drop it too."""

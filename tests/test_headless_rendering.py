@@ -69,8 +69,6 @@ def test_rendering_works_without_a_display_and_without_mujoco_gl():
     assert done.stdout.split("\n")[:2] == ["egl" if HAS_EGL else "osmesa", "(24, 32, 3) uint8"]
 
 
-@pytest.mark.xfail(strict=True, reason="needs `from f3r_env.headless import choose_gl_backend; choose_gl_backend()` "
-                   "at the top of f3r_env/__init__.py (issue 25; the lead applies it, then removes this marker)")
 @pytest.mark.skipif(not (HAS_EGL or HAS_OSMESA), reason="no headless OpenGL library on this machine")
 def test_importing_f3r_env_is_enough_to_render_without_a_display():
     done = _python(RENDER)  # the README's quick start, on a machine without a display
@@ -94,8 +92,6 @@ def test_the_message_without_a_backend_says_what_was_tried_and_what_to_do(monkey
     assert "MUJOCO_GL=egl (chosen by f3r_env.headless.choose_gl_backend: there is no display)" in no_backend_message(error)
 
 
-@pytest.mark.xfail(strict=True, reason="needs env.py's render() to raise no_backend_message's RuntimeError when the "
-                   "first rendering context cannot be opened (issue 25; the lead applies it, then removes this marker)")
 @pytest.mark.skipif(HAS_OSMESA, reason="OSMesa is installed here: MUJOCO_GL=osmesa would work")
 def test_render_without_a_working_backend_raises_a_clear_error():
     done = _python("try:\n    " + RENDER.replace("; ", "\n    ") +
