@@ -16,21 +16,35 @@ look at: ``benchmark.md`` (tables), ``benchmark.json`` (the same numbers, plus e
     python benchmark.py --agents pd,mine=my_package.my_module:MyAgent --out /tmp/bench
 
 (``floating3r-benchmark`` is the same command, installed.) Agents are names, sets or
-``[label=]module:Factory`` (:mod:`f3r_bench.config`); an agent that cannot be built, raises, or
-returns an invalid action is reported as failed for the episodes concerned and the rest is still
-written. Seeds: :mod:`f3r_bench.scenarios`; metrics: :mod:`f3r_env.metrics`.
+``[label=]module:Factory`` (:mod:`f3r_bench.config`; ``--agents`` and ``--scenarios`` may be given
+several times, each adding to the list); an agent that cannot be built, raises, or returns an
+invalid action is reported as failed for the episodes concerned and the rest is still written.
+Seeds: :mod:`f3r_bench.scenarios`; metrics: :mod:`f3r_env.metrics`.
 
-Exit status: 0; 1 if the agents were not given the same episodes (the report says where), or
-with ``--strict`` if an episode failed or diverged; 2 for a refused command line or output folder (one line on stderr,
-before any episode runs) or a report that could not be written; 130 when interrupted.
+The default folder ``runs/benchmark/`` holds the latest default run: a run there replaces the
+report of the one before (the last line says so), as ``--reference`` refreshes ``results/``. Any
+other ``--out`` that already holds a report is refused unless ``--force`` is given: a named
+folder's report is not replaced without a word.
+
+Exit status: 0; 1 if an agent never loaded (its import or factory failed: one line on stderr per
+agent, naming it and why; the report is written, with its episodes failed), if the agents were not
+given the same episodes (the report says where), or with ``--strict`` if an episode failed or
+diverged; 2 for a refused command line or output folder (one line on stderr, before any episode
+runs: among them a folder that already holds a report, without ``--force``) or a report that could
+not be written; 130 when interrupted by Ctrl-C, SIGINT or SIGTERM (also when started in the
+background, where the shell leaves SIGINT ignored): the worker processes are stopped, nothing is
+written and the folder's lock is released, with one line on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from f3r_bench.config import (
@@ -51,24 +65,45 @@ from f3r_bench.config import (
     parse_agents,
     reference_folder,
 )
-from f3r_bench.output import OutputError
+from f3r_bench.output import OutputError, holds_report
 from f3r_bench.scenarios import BENCHMARK_SCENARIOS, margin_scenarios, parse_scenarios
 from f3r_env.cli import ArgumentParser, fail, int_in
 from f3r_env.seeds import BENCHMARK_START
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "program"]
 
 PROG = "benchmark.py"
+"""The command's name when it cannot be told from how it was run (``main`` called from Python)."""
+INSTALLED = "floating3r-benchmark"
+
+
+def program() -> str:
+    """The name the command was run by, for its usage line and messages: ``benchmark.py``
+    (``python benchmark.py``) or ``floating3r-benchmark`` (the installed command); :data:`PROG`
+    otherwise (``main`` called from Python, e.g. the tests)."""
+    name = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    return INSTALLED if name.startswith(INSTALLED) else PROG
 
 
 def _split(values: Sequence[str] | None) -> list[str]:
     return [part for value in values or () for part in value.split(",")]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
-                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--scenarios", nargs="+", default=["all"],
+class _Extend(argparse.Action):
+    """``nargs="+"`` whose every use adds to the list (``--agents pd --agents pointing``: both);
+    the first use replaces the default."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        items = getattr(namespace, self.dest, None)
+        items = [] if items is None or items is self.default else items
+        setattr(namespace, self.dest, [*items, *values])
+
+
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The options; ``prog`` names the command in its usage line and messages (default: :func:`program`)."""
+    parser = ArgumentParser(prog=prog or program(), description=__doc__.split("\n\n")[0],
+                            formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--scenarios", nargs="+", action=_Extend, default=["all"],
                         help="scenario names (comma- or space-separated), a track ('ideal', 'realistic') or 'all'; "
                              "see --list")
     parser.add_argument("--episodes", type=int_in(*EPISODES_RANGE), default=None,
@@ -87,11 +122,15 @@ def build_parser() -> argparse.ArgumentParser:
                         help="the full size: more episodes everywhere (explicit --*episodes options still win)")
     parser.add_argument("--margins", action=argparse.BooleanOptionalAction, default=None,
                         help="run the margin sweeps (default: with the default --scenarios only)")
-    parser.add_argument("--agents", nargs="+", default=None,
+    parser.add_argument("--agents", nargs="+", action=_Extend, default=None,
                         help=f"agent names ({', '.join(KNOWN_AGENTS)}), sets ({', '.join(AGENT_SETS)}), "
                              "'module:Factory' or 'label=module:Factory' (default: 'default', with --reference 'all')")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                        help="output folder (relative paths: from the working directory)")
+                        help="output folder (relative paths: from the working directory); one that already holds "
+                             "a report is refused without --force, except the default folder (it keeps the latest "
+                             "default run)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the report already in --out")
     parser.add_argument("--reference", action="store_true",
                         help="the committed reference run: every agent ('all'), the reference size "
                              f"({REFERENCE_EPISODES['ideal']}, {REFERENCE_EPISODES['realistic']} and "
@@ -108,15 +147,43 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-figures", action="store_true", help="skip the plots")
     parser.add_argument("--no-frames", action="store_true", help="skip the eye-camera frame strip")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no table on stdout")
-    parser.add_argument("--strict", action="store_true", help="exit with status 1 if any episode failed")
+    parser.add_argument("--strict", action="store_true", help="exit with status 1 if any episode failed or diverged")
     parser.add_argument("--list", action="store_true", help="list the scenarios and named agents, then exit")
     return parser
+
+
+@contextlib.contextmanager
+def _stopped_by_signals() -> Iterator[list[int]]:
+    """A block that SIGINT and SIGTERM stop cleanly, as Ctrl-C does: the first raises
+    KeyboardInterrupt (so the worker processes are stopped and the folder's lock released on the
+    way out), and any further one is ignored until the block is left. SIGINT too where it was
+    inherited ignored (a run started in the background with ``&`` or ``nohup``), as ``train.py``
+    does. Yields the list of the signals received. Outside the main thread (no signal handlers
+    there) the block runs as it is."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def on_signal(signum, frame):
+        received.append(signum)
+        for sig in previous:  # a second signal must not break the stop half-way
+            signal.signal(sig, signal.SIG_IGN)
+        raise KeyboardInterrupt
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield received
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line (module docstring); returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    prog = parser.prog
     if args.list:
         for k, spec in enumerate(BENCHMARK_SCENARIOS):
             print(f"{k:2d}  {spec.track:9s} {spec.name:16s} {spec.description}")
@@ -127,6 +194,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     if args.reference and args.out != DEFAULT_OUT:
         parser.error("--reference writes results/; give it or --out, not both")
+    command = "python benchmark.py" if prog == PROG else prog
     try:
         out = reference_folder() if args.reference else args.out
         sizes = (FULL_EPISODES if args.full else REFERENCE_EPISODES if args.reference else
@@ -137,10 +205,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                         realistic_episodes=args.realistic_episodes or sizes["realistic"],
                         margins=args.scenarios == ["all"] if args.margins is None else args.margins,
                         margin_episodes=args.margin_episodes or sizes["margins"],
-                        out=out, workers=args.workers, base_seed=args.base_seed,
+                        out=out, replace=args.force or args.reference or Path(out) == DEFAULT_OUT,
+                        workers=args.workers, base_seed=args.base_seed,
                         figures=not args.no_figures, frames=not args.no_frames, progress=not args.quiet,
                         bootstrap=args.bootstrap,
-                        command=" ".join(["python benchmark.py", *(argv if argv is not None else sys.argv[1:])]))
+                        command=" ".join([command, *(argv if argv is not None else sys.argv[1:])]))
     except (ValueError, RuntimeError) as error:
         parser.error(str(error))
     if args.base_seed < BENCHMARK_START:
@@ -150,25 +219,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     from f3r_bench.report import render_markdown
     from f3r_bench.run import run_benchmark  # numpy, the env and the agents' modules come in here
 
-    try:
-        report = run_benchmark(config)
-    except OutputError as error:
-        return fail(PROG, str(error))
-    except OSError as error:  # writing the report (the episodes ran; nothing was written)
-        return fail(PROG, f"could not write the report to {config.out}: {error.strerror or error}; nothing was "
-                     "written (any previous report there is unchanged)")
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; nothing written to {config.out}", file=sys.stderr)
-        return 130
+    replacing = holds_report(config.out)
+    with _stopped_by_signals() as received:
+        try:
+            report = run_benchmark(config)
+        except OutputError as error:
+            return fail(prog, str(error))
+        except OSError as error:  # writing the report (the episodes ran; nothing was written)
+            return fail(prog, f"could not write the report to {config.out}: {error.strerror or error}; nothing was "
+                        "written (any previous report there is unchanged)")
+        except KeyboardInterrupt:
+            by = f" by {signal.Signals(received[0]).name}" if received else ""
+            print(f"{prog}: interrupted{by}; nothing written to {config.out}", file=sys.stderr)
+            return 130
     if not args.quiet:
         print(render_markdown(report).split("\n## Figures")[0].split("\n## Definitions")[0])
     out = Path(config.out)
     print(f"wrote {out / 'benchmark.md'}, {out / 'benchmark.json'} and "
-          f"{len(report['figures'])} figure(s) in {report['meta']['wall_s']:.1f} s (wall time)")
+          f"{len(report['figures'])} figure(s) in {report['meta']['wall_s']:.1f} s (wall time)"
+          + ("; the previous report there was replaced" if replacing else ""))
+    status = 0
+    for label, info in report["agents"].items():
+        if not info["loaded"] and info["load_error"]:
+            print(f"{prog}: error: agent {label} never loaded, every one of its episodes failed: "
+                  f"{' '.join(str(info['load_error']).split())}", file=sys.stderr)
+            status = 1
     for note in report["notes"]:
         if note.startswith("unequal episodes"):
-            print(f"{PROG}: error: {note}", file=sys.stderr)
+            print(f"{prog}: error: {note}", file=sys.stderr)
             return 1
     if args.strict and any(row["failed"] or row["diverged"] for row in report["results"]):
         return 1
-    return 0
+    return status

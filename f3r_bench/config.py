@@ -112,6 +112,8 @@ class Config:
         margins: run the margin sweeps (:func:`f3r_bench.scenarios.margin_scenarios`).
         margin_episodes: episodes per setting of the margin sweeps.
         out: output folder (``benchmark.md``, ``benchmark.json``, ``figures/``).
+        replace: replace a report already in ``out`` (False: such a folder is refused,
+            :func:`f3r_bench.output.check_no_report`).
         workers: worker processes (1 = run in this process).
         base_seed: first benchmark seed.
         figures: draw the figures.
@@ -128,6 +130,7 @@ class Config:
     margins: bool = False
     margin_episodes: int = DEFAULT_MARGIN_EPISODES
     out: Path = DEFAULT_OUT
+    replace: bool = False
     workers: int = 2
     base_seed: int = BENCHMARK_START
     figures: bool = True

@@ -5,6 +5,8 @@ all at the end.
   the report, or :class:`OutputError` says why, before any work.
 - :func:`lock_folder`: one run at a time per folder (``fcntl.flock`` on ``.benchmark.lock``, held
   by the process, so a run that dies frees it); a second run is refused with :class:`OutputError`.
+- :func:`check_no_report`: a folder that already holds a report (a finished earlier run) is
+  refused with :class:`OutputError` unless the run is to replace it (``--force``).
 - :func:`write_files`: every file of the report is written to a temporary file beside its target
   first; only when all are written are they synced and renamed into place, figures first and
   ``benchmark.md`` last. A failure while writing (a full disk) removes the temporary
@@ -27,9 +29,12 @@ try:
 except ImportError:  # not on Windows: runs there are not locked
     fcntl = None
 
-__all__ = ["OutputError", "check_folder", "lock_folder", "write_files", "LOCK_NAME", "MIN_FREE_BYTES"]
+__all__ = ["OutputError", "check_folder", "lock_folder", "holds_report", "check_no_report", "write_files", "LOCK_NAME",
+           "REPORT_FILES", "MIN_FREE_BYTES"]
 
 LOCK_NAME = ".benchmark.lock"
+REPORT_FILES = ("benchmark.md", "benchmark.json")
+"""The files whose presence says a folder holds a report (an earlier run's)."""
 MIN_FREE_BYTES = 8 * 1024 * 1024
 """Free space a run needs in its output folder: the default report is about 1 MB (the JSON
 ~0.3 MB, five figures ~0.6 MB); 8 MB leaves room for larger runs."""
@@ -80,6 +85,19 @@ def lock_folder(out: Path) -> Iterator[None]:
     finally:
         with contextlib.suppress(OSError):
             release_lock(path, fd)
+
+
+def holds_report(out: Path) -> bool:
+    """Whether ``out`` holds a report (either of :data:`REPORT_FILES`)."""
+    return any((Path(out) / name).exists() for name in REPORT_FILES)
+
+
+def check_no_report(out: Path) -> None:
+    """:class:`OutputError` if ``out`` already holds a report: a run does not replace another's
+    report unless it is told to (``--force``, :attr:`f3r_bench.config.Config.replace`)."""
+    if holds_report(out):
+        raise OutputError(f"--out {out} already holds a report ({', '.join(REPORT_FILES)}); give --force to replace "
+                          "it, or an unused --out")
 
 
 def write_files(out: Path, files: Mapping[str, bytes]) -> list[Path]:

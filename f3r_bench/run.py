@@ -44,10 +44,13 @@ def run_benchmark(config: Config) -> dict[str, Any]:
     ``benchmark.json``, ``figures/``) into ``config.out``; returns the report.
 
     The output folder is checked and locked before any episode runs
-    (:class:`f3r_bench.output.OutputError` if it cannot take the report or another run holds it),
-    and every file is written at the end, all or none (:func:`f3r_bench.output.write_files`)."""
+    (:class:`f3r_bench.output.OutputError` if it cannot take the report, another run holds it, or
+    it already holds a report and ``config.replace`` is False), and every file is written at the
+    end, all or none (:func:`f3r_bench.output.write_files`)."""
     out = output.check_folder(Path(config.out))
     with output.lock_folder(out):
+        if not config.replace:
+            output.check_no_report(out)
         return _run(config, out)
 
 

@@ -8,13 +8,17 @@ attribute ``batched``, e.g. the PPO agent) runs a chunk's episodes in lockstep i
 (:func:`run_batch`: one forward pass per step for all of them, each episode recorded by an
 :class:`agents.evaluation.EpisodeRecorder` with the same records). An agent that cannot be built, raises, or returns an
 action the env refuses fails only the episodes concerned; a worker that dies fails only its task
-(the tasks in flight beside it are run again, each in a process of its own).
+(the tasks in flight beside it are run again, each in a process of its own). The workers ignore
+SIGINT: a run is stopped by its main process (Ctrl-C, or the signals :mod:`f3r_bench.cli` turns
+into KeyboardInterrupt), which then ends every worker before it returns (:func:`execute`), so
+none is left running.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+import signal
 import sys
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
@@ -308,18 +312,69 @@ def task_size(task: dict[str, Any]) -> int:
     return len(task["seeds"]) * (len(task["scenarios"]) if task["kind"] == "sweep" else 1)
 
 
+def _ignore_sigint() -> None:
+    """A worker's initializer: Ctrl-C reaches the whole process group, but only the main process
+    acts on it (it stops the workers itself, :func:`_stop_workers`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _pool(workers: int, context) -> concurrent.futures.ProcessPoolExecutor:
+    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_ignore_sigint)
+
+
+def _stop_workers(pool: concurrent.futures.ProcessPoolExecutor) -> None:
+    """End the pool's worker processes now (the run was interrupted): the tasks not started are
+    cancelled, the ones in flight dropped, and every worker is gone when this returns."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # no public way before Python 3.14
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(5)
+        if process.is_alive():
+            process.kill()
+            process.join()
+
+
 def _run_isolated(task: dict[str, Any], context) -> dict[str, Any]:
     """One task in a worker process of its own: if that process dies, only this task fails."""
-    with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
+    with _pool(1, context) as pool:
         try:
             return pool.submit(run_task, task).result()
+        except KeyboardInterrupt:
+            _stop_workers(pool)
+            raise
         except Exception as error:  # noqa: BLE001  (BrokenProcessPool: the task killed its worker)
             return _failed_task(task, f"worker failed: {describe(error)}")
+
+
+def _run_phases(pool, phases: list[list[dict[str, Any]]], done: list[dict[str, Any]], lost: list[dict[str, Any]],
+                bar) -> None:
+    """Each phase's tasks in ``pool``, one phase after the other: the results into ``done``, the
+    tasks of a pool that a dying worker broke into ``lost``."""
+    for phase in phases:
+        futures = {}
+        for task in phase:
+            try:
+                futures[pool.submit(run_task, task)] = task
+            except BrokenProcessPool:  # broken in the previous phase
+                lost.append(task)
+        for future in concurrent.futures.as_completed(futures):
+            task = futures[future]
+            try:
+                done.append(future.result())
+            except BrokenProcessPool:
+                lost.append(task)
+                continue
+            except Exception as error:  # noqa: BLE001
+                done.append(_failed_task(task, f"task failed: {describe(error)}"))
+            bar.update(task_size(task))
 
 
 def execute(tasks: list[dict[str, Any]], workers: int, progress: bool) -> list[dict[str, Any]]:
     """Run the tasks, in ``workers`` processes (1: in this process); a task whose worker dies is
     reported as failed, and the tasks that were in flight beside it are run again on their own.
+    Interrupted (KeyboardInterrupt in this process), it ends every worker before raising again.
 
     The frame-rendering tasks go last, once every episode is in: a renderer that brings its
     worker down (a missing GL driver can) costs the frame strip only."""
@@ -341,24 +396,12 @@ def execute(tasks: list[dict[str, Any]], workers: int, progress: bool) -> list[d
             return done
         context = multiprocessing.get_context("spawn")  # no state (GL contexts, torch) shared with workers
         lost: list[dict[str, Any]] = []  # tasks of a pool that a dying worker broke
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            for phase in phases:
-                futures = {}
-                for task in phase:
-                    try:
-                        futures[pool.submit(run_task, task)] = task
-                    except BrokenProcessPool:  # broken in the previous phase
-                        lost.append(task)
-                for future in concurrent.futures.as_completed(futures):
-                    task = futures[future]
-                    try:
-                        done.append(future.result())
-                    except BrokenProcessPool:
-                        lost.append(task)
-                        continue
-                    except Exception as error:  # noqa: BLE001
-                        done.append(_failed_task(task, f"task failed: {describe(error)}"))
-                    bar.update(task_size(task))
+        with _pool(workers, context) as pool:
+            try:
+                _run_phases(pool, phases, done, lost, bar)
+            except KeyboardInterrupt:
+                _stop_workers(pool)
+                raise
         # A dying worker takes every task in flight in its pool down with it: run each of those
         # again in a process of its own, so only the task that kills its process fails.
         for task in lost:

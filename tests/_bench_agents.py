@@ -101,18 +101,6 @@ class DyingAgent(Agent):
         os._exit(3)
 
 
-class SlowAgent(ZeroAgent):
-    """Zero torque, 2 ms per step: a run that lasts (the lock test's first run)."""
-
-    name = "slow"
-
-    def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        import time
-
-        time.sleep(0.002)
-        return super().predict(observation, state, episode_start, deterministic)
-
-
 class BatchedLOS(LOSAgent):
     """LOSAgent that also takes batches of observations (the benchmark steps them in lockstep); its
     state counts the calls per row, so a mixed-up row shows."""
@@ -151,3 +139,28 @@ class ActuationLimited(Agent):
         if not self.works:
             return np.zeros(3, dtype=np.float32), state
         return self.controller.predict(observation, state, episode_start, deterministic)
+
+
+class GatedAgent(ZeroAgent):
+    """Zero torque, held at the start of each episode until the test lets it go: a run that is
+    surely mid-episode while the test acts on it, however fast or slow the machine. The folder
+    named by the environment variable ``BENCH_GATE`` is the gate: each episode's reset writes
+    ``started-<pid>`` there, and its first step waits until the file ``open`` exists."""
+
+    name = "gated"
+
+    def reset(self, env=None):
+        import os
+        from pathlib import Path
+
+        self.gate = Path(os.environ["BENCH_GATE"])
+        (self.gate / f"started-{os.getpid()}").touch()
+        self.waited = False
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        import time
+
+        while not self.waited and not (self.gate / "open").exists():
+            time.sleep(0.01)  # polling the gate: no time limit, the test opens it or ends the run
+        self.waited = True
+        return super().predict(observation, state, episode_start, deterministic)

@@ -15,6 +15,7 @@ import gymnasium
 import mujoco
 import numpy as np
 import pytest
+from _timing import HANG_GUARD
 
 import f3r_env  # noqa: F401  (registers Floating3R-v0)
 from f3r_bench import config as bench_config
@@ -144,7 +145,7 @@ def _without_pythonpath() -> dict[str, str]:
     return {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
 
 
-def _benchmark(*args: str, cwd: Path = HERE, timeout: float = 240) -> subprocess.CompletedProcess:
+def _benchmark(*args: str, cwd: Path = HERE, timeout: float = HANG_GUARD) -> subprocess.CompletedProcess:
     """``python benchmark.py ARGS`` in a subprocess, from ``cwd`` (the tests' folder: the agents
     given as ``_bench_agents:...`` resolve from the working directory)."""
     return subprocess.run([sys.executable, str(ROOT / "benchmark.py"), *args], capture_output=True, text=True,
@@ -251,7 +252,7 @@ def test_a_full_disk_leaves_no_half_report_and_says_so(tmp_path, monkeypatch, ca
     monkeypatch.setattr(bench_output, "_write_all", fills_up)
     monkeypatch.chdir(HERE)
     status = main(["--agents", "zero=_bench_agents:ZeroAgent", "--scenarios", "seed-example-1", "--workers", "1",
-                   "--bootstrap", "100", "--quiet", "--no-frames", "--out", str(out)])
+                   "--bootstrap", "100", "--quiet", "--no-frames", "--out", str(out), "--force"])
     assert status == 2 and len(written) == 2
     error = capsys.readouterr().err.strip()
     assert "\n" not in error and "No space left on device" in error and str(out) in error
@@ -556,23 +557,30 @@ def test_a_second_run_into_the_same_folder_is_refused_by_the_lock(tmp_path, caps
 
 @pytest.mark.slow
 def test_two_benchmarks_at_once_into_one_folder_one_is_refused(tmp_path):
-    """Two real processes: the second start is refused (exit 2) while the first runs; the first's
-    report is written whole."""
-    first = subprocess.Popen([sys.executable, str(ROOT / "benchmark.py"), *TINY, "--agents", "slow=_bench_agents:SlowAgent",
-                              "--scenarios", "acquisition", "--episodes", "8", "--out", str(tmp_path)], cwd=HERE,
-                             env=_without_pythonpath(),
+    """Two real processes: the second start is refused (exit 2) while the first runs (its agent is
+    held at its first step until the second has been refused, however long that takes); the
+    first's report is written whole."""
+    gate, out = tmp_path / "gate", tmp_path / "out"
+    gate.mkdir()
+    first = subprocess.Popen([sys.executable, str(ROOT / "benchmark.py"), "--agents", "gated=_bench_agents:GatedAgent",
+                              "--scenarios", "acquisition", "--episodes", "2", *TINY[4:], "--out", str(out)], cwd=HERE,
+                             env={**_without_pythonpath(), "BENCH_GATE": str(gate)},
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    lock = tmp_path / bench_output.LOCK_NAME
-    deadline = time.monotonic() + 60
-    while not lock.exists() and first.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert lock.exists(), "the first run never took the lock"
-    second = _benchmark(*TINY, "--out", str(tmp_path))
-    out, err = first.communicate(timeout=240)
+    lock = out / bench_output.LOCK_NAME
+    try:
+        deadline = time.monotonic() + HANG_GUARD
+        while not list(gate.glob("started-*")) and first.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)  # until the first run is in its first episode (it took the lock before)
+        assert lock.exists(), "the first run never took the lock"
+        second = _benchmark(*TINY, "--out", str(out))
+        assert first.poll() is None, "the first run stopped while the second was refused"
+    finally:
+        (gate / "open").touch()
+    _, err = first.communicate(timeout=HANG_GUARD)
     assert first.returncode == 0, err[-2000:]
     assert second.returncode == 2 and "in use by another benchmark run" in second.stderr
     assert second.stderr.count("\n") == 1 and "Traceback" not in second.stderr
-    report = json.loads((tmp_path / "benchmark.json").read_text())
+    report = json.loads((out / "benchmark.json").read_text())
     assert [row["scenario"] for row in report["results"]] == ["acquisition"]  # the first run's, whole
     assert not lock.exists()
 
@@ -587,7 +595,7 @@ def test_the_default_output_is_the_ignored_runs_folder_and_reference_writes_resu
     assert bench_config.reference_folder() == ROOT / "results"
     seen = []
     monkeypatch.setattr("f3r_bench.run.run_benchmark", lambda config: seen.append(config.out) or
-                        {"figures": {}, "meta": {"wall_s": 0.0}, "notes": [], "results": []})
+                        {"agents": {}, "figures": {}, "meta": {"wall_s": 0.0}, "notes": [], "results": []})
     monkeypatch.chdir(tmp_path)
     assert cli.main([*TINY]) == 0 and cli.main([*TINY, "--reference"]) == 0
     assert seen == [Path("runs/benchmark"), ROOT / "results"]
