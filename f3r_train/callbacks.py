@@ -1,6 +1,7 @@
 """The callbacks of a training run (Stable-Baselines3's ``BaseCallback`` API): periodic
-checkpoints, the first actions (for the reproducibility test) and the periodic pointing
-evaluation, which keeps the best model. Every file they write goes through :mod:`f3r_env.files`.
+checkpoints, the first actions (for the reproducibility test), the periodic pointing
+evaluation, which keeps the best model, and the progress bar. Every file they write goes
+through :mod:`f3r_env.files`.
 """
 
 from __future__ import annotations
@@ -9,7 +10,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common import callbacks as sb3_callbacks
+from stable_baselines3.common.callbacks import BaseCallback, ProgressBarCallback
 
 from agents.evaluation import rollout
 from agents.ppo import policy_action
@@ -18,7 +20,8 @@ from f3r_env.files import atomic_write
 from f3r_train.checkpoints import save_model
 from f3r_train.config import Config
 
-__all__ = ["CheckpointCallback", "FirstActionsCallback", "PointingEvalCallback", "make_callbacks", "EVAL_KEYS"]
+__all__ = ["CheckpointCallback", "FirstActionsCallback", "PointingEvalCallback", "RolloutProgressBar", "make_callbacks",
+           "steps_to_run", "EVAL_KEYS"]
 
 EVAL_KEYS = ("timesteps", "success_rate", "median_error_deg", "mean_error_deg", "mean_return", "errors_deg", "returns")
 """The arrays of ``evaluations.npz``, one row per evaluation."""
@@ -126,16 +129,38 @@ class PointingEvalCallback(BaseCallback):
         return True
 
 
+def steps_to_run(start: int, total: int, rollout: int) -> int:
+    """The env steps a run takes from ``start`` steps to ``total``: PPO collects whole rollouts of
+    ``rollout`` (n_steps x n_envs) steps until its count reaches ``total``, so the last rollout
+    may run past it (``--total-timesteps 5000`` with 2048-step rollouts: 6144 steps); 0 if the
+    count is there already."""
+    return -(-max(total - start, 0) // rollout) * rollout
+
+
+class RolloutProgressBar(ProgressBarCallback):
+    """SB3's progress bar (tqdm + rich) whose total is the steps the run will take
+    (:func:`steps_to_run`), not the steps asked for: it ends full (6,144/6,144), not past its
+    total (6,144/5,000 with SB3's own)."""
+
+    def _on_training_start(self) -> None:
+        total = steps_to_run(self.model.num_timesteps, self.locals["total_timesteps"],
+                             self.model.n_steps * self.model.n_envs)
+        self.pbar = sb3_callbacks.tqdm(total=total)
+
+
 def evaluation_seeds(n_episodes: int) -> list[int]:
     """The periodic evaluation's seeds: the first ``n_episodes`` of :data:`f3r_env.seeds.EVALUATION`."""
     return list(seed_ranges.EVALUATION[:n_episodes])
 
 
 def make_callbacks(config: Config, run_dir: Path) -> list[BaseCallback]:
-    """The run's callbacks: checkpoints, first actions, and the evaluation when it is asked for."""
+    """The run's callbacks: checkpoints, first actions, the evaluation and the progress bar when
+    they are asked for."""
     callbacks: list[BaseCallback] = [CheckpointCallback(run_dir, config.checkpoint_freq),
                                      FirstActionsCallback(run_dir, resumed=bool(config.resume))]
     if config.eval_freq:
         callbacks.append(PointingEvalCallback(run_dir, config.env_id, config.eval_freq,
                                               evaluation_seeds(config.n_eval_episodes)))
+    if config.progress_bar:
+        callbacks.append(RolloutProgressBar())  # last, as SB3 places its own
     return callbacks

@@ -25,7 +25,7 @@ from f3r_env.files import replacing_together, restore_interrupted
 from f3r_train.config import MODEL_OPTIONS, Config, UsageError, option_name
 
 __all__ = ["save_model", "restore_model", "checkpoint_interface", "inspect_checkpoint", "load_statistics",
-           "check_resume_options", "check_spaces"]
+           "check_resume_options", "check_resume_length", "check_spaces"]
 
 
 def save_model(model, path: str | Path) -> None:
@@ -178,3 +178,19 @@ def check_resume_options(config: Config, interface: dict[str, Any]) -> None:
     if wrong:
         raise UsageError(f"--resume {config.resume}: the checkpoint was trained through another interface: "
                          f"{'; '.join(wrong)}; leave these options out to continue with the checkpoint's")
+
+
+def check_resume_length(path: str | Path, data: dict[str, Any], total_timesteps: int, n_envs: int) -> None:
+    """A resume that has something to train: ``total_timesteps`` (which counts the checkpoint's
+    steps) above the steps the checkpoint has, and its minibatch (``batch_size``, which the
+    checkpoint fixes) no larger than the rollout the run's ``n_envs`` make of its ``n_steps``.
+    ``UsageError`` naming the option otherwise."""
+    trained = int(data.get("num_timesteps") or 0)
+    if total_timesteps <= trained:
+        raise UsageError(f"--total-timesteps {total_timesteps} is not above the {trained} steps --resume {path} has "
+                         f"trained (the total counts them): give more than {trained}")
+    n_steps, batch = int(data["n_steps"]), int(data.get("batch_size") or 0)
+    if batch > n_steps * n_envs:
+        raise UsageError(f"--n-envs {n_envs} makes a rollout of {n_steps * n_envs} steps (the checkpoint's n_steps "
+                         f"{n_steps} x {n_envs}), smaller than its batch size {batch}: give --n-envs at least "
+                         f"{-(-batch // n_steps)}")

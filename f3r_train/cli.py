@@ -56,9 +56,18 @@ that python -m agents.ppo --document wrote (they describe the previous policy un
 """
 
 
+PROG = "train.py"
+"""The command's name when it cannot be told from how it was run (``main`` called from Python)."""
+
+
 def _program() -> str:
-    name = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "train.py"
-    return "python -m f3r_train" if name == "__main__.py" else name
+    """The name the command was run by, for its usage line and messages: ``train.py``,
+    ``floating3r-train`` (installed) or ``python -m f3r_train``; :data:`PROG` otherwise (``main``
+    called from Python, e.g. the tests)."""
+    path = Path(sys.argv[0]) if sys.argv and sys.argv[0] else Path()
+    if path.name == "__main__.py" and path.parent.name == "f3r_train":
+        return "python -m f3r_train"
+    return "floating3r-train" if path.name.startswith("floating3r-train") else PROG
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -108,14 +108,15 @@ class Config:
     exp_name: str = _option("experiment name, part of the run directory's name", default="ppo")
     seed: int = _option("the one seed of the run (torch, numpy, random, env resets seed + i, PPO); " + SEED_RULE,
                         default=1, bounds=Bounds(integer=True, low=0, high=seeds.TRAINING.stop - 1))
-    total_timesteps: int | None = _option("env steps to train for, in total (a resumed run counts its earlier steps)",
+    total_timesteps: int | None = _option("env steps to train for, in total (a resumed run counts its earlier steps, and must be given more than it has); rounded up to whole rollouts of n_steps x n_envs steps",
                                              bounds=POSITIVE_INT)
     n_envs: int | None = _option("parallel training envs", bounds=Bounds(integer=True, low=1, high=1024))
     vec_env: str | None = _option("dummy (DummyVecEnv, one process) or subproc (SubprocVecEnv)", choices=("dummy", "subproc"))
     torch_threads: int | None = _option("torch.set_num_threads for the optimizer and policy",
                                            bounds=Bounds(integer=True, low=1, high=1024))
     n_steps: int | None = _option("rollout steps per env per update (PPO n_steps)", bounds=POSITIVE_INT)
-    batch_size: int | None = _option("minibatch size", bounds=Bounds(integer=True, low=2))
+    batch_size: int | None = _option("minibatch size, at most a rollout (n_steps x n_envs; the hyperparameter file's is cut to the rollout where --n-steps or --n-envs make it smaller)",
+                                        bounds=Bounds(integer=True, low=2))
     n_epochs: int | None = _option("passes over each rollout", bounds=POSITIVE_INT)
     learning_rate: float | None = _option("Adam learning rate (initial value if the schedule is linear)",
                                              bounds=Bounds(integer=False, low=0, high=1, low_inclusive=False))
@@ -144,7 +145,7 @@ class Config:
     runs_dir: str = _option("parent folder of the run directories", default="runs")
     run_dir: str | None = _option("exact run directory (default: runs_dir/<env>__<exp>__<seed>__<time>)")
     resume: str | None = _option("checkpoint .zip to continue from (its _vecnormalize.pkl beside it)")
-    progress_bar: bool = _option("show a progress bar (tqdm + rich)", default=True)
+    progress_bar: bool = _option("show a progress bar (tqdm + rich; its total: the steps the run takes, in whole rollouts)", default=True)
     tensorboard: bool = _option("write TensorBoard logs to <run>/tb", default=True)
     export: str | None = _option("also copy the final model (+ statistics) to this .zip path and merge run_info into the .json beside it")
     verbose: int = _option("SB3 verbosity (0, 1, 2)", default=0, bounds=Bounds(integer=True, low=0, high=2))
@@ -296,8 +297,14 @@ def resolve(config: Config) -> dict[str, Any]:
     n_envs = params["n_envs"]
     if not (0 <= config.seed and config.seed + n_envs <= seeds.TRAINING.stop):
         raise UsageError(f"--seed {config.seed} with {n_envs} envs breaks the seed rule: {SEED_RULE}")
-    if params["n_steps"] * n_envs < 2:
+    rollout = params["n_steps"] * n_envs
+    if rollout < 2:
         raise UsageError(f"--n-steps {params['n_steps']} x --n-envs {n_envs}: a rollout needs at least 2 steps")
+    if not config.resume and params["batch_size"] > rollout:  # a resumed run's batch is its checkpoint's: train()
+        if config.batch_size is not None:
+            raise UsageError(f"--batch-size {params['batch_size']} is larger than a rollout (--n-steps "
+                             f"{params['n_steps']} x --n-envs {n_envs} = {rollout} steps): give at most {rollout}, or a longer rollout")
+        params["batch_size"] = rollout  # the file's, for a rollout made smaller: the minibatch SB3 would make of it
     if not config.exp_name or os.sep in config.exp_name or (os.altsep and os.altsep in config.exp_name):
         raise UsageError(f"--exp-name must be a non-empty name without {os.sep!r}, got {config.exp_name!r}")
     if not config.resume and params["action_mode"] == "camera_rate" and params["normalize_obs"]:

@@ -28,6 +28,7 @@ from agents.ppo import TORQUE_MODE, camera_rate_mode, make_training_env, rate_mo
 from f3r_env.files import atomic_write_text
 from f3r_env.machine import machine_info
 from f3r_train.checkpoints import (
+    check_resume_length,
     check_resume_options,
     check_spaces,
     inspect_checkpoint,
@@ -179,6 +180,7 @@ def train(config: Config) -> Path:
             raise UsageError(f"--resume {config.resume}: its VecNormalize statistics "
                              f"{Path(config.resume).name[:-4]}_vecnormalize.pkl are missing (the run normalizes "
                              "with them; a checkpoint is saved with its statistics beside it)")
+        check_resume_length(config.resume, data, int(params["total_timesteps"]), int(params["n_envs"]))
     else:
         interface = _interface(params)
         _probe_env(config.env_id, params["env_kwargs"], interface).close()  # the variant takes the keywords
@@ -268,7 +270,7 @@ def _train_in(config: Config, params: dict[str, Any], interface: dict[str, Any],
     learn_start = time.time()
     try:
         model.learn(total_timesteps=remaining, callback=make_callbacks(config, run_dir),
-                    reset_num_timesteps=False, progress_bar=config.progress_bar)
+                    reset_num_timesteps=False)  # the progress bar is among the callbacks
     except KeyboardInterrupt:
         interrupted = True
     finally:

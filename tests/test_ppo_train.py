@@ -24,6 +24,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from _crash import killed_at_move  # noqa: E402  (tests/ is on sys.path)
+from _timing import HANG_GUARD  # noqa: E402  (tests/ is on sys.path)
 from _train_cli import refused_in_process  # noqa: E402  (tests/ is on sys.path)
 
 from f3r_env import seeds  # noqa: E402
@@ -34,13 +35,13 @@ MODEL = ["--n-steps", "128", "--batch-size", "128", "--n-epochs", "2", "--net-ar
 TINY = ["--n-envs", "2", "--no-progress-bar", "--no-tensorboard"]
 
 
-def _run(run_dir: Path, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+def _run(run_dir: Path, *args: str, timeout: float = HANG_GUARD) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONHASHSEED": "0"}
     return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *args],
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
 
 
-def _train(run_dir: Path, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+def _train(run_dir: Path, *args: str, timeout: float = HANG_GUARD) -> subprocess.CompletedProcess:
     """A run that must succeed; the tiny PPO settings only for a fresh run (--resume refuses them)."""
     result = _run(run_dir, *([] if "--resume" in args else MODEL), *args, timeout=timeout)
     assert result.returncode == 0, result.stderr[-3000:]
@@ -67,7 +68,7 @@ def _losses(run_dir: Path) -> list[dict[str, str]]:
 @pytest.mark.slow
 def test_help_documents_every_option_and_its_range():
     out = subprocess.run([sys.executable, str(ROOT / "train.py"), "--help"], cwd=ROOT, capture_output=True,
-                         text=True, check=True, timeout=60).stdout
+                         text=True, check=True, timeout=HANG_GUARD).stdout
 
     def squeeze(text: str) -> str:  # argparse re-wraps at spaces and after hyphens
         return "".join(text.split())
@@ -212,6 +213,110 @@ def test_resume_refuses_options_the_checkpoint_contradicts(checkpoint, tmp_path,
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("total", ["64", "512"], ids=["below", "equal"])
+def test_resume_refuses_a_target_at_or_below_the_checkpoints_steps(checkpoint, tmp_path, capsys, total):
+    """Nothing to train (the total counts the checkpoint's 512 steps): refused before anything is
+    written, not a run that 'finishes' at once and rewrites the model and its run information."""
+    run = tmp_path / "resumed"
+    refused_in_process(capsys, ["--run-dir", str(run), *TINY, "--total-timesteps", total, "--resume", str(checkpoint)],
+                       f"--total-timesteps {total}", "512 steps", "give more than 512")
+    assert not run.exists()
+
+
+def test_resume_refuses_a_rollout_smaller_than_the_checkpoints_batch():
+    from f3r_train.checkpoints import check_resume_length
+
+    data = {"num_timesteps": 512, "n_steps": 128, "batch_size": 512}
+    check_resume_length("ckpt.zip", data, 1024, n_envs=4)  # 128 x 4 = 512 steps: one minibatch a rollout
+    with pytest.raises(UsageError, match=r"--n-envs 2 makes a rollout of 256 steps .* batch size 512: give --n-envs "
+                                         r"at least 4"):
+        check_resume_length("ckpt.zip", data, 1024, n_envs=2)
+    with pytest.raises(UsageError, match="--total-timesteps 512 is not above the 512 steps"):
+        check_resume_length("ckpt.zip", data, 512, n_envs=4)
+
+
+def test_the_hyperparameter_files_batch_is_cut_to_a_smaller_rollout_and_an_explicit_one_refused():
+    """The file's batch (512) with a rollout made smaller by the options is the rollout (the one
+    minibatch SB3 would make of it, without its warning); a --batch-size larger than the rollout is
+    refused, naming the rollout's size."""
+    assert resolve(Config(n_envs=2, n_steps=8))["batch_size"] == 16
+    assert resolve(Config())["batch_size"] == 512  # the file's own rollout, 16 x 128, takes it
+    assert resolve(Config(n_envs=2, n_steps=8, batch_size=16))["batch_size"] == 16
+    with pytest.raises(UsageError, match=r"--batch-size 17 is larger than a rollout \(--n-steps 8 x --n-envs 2 = 16 "
+                                         r"steps\): give at most 16"):
+        resolve(Config(n_envs=2, n_steps=8, batch_size=17))
+
+
+def test_the_progress_bars_total_is_the_steps_the_run_takes(monkeypatch):
+    from stable_baselines3.common import callbacks as sb3_callbacks
+
+    from f3r_train.callbacks import RolloutProgressBar, steps_to_run
+
+    assert [steps_to_run(0, total, 2048) for total in (1, 2048, 2049, 5000, 6144)] == [2048, 2048, 4096, 6144, 6144]
+    assert steps_to_run(1600, 64, 256) == 0 and steps_to_run(512, 1000, 256) == 512  # a resumed run
+    monkeypatch.setattr(sb3_callbacks, "tqdm", lambda total: SimpleNamespace(total=total))
+    bar = RolloutProgressBar()
+    bar.model = SimpleNamespace(num_timesteps=0, n_steps=128, n_envs=16)
+    bar.locals = {"total_timesteps": 5000}
+    bar._on_training_start()
+    assert bar.pbar.total == 6144  # not 5,000: the bar ends at 6,144/6,144
+
+
+@pytest.mark.slow
+def test_a_real_runs_progress_bar_ends_full(tmp_path, monkeypatch):
+    """--total-timesteps 200 with 128-step rollouts: 256 steps run, the one bar's total is 256 and it
+    ends there (SB3's own bar, also drawn, would say 256/200)."""
+    from stable_baselines3.common import callbacks as sb3_callbacks
+
+    from f3r_train.cli import main
+
+    bars = []
+
+    class Bar:
+        def __init__(self, total):
+            self.total, self.n = total, 0
+            bars.append(self)
+
+        def update(self, n):
+            self.n += n
+
+        def refresh(self):
+            pass
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(sb3_callbacks, "tqdm", Bar)
+    run = tmp_path / "run"
+    assert main(["--run-dir", str(run), *TINY, "--progress-bar", "--n-steps", "64", "--batch-size", "64",
+                 "--n-epochs", "1", "--net-arch", "8", "--total-timesteps", "200", "--eval-freq", "0",
+                 "--checkpoint-freq", "0", "--vec-env", "dummy"]) == 0
+    assert json.loads((run / "run_info.json").read_text())["num_timesteps"] == 256
+    assert [(bar.total, bar.n) for bar in bars] == [(256, 256)]
+
+
+@pytest.mark.slow
+def test_the_usage_line_names_the_command_that_was_run(monkeypatch, capsys):
+    import shutil
+
+    from f3r_train.cli import main
+
+    for command, prog in (([sys.executable, str(ROOT / "train.py")], "train.py"),
+                          ([sys.executable, "-m", "f3r_train"], "python -m f3r_train"),
+                          ([shutil.which("floating3r-train", path=str(Path(sys.executable).parent))], "floating3r-train")):
+        if command[0] is None:
+            continue  # not installed
+        result = subprocess.run([*command, "--help"], cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD)
+        assert result.returncode == 0 and result.stdout.startswith(f"usage: {prog} "), result.stdout[:200]
+    for argv0, prog in (("/venv/bin/floating3r-train", "floating3r-train"), ("/somewhere/pytest", "train.py"),
+                        (str(ROOT / "f3r_train" / "__main__.py"), "python -m f3r_train"), ("-c", "train.py")):
+        monkeypatch.setattr(sys, "argv", [argv0])
+        with pytest.raises(SystemExit):
+            main(["--seed", "-1"])
+        assert capsys.readouterr().err.startswith(f"{prog}: error: argument --seed"), prog
+
+
+@pytest.mark.slow
 def test_resume_accepts_options_equal_to_the_checkpoints_interface(checkpoint, tmp_path):
     from f3r_train.checkpoints import checkpoint_interface
 
@@ -236,6 +341,7 @@ def test_resume_accepts_options_equal_to_the_checkpoints_interface(checkpoint, t
     (["--seed", "-1"], ["--seed", "[0, 499999]"]),
     (["--seed", "499999"], ["seed rule"]),
     (["--n-envs", "1", "--n-steps", "1"], ["--n-steps", "at least 2"]),
+    (["--n-envs", "2", "--n-steps", "8", "--batch-size", "512"], ["--batch-size 512", "a rollout", "= 16 steps"]),
     (["--action-mode", "camera_rate", "--normalize-obs"], ["camera_rate", "--no-normalize-obs"]),
     (["--action-mode", "camera_rate", "--no-normalize-obs", "--env-kwargs", '{"sensing": "camera"}'],
      ["training env of --action-mode camera_rate", "sensing must be None"]),
@@ -244,7 +350,7 @@ def test_resume_accepts_options_equal_to_the_checkpoints_interface(checkpoint, t
     (["--env-id", "Nope-v0"], ["--env-id", "Nope-v0"]),
     (["--no-such-option"], ["unrecognized arguments"]),
 ], ids=["activation", "vec-env", "net-arch", "net-arch-zero", "env-kwargs-json", "env-kwargs-list",
-        "env-kwargs-range", "env-kwargs-unknown", "negative-seed", "seed-too-big", "one-step-rollout",
+        "env-kwargs-range", "env-kwargs-unknown", "negative-seed", "seed-too-big", "one-step-rollout", "batch-over-rollout",
         "camera-rate-normalized", "camera-rate-sensed", "exp-name", "export-suffix", "env-id", "unknown-option"])
 def test_invalid_options_are_refused_before_the_run_directory_exists(tmp_path, capsys, options, words):
     run = tmp_path / "run"
@@ -401,12 +507,12 @@ def test_sigterm_saves_the_model(tmp_path):
                              "--total-timesteps", "10000000", "--eval-freq", "0", "--checkpoint-freq", "0"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.time() + 50
-        while not (run / "first_actions.npy").exists() and time.time() < deadline:
-            time.sleep(0.2)
-        time.sleep(0.5)
+        deadline = time.monotonic() + HANG_GUARD
+        while not (run / "first_actions.npy").exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)  # until the training loop has taken its first step
+        assert proc.poll() is None, proc.stderr.read()[-2000:]
         proc.send_signal(signal.SIGTERM)
-        proc.wait(timeout=30)
+        proc.wait(timeout=HANG_GUARD)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -434,7 +540,7 @@ def test_a_second_signal_during_the_final_save_does_not_kill_it(tmp_path):
         "sys.exit(main(sys.argv[1:]))\n")
     result = subprocess.run([sys.executable, "-c", code, "--run-dir", str(run), *TINY, *MODEL,
                              "--total-timesteps", "256", "--eval-freq", "0", "--checkpoint-freq", "0"],
-                            cwd=ROOT, capture_output=True, text=True, timeout=60)
+                            cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD)
     assert result.returncode == 0, result.stderr[-3000:]
     from agents.ppo import PPOAgent
 
