@@ -29,7 +29,7 @@ from f3r_env.model import (
     build_model,
     check_joint_stability,
 )
-from f3r_env.observation import RATE_LIMIT, VELOCITY_LIMIT, Observer
+from f3r_env.observation import RATE_LIMIT, VELOCITY_LIMIT, Observer, fine_sight
 from f3r_env.params import InitialState, Params, Scenario, scenario
 from f3r_env.sensing import SENSED_OBSERVATION_NAMES, Sensors, sensing_config
 
@@ -631,8 +631,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         fine-sight entries appended when ``fine_sight_scale`` > 0."""
         if self._fine_entries is None:
             return observation
-        fine = np.tanh(observation[self._fine_entries].astype(np.float64) / self.fine_sight_scale)
-        return np.concatenate([observation, fine.astype(np.float32)])
+        return np.concatenate([observation, fine_sight(observation[self._fine_entries], self.fine_sight_scale)])
 
     def _sense(self, read, quantities: tuple[float, ...], info: dict[str, Any]) -> np.ndarray:
         """The sensed observation of the current (healthy) state through ``read`` (the sensors'

@@ -35,6 +35,7 @@ import numpy as np
 from gymnasium.envs.registration import register, registry
 
 from f3r_env.checks import scalar, vector
+from f3r_env.observation import fine_sight
 from f3r_env.params import Params
 
 __all__ = ["JointRateServo", "CameraRateServo", "SightRateCost", "FineSight", "make_joint_rate_env",
@@ -303,8 +304,7 @@ class FineSight(gymnasium.ObservationWrapper):
         self.observation_space = gymnasium.spaces.Box(low, high, dtype=np.float32)
 
     def observation(self, observation):
-        fine = np.tanh(np.asarray(observation[0:2], dtype=np.float64) / self.scale)
-        return np.concatenate([observation, fine.astype(np.float32)])
+        return np.concatenate([observation, fine_sight(observation[0:2], self.scale)])
 
 
 def make_joint_rate_env(max_joint_rate=MAX_JOINT_RATE, servo_gain=SERVO_GAIN, **env_kwargs: Any) -> JointRateServo:

@@ -25,7 +25,7 @@ import numpy as np
 
 from f3r_env import geometry
 
-__all__ = ["QUANTITIES", "VELOCITY_LIMIT", "RATE_LIMIT", "Observer"]
+__all__ = ["QUANTITIES", "VELOCITY_LIMIT", "RATE_LIMIT", "Observer", "fine_sight"]
 
 QUANTITIES = ("e1", "e2", "e3", "u1", "u2", "u3", "error1", "error2", "pointing_angle", "pointing_cost")
 """The tuple :meth:`Observer.observe` returns: e [m] and the line of sight e/abs(e) in the camera
@@ -37,6 +37,15 @@ VELOCITY_LIMIT = 1e6
 RATE_LIMIT = 1e30
 """[1/s] A line-of-sight rate of this or more (as |r1| + |r2| + |r3|) is an unhealthy state (a
 target receding absurdly fast)."""
+
+
+
+def fine_sight(point: np.ndarray, scale: float) -> np.ndarray:
+    """The two fine-sight entries ``tanh(point / scale)`` (float32) of a pointing error ``point``
+    (the line of sight's x, y in {4}, or the measured image point): the v1 observation's last two
+    entries (``fine_sight_scale``) and :class:`f3r_env.interfaces.FineSight`'s, one definition."""
+    return np.tanh(np.asarray(point, dtype=np.float64) / scale).astype(np.float32)
+
 
 _SITE = int(mujoco.mjtObj.mjOBJ_SITE)
 _ZERO3 = (0.0, 0.0, 0.0)

@@ -2,6 +2,7 @@
 held-out seeds, and lands as a row of the json and the markdown table (the measured targets come
 from the script at full budget, not from here)."""
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -11,6 +12,14 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "outside_clients.py"
+
+
+def _script():
+    """scripts/outside_clients.py as a module."""
+    spec = importlib.util.spec_from_file_location("outside_clients", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def _run(*args, cwd=ROOT):
@@ -37,11 +46,7 @@ def test_every_client_trains_evaluates_and_is_tabled(tmp_path):
 
 
 def test_rows_merge_across_runs_and_a_rerun_replaces_its_own_row(tmp_path):
-    sys.path.insert(0, str(SCRIPT.parent))
-    try:
-        import outside_clients
-    finally:
-        sys.path.remove(str(SCRIPT.parent))
+    outside_clients = _script()
     row = {"client": "sb3-sac", "env_id": "Floating3R-v1", "seed": 1, "steps": 10, "steps_run": 10,
            "train_wall_s": 1.0, "steps_per_s": 10.0, "episodes": 4, "success_rate": 0.25,
            "success_ci95": list(outside_clients.wilson(1, 4)), "median_final_error_deg": 3.0,
@@ -57,11 +62,7 @@ def test_rows_merge_across_runs_and_a_rerun_replaces_its_own_row(tmp_path):
 
 
 def test_the_wilson_interval_is_scipys():
-    sys.path.insert(0, str(SCRIPT.parent))
-    try:
-        import outside_clients
-    finally:
-        sys.path.remove(str(SCRIPT.parent))
+    outside_clients = _script()
     low, high = outside_clients.wilson(45, 50)
     assert low == pytest.approx(0.7864, abs=1e-3) and high == pytest.approx(0.9565, abs=1e-3)
     assert outside_clients.wilson(0, 10)[0] == 0.0
