@@ -205,7 +205,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         realistic_episodes=args.realistic_episodes or sizes["realistic"],
                         margins=args.scenarios == ["all"] if args.margins is None else args.margins,
                         margin_episodes=args.margin_episodes or sizes["margins"],
-                        out=out, replace=args.force or args.reference or Path(out) == DEFAULT_OUT,
+                        out=out, replace=args.force or args.reference or Path(out).resolve() == DEFAULT_OUT.resolve(),
                         workers=args.workers, base_seed=args.base_seed,
                         figures=not args.no_figures, frames=not args.no_frames, progress=not args.quiet,
                         bootstrap=args.bootstrap,

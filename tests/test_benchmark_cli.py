@@ -160,8 +160,10 @@ def test_the_default_folder_keeps_the_latest_run_and_says_it_replaced_one(tmp_pa
     assert cli.main(TINY) == 0
     assert "replaced" not in capsys.readouterr().out
     assert cli.main(TINY) == 0 and cli.main([*TINY, "--out", str(DEFAULT_OUT)]) == 0
-    last = capsys.readouterr().out.strip().splitlines()[-1]
-    assert last.startswith(f"wrote {DEFAULT_OUT / 'benchmark.md'}") and last.endswith("the previous report there was replaced")
+    assert cli.main([*TINY, "--out", str(tmp_path / DEFAULT_OUT)]) == 0  # the same folder, however it is named
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 3 and all(line.endswith("the previous report there was replaced") for line in lines), lines
+    assert lines[0].startswith(f"wrote {DEFAULT_OUT / 'benchmark.md'}")
 
 
 def test_reference_refreshes_results_and_force_is_what_lets_an_explicit_out_be_replaced(configs):
