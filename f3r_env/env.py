@@ -101,8 +101,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     | 1 | torque on joint 2 / tau2_max | -1 | 1 | tau2 | 1 |
     | 2 | torque on joint 3 / tau3_max | -1 | 1 | tau3 | 1 |
 
-    Finite values outside [-1, 1] (and +-inf) are clipped to the range, and the control cost
-    uses the clipped action. A NaN anywhere in the action, a wrong shape, or values that are not
+    Finite values outside [-1, 1] are clipped to the range, and the control cost uses the
+    clipped action. A NaN or +-inf anywhere in the action, a wrong shape, or values that are not
     real numbers (bool, complex, strings, objects) raise ``ValueError`` before the simulator is
     touched; a list or tuple of 3 numbers is accepted.
 
@@ -562,7 +562,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     def _check_action(self, action: Any) -> list[float]:
         """The action as 3 floats in [-1, 1] (clipped), or ``ValueError`` if it has no meaning:
-        not 3 real numbers (bool, complex, strings, objects are refused), or a NaN."""
+        not 3 real numbers (bool, complex, strings, objects are refused), or a NaN or +-inf."""
         try:
             array = np.asarray(action)
             if array.dtype.kind == "O" and all(isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_))
@@ -575,8 +575,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         if array.shape != (3,):
             raise ValueError(f"action must have shape (3,), got shape {array.shape}")
         array = array.astype(np.float64)
-        if np.isnan(array).any():
-            raise ValueError(f"action contains NaN: {array}")
+        if not np.isfinite(array).all():
+            raise ValueError(f"action contains NaN or inf (each value must be finite, in [-1, 1]): {array}")
         return np.clip(array, -1.0, 1.0).tolist()
 
     def _divergence(self) -> str:

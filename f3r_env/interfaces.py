@@ -83,10 +83,10 @@ def joint_servo_torque(command, joint_rates, max_joint_rate, servo_gain) -> np.n
     for the action ``command`` (3 values in [-1, 1], or a batch) and the joint rates [rad/s] it is
     closed on. The one definition of the law: :class:`JointRateServo` closes it on the simulator's
     rates, the agents' observation-only servos (``agents.zoo.servo_torque``, the PPO agent's ``rate``
-    interface) on the rates an observation reports. ``ValueError`` for a NaN command."""
+    interface) on the rates an observation reports. ``ValueError`` for a NaN or +-inf command."""
     command = np.asarray(command, dtype=np.float64)
-    if np.isnan(command).any():
-        raise ValueError(f"joint-rate command contains NaN: {command}")
+    if not np.isfinite(command).all():
+        raise ValueError(f"joint-rate command contains NaN or inf: {command}")
     torque = np.asarray(servo_gain) * (np.clip(command, -1.0, 1.0) * np.asarray(max_joint_rate) - joint_rates)
     return np.clip(torque, -1.0, 1.0).astype(np.float32)
 
@@ -95,7 +95,7 @@ class JointRateServo(gymnasium.ActionWrapper):
     """Joint-velocity commands realised by a proportional joint servo inside the env.
 
     Action: ``Box(-1, 1, (3,))``; ``u`` commands the joint rates ``u * max_joint_rate`` [rad/s]
-    (out-of-range values are clipped, a NaN is refused by the env). Each control step (the env's
+    (finite out-of-range values are clipped, a NaN or +-inf is refused with ``ValueError``). Each control step (the env's
     ``ctrl_dt`` = 0.02 s) the servo reads the joint rates ``dtheta`` from the simulator (ideal
     joint encoders, ``MjData.qvel[6:9]``, not the observation) and applies the normalized torque
 
@@ -136,8 +136,8 @@ class JointRateServo(gymnasium.ActionWrapper):
         command = np.asarray(action, dtype=np.float64)
         if command.shape != (3,):
             raise ValueError(f"action must have shape (3,), got shape {command.shape}")
-        if np.isnan(command).any():
-            raise ValueError(f"action contains NaN: {command}")
+        if not np.isfinite(command).all():
+            raise ValueError(f"action contains NaN or inf (each value must be finite, in [-1, 1]): {command}")
         self._command = np.clip(command, -1.0, 1.0) * self.max_joint_rate
         return joint_servo_torque(command, self._joint_rates, self.max_joint_rate, self.servo_gain)
 
@@ -152,8 +152,8 @@ class CameraRateServo(gymnasium.Wrapper):
 
     Action: ``Box(-1, 1, (2,))``; ``u`` commands the camera's angular velocity ``u * max_camera_rate``
     [rad/s] about the camera's x and y axes (frame {4}: x right, y down in the image; the roll about
-    the optical axis is left free). Out-of-range values are clipped; a NaN or a wrong shape raises
-    ``ValueError``. Each control step :class:`f3r_env.camera_rate.CameraRateLayer` turns the command
+    the optical axis is left free). Finite out-of-range values are clipped; a NaN, +-inf or a wrong
+    shape raises ``ValueError``. Each control step :class:`f3r_env.camera_rate.CameraRateLayer` turns the command
     into the env's normalized torques from the env's last observation alone (the 18 values: joint
     angles from their sin and cos, joint rates, the base's gyro, the line of sight and its rate), on
     the nominal model ``f3r_env.model.build_model(nominal_params)`` at the env's ``ctrl_dt``: the generalized Jacobian with the free base's reaction, damped least squares with
@@ -230,8 +230,8 @@ class CameraRateServo(gymnasium.Wrapper):
         command = np.asarray(action, dtype=np.float64)
         if command.shape != (2,):
             raise ValueError(f"action must have shape (2,), got shape {command.shape}")
-        if np.isnan(command).any():
-            raise ValueError(f"action contains NaN: {command}")
+        if not np.isfinite(command).all():
+            raise ValueError(f"action contains NaN or inf (each value must be finite, in [-1, 1]): {command}")
         if self._observation is None:
             raise gymnasium.error.ResetNeeded(f"{CAMERA_RATE_ID}: call reset() before step()")
         self._command = np.clip(command, -1.0, 1.0) * self.max_camera_rate

@@ -284,12 +284,12 @@ def test_actions_out_of_range_are_clipped_and_nan_is_refused_untouched():
     a, b = make(), make()
     a.reset(seed=0)
     b.reset(seed=0)
-    obs_a, reward_a, *_ = a.step(np.array([5.0, -np.inf, 1e30]))
+    obs_a, reward_a, *_ = a.step(np.array([5.0, -1e300, 1e30]))
     obs_b, reward_b, *_ = b.step(np.array([1.0, -1.0, 1.0], dtype=np.float32))
     np.testing.assert_array_equal(obs_a, obs_b)
     assert reward_a == reward_b
     state = full_state(a)
-    for bad in (np.array([np.nan, 0.0, 0.0]), np.zeros(4), np.zeros((3, 1)), "up", [0.1, None, 0.3]):
+    for bad in (np.array([np.nan, 0.0, 0.0]), np.array([np.inf, 0.0, 0.0]), np.zeros(4), np.zeros((3, 1)), "up", [0.1, None, 0.3]):
         with pytest.raises(ValueError, match="action"):
             a.step(bad)
     np.testing.assert_array_equal(full_state(a), state)

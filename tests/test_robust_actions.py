@@ -1,5 +1,5 @@
-"""Bad actions: each is handled as the env documents (finite values and +-inf clipped to [-1, 1], a
-NaN, a wrong shape or a non-numeric action refused with ValueError), and a refused action leaves
+"""Bad actions: each is handled as the env documents (finite values clipped to [-1, 1], a NaN or
++-inf, a wrong shape or a non-numeric action refused with ValueError), and a refused action leaves
 the simulator exactly as it was: full MuJoCo physics state, episode state and the time limit."""
 
 from __future__ import annotations
@@ -50,7 +50,6 @@ ACCEPTED = {
     "float64 in range": (np.array([0.1, -0.2, 0.3]), [0.1, -0.2, 0.3]),
     "float32 in range": (np.array([0.1, -0.2, 0.3], dtype=np.float32), np.array([0.1, -0.2, 0.3], np.float32)),
     "float16": (np.array([0.5, -0.25, 1.0], dtype=np.float16), [0.5, -0.25, 1.0]),
-    "+-inf": (np.array([np.inf, -np.inf, 0.0]), [1.0, -1.0, 0.0]),
     "huge": (np.array([1e308, -1e308, 3.4e38]), [1.0, -1.0, 1.0]),
     "huge float32": (np.array([np.finfo(np.float32).max, -np.finfo(np.float32).max, 2.0], np.float32),
                      [1.0, -1.0, 1.0]),
@@ -63,7 +62,7 @@ ACCEPTED = {
     "list": ([0.1, -0.2, 0.3], [0.1, -0.2, 0.3]),
     "list of ints": ([3, -2, 0], [1.0, -1.0, 0.0]),
     "tuple": ((0.1, -0.2, 5.0), [0.1, -0.2, 1.0]),
-    "list of numpy scalars": ([np.float32(0.25), np.int16(-4), np.float64(math.inf)], [0.25, -1.0, 1.0]),
+    "list of numpy scalars": ([np.float32(0.25), np.int16(-4), np.float64(3.0)], [0.25, -1.0, 1.0]),
     "object array of floats": (np.array([0.1, -0.2, 0.3], dtype=object), [0.1, -0.2, 0.3]),
     "non-contiguous view": (np.arange(6, dtype=np.float64)[::2] / 10.0, [0.0, 0.2, 0.4]),
     "read-only": (np.array([0.1, 0.2, 0.3]).view(), [0.1, 0.2, 0.3]),
@@ -84,11 +83,11 @@ def test_accepted_actions_act_exactly_as_their_clipped_float_value(name):
 @settings(max_examples=100, deadline=None)
 @given(action=hnp.arrays(np.float64, 3, elements=st.floats(allow_nan=True, allow_infinity=True)),
        seed=st.integers(0, 1000))
-def test_any_float_triple_is_clipped_or_refused_only_for_nan(action, seed):
+def test_any_float_triple_is_clipped_or_refused_only_for_nan_or_inf(action, seed):
     a, b = pair(seed)
-    if np.isnan(action).any():
+    if not np.isfinite(action).all():
         before = episode_state(a)
-        with pytest.raises(ValueError, match="NaN"):
+        with pytest.raises(ValueError, match="NaN or inf"):
             a.step(action)
         assert episode_state(a) == before
         return
@@ -100,6 +99,9 @@ def test_any_float_triple_is_clipped_or_refused_only_for_nan(action, seed):
 REFUSED = {
     "NaN": np.array([np.nan, 0.0, 0.0]),
     "NaN and inf": np.array([np.inf, np.nan, -np.inf]),
+    "+-inf": np.array([np.inf, -np.inf, 0.0]),
+    "inf float32": np.array([0.0, np.inf, 0.0], dtype=np.float32),
+    "list with inf": [0.25, -4, math.inf],
     "NaN float32": np.array([0.0, 0.0, np.nan], dtype=np.float32),
     "list with NaN": [0.0, math.nan, 0.0],
     "list with None": [0.1, None, 0.3],
@@ -180,3 +182,21 @@ def test_a_refused_action_after_divergence_still_raises_or_returns_the_flag():
     except ValueError:
         obs, reward, terminated, _, info = env.step(np.zeros(3))
     assert terminated and info["diverged"] and np.isfinite(obs).all() and math.isfinite(reward)
+
+
+@pytest.mark.parametrize("env_id, size", [("Floating3R-v0", 3), ("Floating3RJointRate-v0", 3),
+                                          ("Floating3RCameraRate-v0", 2), ("Floating3R-v1", 3),
+                                          ("Floating3RJointRate-v1", 3), ("Floating3RCameraRate-v1", 2),
+                                          ("Floating3RCamera-v0", 3)])
+@pytest.mark.parametrize("bad", [np.inf, -np.inf])
+def test_an_infinite_action_is_refused_on_every_interface_and_touches_nothing(env_id, size, bad):
+    env = gymnasium.make(env_id)
+    env.reset(seed=4)
+    env.step(np.full(size, 0.2, np.float32))
+    before = full_state(env)
+    action = np.zeros(size)
+    action[-1] = bad
+    with pytest.raises(ValueError, match="NaN or inf"):
+        env.step(action)
+    np.testing.assert_array_equal(full_state(env), before)
+    env.step(np.zeros(size, np.float32))  # the episode goes on
