@@ -10,6 +10,8 @@ the same envs with the reward and observation of :data:`V1_DEFAULTS`, the ones t
 package never imports torch.
 """
 
+import warnings
+
 from f3r_env.headless import choose_gl_backend
 
 choose_gl_backend()  # MUJOCO_GL=egl (or osmesa) where there is no display, before mujoco is imported
@@ -40,6 +42,10 @@ if CAMERA_ENV_ID not in registry:
 from f3r_env.interfaces import V1_DEFAULTS, V1_IDS, register_variants  # noqa: E402  (needs Floating3R-v0 registered)
 
 register_variants()
+# The v0 ids are not deprecated: they are the benchmark's fixed tasks, kept bit-identical. Gymnasium's
+# "out of date, consider upgrading to v1" note on every make of a v0 id is silenced; the docs say
+# which version is for what (learn on v1).
+warnings.filterwarnings("ignore", message=r".*The environment Floating3R\w*-v0 is out of date", category=DeprecationWarning)
 
 
 def make_env(**kwargs):
