@@ -52,6 +52,8 @@ from f3r_env.interfaces import (
     JOINT_RATE_ID,
     MAX_JOINT_RATE,
     SERVO_GAIN,
+    V1_DEFAULTS,
+    V1_IDS,
     FineSight,
     joint_servo_torque,
     servo_parameters,
@@ -244,6 +246,11 @@ _ACTING_ONLY = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range"
 """What :class:`ZooAgent` loads in place of a model's training schedules (unused when acting)."""
 
 
+_JOINT_RATE_V1 = "Floating3RJointRate-v1"
+_V1_SUPPORTED = ("Floating3R-v1", _JOINT_RATE_V1)
+"""The v1 ids whose runs :class:`ZooAgent` acts for, on the v0 or the v1 observation."""
+
+
 class ZooAgent(Agent):
     """A policy saved by ``python -m rl_zoo3.train``, acting on one env's observation (module docstring).
 
@@ -303,9 +310,16 @@ class ZooAgent(Agent):
                 raise ValueError(f"{self.path}: trained with the env wrapper {wrapper}, which ZooAgent cannot "
                                  f"reproduce (it knows {_SERVO}, {_FINE_SIGHT} and the reward-only "
                                  f"{', '.join(_REWARD_ONLY_WRAPPERS)})")
+        if self.env_id in V1_IDS:  # the v1 observation: the v0 one and its two fine-sight entries
+            if self.env_id not in _V1_SUPPORTED:
+                raise ValueError(f"{self.path}: a {self.env_id} run; ZooAgent acts for the runs of "
+                                 f"{', '.join(_V1_SUPPORTED)} (and their v0 ids)")
+            scale = (self.env_kwargs or {}).get("fine_sight_scale", V1_DEFAULTS["fine_sight_scale"])
+            if scale:
+                fine_sight.append({"scale": scale})
         if len(fine_sight) > 1:
             raise ValueError(f"{self.path}: trained with {_FINE_SIGHT} {len(fine_sight)} times; ZooAgent applies it once")
-        self.joint_rate_env = self.env_id == JOINT_RATE_ID
+        self.joint_rate_env = self.env_id in (JOINT_RATE_ID, _JOINT_RATE_V1)
         if self.joint_rate_env:
             if self.servo is not None:
                 raise ValueError(f"{self.path}: a {JOINT_RATE_ID} run with {_SERVO} as well (two servos in series)")
@@ -390,6 +404,8 @@ class ZooAgent(Agent):
         obs = np.asarray(observation, dtype=np.float32)
         single = obs.ndim == 1
         batch = obs[None] if single else obs
+        if self.fine_sight is not None and batch.ndim == 2 and batch.shape[1] == self.observation_size + 2:
+            batch = batch[:, :self.observation_size]  # a v1 env's observation: its fine entries are recomputed
         if batch.ndim != 2 or batch.shape[1] != self.observation_size:
             raise ValueError(f"observation must have shape ({self.observation_size},) or (n, {self.observation_size}), "
                              f"got {obs.shape}")
