@@ -10,6 +10,7 @@ client        what is set
 ``sb3-ppo``   ``PPO("MlpPolicy", make_vec_env(env_id, n_envs=8, seed=seed), seed=seed)``
 ``sb3-sac``   ``SAC("MlpPolicy", gymnasium.make(env_id), seed=seed)``
 ``cleanrl``   ``scripts/cleanrl_ppo.py``: CleanRL's continuous PPO and its standard settings
+``zoo-ppo``   ``python -m rl_zoo3.train --algo ppo --conf-file hyperparams/ppo.yml``: the shipped recipe
 ============  ===================================================================================
 
     python scripts/outside_clients.py --clients sb3-ppo --envs Floating3RCameraRate-v1 --steps 1000000 --seeds 1,2,3
@@ -41,7 +42,7 @@ from f3r_env.machine import machine_info
 
 ROOT = Path(__file__).resolve().parent.parent
 
-CLIENTS = ("sb3-ppo", "sb3-sac", "cleanrl")
+CLIENTS = ("sb3-ppo", "sb3-sac", "cleanrl", "zoo-ppo")
 DEFAULT_ENVS = tuple(env_id for env_id in f3r_env.V1_IDS if env_id != "Floating3RCamera-v1")
 DEFAULT_OUT = ROOT / "results"
 Policy = Callable[..., tuple[np.ndarray, object]]
@@ -80,6 +81,8 @@ def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None =
         from stable_baselines3 import SAC
 
         model = SAC("MlpPolicy", gymnasium.make(env_id), seed=seed, verbose=0)
+    elif client == "zoo-ppo":
+        return _zoo(env_id, steps, seed)
     elif client == "cleanrl":
         cleanrl_ppo = _cleanrl()
         trained = cleanrl_ppo.train(cleanrl_ppo.Args(env_id=env_id, seed=seed, total_timesteps=steps), log=lambda _: None,
@@ -94,6 +97,36 @@ def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None =
 
     def policy(observations, state, episode_start):
         return model.predict(observations, state, episode_start, deterministic=True)
+
+    return policy, int(model.num_timesteps)
+
+
+def _zoo(env_id: str, steps: int, seed: int) -> tuple[Policy, int]:
+    """rl-zoo3 with the shipped ``hyperparams/ppo.yml`` (a subprocess; its run in a temporary folder),
+    and its final model acting through the run's ``VecNormalize`` statistics."""
+    import pickle
+    import subprocess
+    import tempfile
+
+    from stable_baselines3 import PPO
+
+    with tempfile.TemporaryDirectory() as folder:
+        subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id, "--gym-packages",
+                        "f3r_env", "--conf-file", str(ROOT / "hyperparams" / "ppo.yml"), "-n", str(steps),
+                        "--seed", str(seed), "--num-threads", "1", "--eval-freq", "-1", "-f", folder, "--verbose", "0"],
+                       check=True, capture_output=True)
+        run = Path(folder) / "ppo" / f"{env_id}_1"
+        model = PPO.load(run / f"{env_id}.zip", device="cpu", custom_objects={"learning_rate": 0.0,
+                                                                              "lr_schedule": lambda _: 0.0})
+        normalizer = None
+        if (run / env_id / "vecnormalize.pkl").exists():
+            with open(run / env_id / "vecnormalize.pkl", "rb") as handle:
+                normalizer = pickle.load(handle)  # noqa: S301  (the run's own statistics)
+            normalizer.training = False
+
+    def policy(observations, state, episode_start):
+        seen = observations if normalizer is None else normalizer.normalize_obs(observations)
+        return model.predict(np.asarray(seen, dtype=np.float32), state, episode_start, deterministic=True)
 
     return policy, int(model.num_timesteps)
 
@@ -123,8 +156,10 @@ def run(client: str, env_id: str, steps: int, seed: int, episodes: int) -> dict:
     started = time.perf_counter()
     policy, steps_run = train(client, env_id, steps, seed, timer)
     wall = time.perf_counter() - started
-    share = {part: round(seconds / wall, 3) for part, seconds in timer.seconds.items()}
-    share["policy_and_rest"] = round(1.0 - sum(share.values()), 3)
+    share = None  # the zoo trains in a subprocess: not timed by part
+    if any(timer.seconds.values()):
+        share = {part: round(seconds / wall, 3) for part, seconds in timer.seconds.items()}
+        share["policy_and_rest"] = round(1.0 - sum(share.values()), 3)
     summary = rollout(policy, seed_ranges.HELD_OUT[:episodes], env_id)
     successes = int(np.sum(summary.held))
     low, high = wilson(successes, episodes)

@@ -28,21 +28,25 @@ def _run(*args, cwd=ROOT):
 
 @pytest.mark.slow
 def test_every_client_trains_evaluates_and_is_tabled(tmp_path):
-    done = _run("--clients", "sb3-ppo,sb3-sac,cleanrl", "--envs", "Floating3RJointRate-v1", "--steps", "300",
+    done = _run("--clients", "sb3-ppo,sb3-sac,cleanrl,zoo-ppo", "--envs", "Floating3RJointRate-v1", "--steps", "300",
                 "--seeds", "1", "--episodes", "2", "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr[-2000:]
     rows = json.loads((tmp_path / "outside_clients.json").read_text())
-    assert sorted(row["client"] for row in rows) == ["cleanrl", "sb3-ppo", "sb3-sac"]
+    assert sorted(row["client"] for row in rows) == ["cleanrl", "sb3-ppo", "sb3-sac", "zoo-ppo"]
     for row in rows:
         assert row["env_id"] == "Floating3RJointRate-v1" and row["episodes"] == 2 and row["steps"] == 300
         assert row["steps_run"] >= 300 and row["train_wall_s"] > 0 and row["steps_per_s"] > 0
         assert 0.0 <= row["success_ci95"][0] <= row["success_rate"] <= row["success_ci95"][1] <= 1.0
         assert row["machine"]["cores"] >= 1 and row["torch_threads"] == 1
+        if row["client"] == "zoo-ppo":  # a subprocess: not timed by part
+            assert row["time_share"] is None
+            continue
         assert sum(row["time_share"].values()) == pytest.approx(1.0, abs=0.01)
         assert row["time_share"]["env_step"] > 0
     assert next(r for r in rows if r["client"] == "sb3-ppo")["steps_run"] == 8 * 2048  # SB3's one rollout
+    assert next(r for r in rows if r["client"] == "zoo-ppo")["steps_run"] == 8 * 256  # the recipe's rollout
     table = (tmp_path / "outside_clients.md").read_text()
-    assert table.count("| Floating3RJointRate-v1 |") == 3 and "HELD_OUT" in table
+    assert table.count("| Floating3RJointRate-v1 |") == 4 and "HELD_OUT" in table
 
 
 def test_rows_merge_across_runs_and_a_rerun_replaces_its_own_row(tmp_path):
@@ -70,7 +74,7 @@ def test_the_wilson_interval_is_scipys():
 
 def test_an_unknown_client_or_env_is_refused_naming_the_valid_ones(tmp_path):
     done = _run("--clients", "sb3-td3", "--out", str(tmp_path))
-    assert done.returncode != 0 and "--clients must be names from sb3-ppo, sb3-sac, cleanrl" in done.stderr
+    assert done.returncode != 0 and "--clients must be names from sb3-ppo, sb3-sac, cleanrl, zoo-ppo" in done.stderr
     done = _run("--envs", "Nope-v0", "--out", str(tmp_path))
     assert done.returncode != 0 and "--envs must be names from" in done.stderr
     assert not (tmp_path / "outside_clients.json").exists()
