@@ -27,13 +27,22 @@ __all__ = ["Agent", "load_agent"]
 class Agent(abc.ABC):
     """Base class of Floating3R agents.
 
-    Attributes:
+    Attributes (what the benchmark reads; an object that is not an ``Agent`` may leave them out,
+    and these defaults apply):
         name: short label used in tables and figures.
         privileged: True if the agent reads simulator state beyond the observation.
+        reads: what it reads, in words, for the report (None: "observation" or "privileged state").
+        uses_model: which model of the robot it uses, in words (None: not stated).
+        batched: True if ``predict`` takes a batch (n, size) of observations of n episodes in
+            lockstep, each row with its own state; the benchmark then runs a scenario's episodes
+            together.
     """
 
     name: str = "agent"
     privileged: bool = False
+    reads: str | None = None
+    uses_model: str | None = None
+    batched: bool = False
 
     def reset(self, env: Any = None) -> None:  # noqa: B027  (optional hook: most agents keep no episode state)
         """Called at the start of each episode, after ``env.reset``; ``env`` may be None for
