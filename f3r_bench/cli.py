@@ -14,6 +14,7 @@ look at: ``benchmark.md`` (tables), ``benchmark.json`` (the same numbers, plus e
     python benchmark.py --scenarios realistic --realistic-episodes 50
     python benchmark.py --episodes 100 --scenarios acquisition,tumbling --agents pd,ppo
     python benchmark.py --agents pd,mine=my_package.my_module:MyAgent --out /tmp/bench
+    python benchmark.py --ray auto               # the episodes on the Ray cluster of this machine (docs/cluster.md)
 
 (``floating3r-benchmark`` is the same command, installed.) Agents are names, sets or
 ``[label=]module:Factory`` (:mod:`f3r_bench.config`; ``--agents`` and ``--scenarios`` may be given
@@ -34,6 +35,15 @@ runs: among them a folder that already holds a report, without ``--force``) or a
 not be written; 130 when interrupted by Ctrl-C, SIGINT or SIGTERM (also when started in the
 background, where the shell leaves SIGINT ignored): the worker processes are stopped, nothing is
 written and the folder's lock is released, with one line on stderr.
+
+``--ray [ADDRESS]`` runs the same tasks, with the same seeds, as Ray tasks
+(:mod:`f3r_bench.ray_pool`, docs/cluster.md): on the cluster at ADDRESS (``auto``: the one this
+machine joined with ``ray start``), or without one on a Ray of ``--workers`` CPUs started here
+for the run. The report is the same but for its timing and ``meta.ray``. Without Ray installed
+(the ``cluster`` extra), or when Ray cannot be started or reached, it is one line on stderr and
+exit 2, before any episode runs. A task whose Ray worker dies is run again, and fails its own
+episodes if it dies every time; Ctrl-C, SIGINT and SIGTERM cancel the tasks still running and
+shut Ray down (a local Ray ends with the run) before exit 130.
 """
 
 from __future__ import annotations
@@ -66,6 +76,9 @@ from f3r_bench.config import (
     reference_folder,
 )
 from f3r_bench.output import OutputError, holds_report
+from f3r_bench.ray_pool import EXTRA_HINT
+from f3r_bench.ray_pool import LOCAL as LOCAL_RAY
+from f3r_bench.ray_pool import available as ray_available
 from f3r_bench.scenarios import BENCHMARK_SCENARIOS, margin_scenarios, parse_scenarios
 from f3r_env.cli import ArgumentParser, fail, int_in
 from f3r_env.seeds import BENCHMARK_START
@@ -138,6 +151,11 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
                              "checkout's results/ folder (not with --out)")
     parser.add_argument("--workers", type=int_in(*WORKERS_RANGE), default=max(1, min(2, os.cpu_count() or 1)),
                         help=f"worker processes, in [{WORKERS_RANGE[0]}, {WORKERS_RANGE[1]}] (1: run in this process)")
+    parser.add_argument("--ray", nargs="?", const=LOCAL_RAY, default=None, metavar="ADDRESS",
+                        help="run the episodes as Ray tasks (the same tasks and seeds, so the same report): ADDRESS "
+                             "as for ray.init ('auto': the cluster this machine joined with 'ray start'; "
+                             "'ray://HOST:10001'); without one, a Ray of --workers CPUs started on this machine for "
+                             f"the run. Needs the cluster extra ({EXTRA_HINT}); docs/cluster.md")
     parser.add_argument("--base-seed", type=int_in(0, 2**32 - 1), default=BENCHMARK_START,
                         help=f"first benchmark seed (keep >= {BENCHMARK_START:_}: below, it overlaps training, "
                              "evaluation and tuning seeds)")
@@ -194,6 +212,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     if args.reference and args.out != DEFAULT_OUT:
         parser.error("--reference writes results/; give it or --out, not both")
+    if args.ray is not None and not args.ray.strip():
+        parser.error("--ray: give a Ray address ('auto', 'ray://HOST:10001') or none (a local Ray)")
     command = "python benchmark.py" if prog == PROG else prog
     try:
         out = reference_folder() if args.reference else args.out
@@ -216,15 +236,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"warning: --base-seed {args.base_seed} < {BENCHMARK_START:_} overlaps training, evaluation and "
               "tuning seeds", file=sys.stderr)
 
+    if args.ray is not None and not ray_available():
+        return fail(prog, f"--ray needs Ray, which is not installed: {EXTRA_HINT} (the 'cluster' extra)")
+
+    from f3r_bench.ray_pool import ClusterError
     from f3r_bench.report import render_markdown
     from f3r_bench.run import run_benchmark  # numpy, the env and the agents' modules come in here
 
     replacing = holds_report(config.out)
     with _stopped_by_signals() as received:
         try:
-            report = run_benchmark(config)
+            report = run_benchmark(config) if args.ray is None else run_benchmark(config, ray=args.ray)
         except OutputError as error:
             return fail(prog, str(error))
+        except ClusterError as error:  # before any episode ran
+            return fail(prog, f"{error}; nothing was written")
         except OSError as error:  # writing the report (the episodes ran; nothing was written)
             return fail(prog, f"could not write the report to {config.out}: {error.strerror or error}; nothing was "
                         "written (any previous report there is unchanged)")

@@ -39,9 +39,13 @@ def _git_commit() -> str | None:
         return None
 
 
-def run_benchmark(config: Config) -> dict[str, Any]:
+def run_benchmark(config: Config, ray: str | None = None) -> dict[str, Any]:
     """Run the benchmark described by ``config`` and write its report (``benchmark.md``,
-    ``benchmark.json``, ``figures/``) into ``config.out``; returns the report.
+    ``benchmark.json``, ``figures/``) into ``config.out``; returns the report. ``ray``: run the
+    episodes on Ray at that address instead of the process pool (:mod:`f3r_bench.ray_pool`;
+    ``"local"``: a Ray of ``config.workers`` CPUs on this machine), the same tasks and seeds, so
+    the same report but for its timing and ``meta["ray"]`` (where it ran);
+    :class:`f3r_bench.ray_pool.ClusterError` if Ray cannot be started or reached (nothing written).
 
     The output folder is checked and locked before any episode runs
     (:class:`f3r_bench.output.OutputError` if it cannot take the report, another run holds it, or
@@ -51,12 +55,20 @@ def run_benchmark(config: Config) -> dict[str, Any]:
     with output.lock_folder(out):
         if not config.replace:
             output.check_no_report(out)
-        return _run(config, out)
+        return _run(config, out, ray)
 
 
-def _run(config: Config, out: Path) -> dict[str, Any]:
+def _run(config: Config, out: Path, ray: str | None = None) -> dict[str, Any]:
     started = time.perf_counter()
-    done = runner.execute(runner.build_tasks(config), config.workers, config.progress)
+    tasks = runner.build_tasks(config)
+    on_ray: dict[str, Any] | None = None
+    if ray is None:
+        done = runner.execute(tasks, config.workers, config.progress)
+    else:
+        from f3r_bench import ray_pool
+
+        with ray_pool.cluster(ray, config.workers) as on_ray:
+            done = runner.execute(tasks, config.workers, config.progress, on_ray=True)
     run_s = time.perf_counter() - started
 
     by_pair: dict[tuple[str, str], list] = {}
@@ -125,7 +137,7 @@ def _run(config: Config, out: Path) -> dict[str, Any]:
             "command": config.command,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "machine": _machine(),
-            "workers": config.workers,
+            "workers": config.workers if on_ray is None else on_ray["cpus"],
             "git_commit": _git_commit(),
             "base_seed": config.base_seed,
             "seed_block": BENCHMARK_BLOCK,
@@ -135,6 +147,7 @@ def _run(config: Config, out: Path) -> dict[str, Any]:
             "bootstrap_resamples": config.bootstrap,
             "confidence": 0.95,
             "episodes_wall_s": round(run_s, 1),
+            **({} if on_ray is None else {"ray": on_ray}),
         },
         "definitions": report.definitions(config.bootstrap),
         "agents": agent_info,

@@ -11,7 +11,8 @@ action the env refuses fails only the episodes concerned; a worker that dies fai
 (the tasks in flight beside it are run again, each in a process of its own). The workers ignore
 SIGINT: a run is stopped by its main process (Ctrl-C, or the signals :mod:`f3r_bench.cli` turns
 into KeyboardInterrupt), which then ends every worker before it returns (:func:`execute`), so
-none is left running.
+none is left running. On a Ray cluster (``--ray``) the same tasks run as Ray tasks instead
+(:mod:`f3r_bench.ray_pool`).
 """
 
 from __future__ import annotations
@@ -371,10 +372,13 @@ def _run_phases(pool, phases: list[list[dict[str, Any]]], done: list[dict[str, A
             bar.update(task_size(task))
 
 
-def execute(tasks: list[dict[str, Any]], workers: int, progress: bool) -> list[dict[str, Any]]:
+def execute(tasks: list[dict[str, Any]], workers: int, progress: bool, on_ray: bool = False) -> list[dict[str, Any]]:
     """Run the tasks, in ``workers`` processes (1: in this process); a task whose worker dies is
     reported as failed, and the tasks that were in flight beside it are run again on their own.
     Interrupted (KeyboardInterrupt in this process), it ends every worker before raising again.
+    ``on_ray``: as Ray tasks instead, on the Ray this process is connected to
+    (:func:`f3r_bench.ray_pool.cluster`; ``workers`` is not used, the cluster's CPUs are), by
+    :func:`f3r_bench.ray_pool.run_phases`.
 
     The frame-rendering tasks go last, once every episode is in: a renderer that brings its
     worker down (a missing GL driver can) costs the frame strip only."""
@@ -386,6 +390,11 @@ def execute(tasks: list[dict[str, Any]], workers: int, progress: bool) -> list[d
                dynamic_ncols=True)
     done: list[dict[str, Any]] = []
     try:
+        if on_ray:
+            from f3r_bench import ray_pool
+
+            ray_pool.run_phases(phases, done, bar)
+            return done
         if workers <= 1:
             for task in phases[0] + phases[1]:
                 try:
