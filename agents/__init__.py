@@ -8,10 +8,11 @@ The agents are imported on first use (``agents.SeedPD``, ``from agents import PP
 
 from agents.base import Agent, load_agent
 
-__all__ = ["Agent", "load_agent", "SeedPD", "PointingController", "ProportionalPointing", "PPOAgent", "ZooAgent"]
+__all__ = ["Agent", "load_agent", "SeedPD", "PointingController", "ProportionalPointing", "PredictivePointing",
+           "PPOAgent", "ZooAgent"]
 
 _LAZY = {"SeedPD": "agents.pd", "PointingController": "agents.pointing", "ProportionalPointing": "agents.proportional",
-         "PPOAgent": "agents.ppo", "ZooAgent": "agents.zoo"}
+         "PredictivePointing": "agents.predictive", "PPOAgent": "agents.ppo", "ZooAgent": "agents.zoo"}
 
 
 def __getattr__(name):
