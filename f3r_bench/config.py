@@ -20,7 +20,7 @@ from pathlib import Path
 from f3r_bench.scenarios import ScenarioSpec
 from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 
-__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS", "AGENT_LABELS",
+__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "EXTRA_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS", "AGENT_LABELS",
            "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES", "DEFAULT_MARGIN_EPISODES", "REFERENCE_EPISODES",
            "FULL_EPISODES", "DEFAULT_OUT", "DEFAULT_BOOTSTRAP", "EPISODES_RANGE", "WORKERS_RANGE", "BOOTSTRAP_RANGE",
            "reference_folder", "parse_agents"]
@@ -50,7 +50,15 @@ AGENT_TRACKS: dict[str, tuple[str, ...]] = {"agents.zoo:realistic_agent": ("real
 other: ``"ideal"``, ``"realistic"`` and ``"margins"``): the realistic policy reads the camera
 sensor's 17 values, which neither the ideal track nor the margins (on the ideal sensors) give."""
 
-KNOWN_AGENTS: dict[str, str] = {**DEFAULT_AGENTS, **LEARNED_AGENTS}
+EXTRA_AGENTS: dict[str, str] = {
+    "predictive": "agents.predictive:searching_predictive",
+}
+"""Named agents only by name (``--agents predictive``), in neither ``default`` nor ``all`` (so the
+committed reference run keeps its agents): the observation-only predictive law of
+:mod:`agents.predictive` (latency-compensating Kalman filter, Smith predictor, feed-forward of the
+target's motion; it runs the scripted search itself)."""
+
+KNOWN_AGENTS: dict[str, str] = {**DEFAULT_AGENTS, **LEARNED_AGENTS, **EXTRA_AGENTS}
 
 AGENT_SETS: dict[str, list[str]] = {"default": list(DEFAULT_AGENTS), "all": [*DEFAULT_AGENTS, *LEARNED_AGENTS]}
 """Names for several agents at once in ``--agents``."""
