@@ -214,8 +214,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
       ``d(los)/dt`` the line of sight's rate in {4} (the ideal observation's entries 3:6, 1/s; the
       true rate, also with ``sensing`` on), bounded by ``-sight_rate_cost_weight *
       sight_rate_limit^2`` (unbounded at the default limit, None; 10 1/s in v1); off by default
-      (0.0, and then the reward is the other three terms'
-      sum, bit for bit). The image's motion: zero while the camera holds a target still in view,
+      (0.0, and then the reward is the other three terms' sum, bit for bit). The image's motion:
+      zero while the camera holds a target still in view,
       also a moving one it tracks; a shaping term that damps the free-floating arm for learning
       agents, the same term, bit for bit, as ``f3r_env.interfaces.SightRateCost`` adds to the
       ideal env's reward (``f3r_env.env.sight_rate_term``).
