@@ -26,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import logging
+import os
 import signal
 import threading
 import time
@@ -41,6 +42,9 @@ MAX_RETRIES = 2
 """Times Ray runs a task again whose worker process died, before its episodes are failed."""
 LOCAL_OBJECT_STORE = 512 * 1024**2
 """A local Ray's object store, bytes (the tasks' results pass through it; not 30 % of the memory)."""
+LOCAL_NICENESS = "0"
+"""A local Ray's workers' niceness (``RAY_worker_niceness``, unless set): the pool's, not Ray's 15,
+which on a machine shared with other work leaves them only what that work does not take."""
 WAIT_S = 0.5
 """The longest the driver waits in Ray at a time, so that its signal handlers run in between."""
 EXTRA_HINT = "pip install -e \".[cluster]\""
@@ -86,9 +90,24 @@ def _signals_kept() -> Iterator[None]:
 
 
 @contextlib.contextmanager
+def _environment(**values: str | None) -> Iterator[None]:
+    """These environment variables for the processes a local Ray starts (the ones not set already;
+    None: left alone), the process's environment as it was afterwards."""
+    added = [name for name, value in values.items() if value is not None and name not in os.environ]
+    for name in added:
+        os.environ[name] = str(values[name])
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
+
+
+@contextlib.contextmanager
 def cluster(address: str = LOCAL, workers: int = 2) -> Iterator[dict[str, Any]]:
     """Ray for one run: ``address`` as for ``ray.init`` (:data:`LOCAL`: a new Ray on this machine
-    with ``workers`` CPUs, no dashboard); yields what the run ran on (``address``, ``nodes``,
+    with ``workers`` CPUs, no dashboard, its workers at the niceness of the pool's,
+    :data:`LOCAL_NICENESS`); yields what the run ran on (``address``, ``nodes``,
     ``cpus``: the cluster's CPUs, the tasks in flight at most; ``start_s``: the seconds Ray took
     to start or connect) and shuts Ray down on the way out,
     unless Ray was already initialised in this process (then it is left as it was).
@@ -103,7 +122,7 @@ def cluster(address: str = LOCAL, workers: int = 2) -> Iterator[dict[str, Any]]:
                            object_store_memory=LOCAL_OBJECT_STORE)
         else:
             options["address"] = address
-        with _signals_kept():
+        with _signals_kept(), _environment(RAY_worker_niceness=LOCAL_NICENESS if address == LOCAL else None):
             try:
                 ray.init(**options)
             except KeyboardInterrupt:

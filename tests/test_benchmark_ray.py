@@ -190,7 +190,8 @@ def test_a_signal_mid_run_cancels_the_ray_tasks_and_leaves_no_ray_process(tmp_pa
     """SIGTERM to the run, or SIGINT to its whole process group (what Ctrl-C in a terminal does),
     while both Ray workers are held in an episode: exit 130 and the command's one line, nothing
     written, no lock left, and none of the run's processes alive (the Ray workers, raylet, GCS:
-    ``ray.shutdown`` ends the local Ray)."""
+    ``ray.shutdown`` ends the local Ray). The local Ray's workers run at the run's niceness, as
+    the pool's do."""
     psutil = pytest.importorskip("psutil")
     _ray()
     gate, out = tmp_path / "gate", tmp_path / "out"
@@ -211,6 +212,7 @@ def test_a_signal_mid_run_cancels_the_ray_tasks_and_leaves_no_ray_process(tmp_pa
         processes = run.children(recursive=True)
         workers = {int(p.name.split("-")[1]) for p in gate.glob("started-*")}
         assert workers <= {p.pid for p in processes}, [p.cmdline() for p in processes]  # the run's own Ray
+        assert {psutil.Process(pid).nice() for pid in workers} == {run.nice()}  # as the pool's, not Ray's 15
         if group:
             os.killpg(proc.pid, signum)
         else:
