@@ -10,6 +10,7 @@ Modules, in the order the data flows:
 - :mod:`f3r_bench.config`: a run's configuration and the default agents;
 - :mod:`f3r_bench.runner`: one episode (through :func:`agents.evaluation.record_episode`), a
   batched agent's episodes in lockstep, the tasks (a margin sweep is one) and their worker processes;
+  :mod:`f3r_bench.ray_pool`: the same tasks on a Ray cluster (``--ray``, the ``cluster`` extra);
 - :mod:`f3r_bench.aggregate`: statistics over episodes and the fairness check;
 - :mod:`f3r_bench.compare`: the paired comparisons of agents (McNemar, paired bootstrap) and the margins;
 - :mod:`f3r_bench.report`: the Markdown and JSON report; :mod:`f3r_bench.figures`: the figures;
