@@ -3,10 +3,9 @@ study created once in one storage (``optuna create-study``), then N ``python -m 
 --optimize --storage URL --study-name NAME`` workers drawing their trials from it. Here N = 2
 processes at once on one SQLite file, a tiny budget (one trial of 1024 steps each).
 
-What it adds to tests/test_zoo.py::test_optuna_search_with_a_shared_storage_from_two_processes
-(which counts the study's trials): each worker's trials are told apart (each has its own
-``--optimization-log-path``, where the zoo writes a ``trial_<number>/`` folder for every trial it
-runs), so the test shows that both processes contributed trials to the one study, none twice.
+Each worker's trials are told apart (each has its own ``--optimization-log-path``, where the zoo
+writes a ``trial_<number>/`` folder for every trial it runs), so the test shows that both processes
+contributed trials to the one study, none twice.
 
 rl_zoo3 and optuna come with the ``zoo`` extra; without them this skips."""
 

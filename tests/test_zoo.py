@@ -13,7 +13,6 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
-from _timing import HANG_GUARD  # tests/ is on sys.path
 
 import f3r_env
 
@@ -116,33 +115,6 @@ def test_zoo_trains_a_few_thousand_steps_from_the_shipped_file(monkeypatch, tmp_
     observation, _ = env.reset(seed=0)
     action, _ = model.predict(observation, deterministic=True)
     assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
-
-
-@pytest.mark.slow  # ~40-60 s: two zoo processes of two tiny trials each
-def test_optuna_search_with_a_shared_storage_from_two_processes(tmp_path):
-    """docs/learning.md's way to spread a search over machines: two ``rl_zoo3.train --optimize``
-    processes naming one study in one storage (SQLite here; a server URL across machines) draw
-    their trials from it; both exit 0 (the zoo's end-of-search report needs pandas: the ``zoo``
-    extra) and the study holds every trial of both."""
-    _zoo()
-    optuna = pytest.importorskip("optuna")
-    import subprocess
-
-    storage = f"sqlite:///{tmp_path / 'optuna.db'}"
-    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "Floating3R-v0",
-               "--gym-packages", "f3r_env", "--conf-file", str(HYPERPARAMS / "ppo.yml"), "--optimize",
-               "--storage", storage, "--study-name", "f3r-ppo", "--n-trials", "1", "--n-jobs", "1", "-n", "1024",
-               "--n-evaluations", "1", "--eval-episodes", "1", "--sampler", "random", "--pruner", "none",
-               "--num-threads", "1", "-f", str(tmp_path / "logs"), "--verbose", "0"]
-    root = HYPERPARAMS.parent
-    optuna.create_study(study_name="f3r-ppo", storage=storage, direction="maximize")  # as the doc's first process would
-    processes = [subprocess.Popen([*command, "--seed", str(seed)], cwd=root, stdout=subprocess.PIPE,
-                                  stderr=subprocess.STDOUT, text=True) for seed in (1, 2)]
-    outputs = [process.communicate(timeout=HANG_GUARD)[0] for process in processes]
-    assert [process.returncode for process in processes] == [0, 0], outputs[0][-2000:] + outputs[1][-2000:]
-    study = optuna.load_study(study_name="f3r-ppo", storage=storage)
-    complete = [trial for trial in study.trials if trial.state == optuna.trial.TrialState.COMPLETE]
-    assert len(complete) == 2 and {trial.number for trial in complete} == {0, 1}
 
 
 def test_the_zoo_extra_brings_what_rl_zoo3_imports_but_does_not_install():
