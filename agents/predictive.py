@@ -28,10 +28,13 @@ rotation since then (known from the encoders and the gyro) is no longer an error
 **Kalman filter on the target's direction** (:class:`TargetFilter`). The direction is written in
 gnomonic coordinates ``(X, Y)``, ``d ~ a0 + X a1 + Y a2`` about the first measured direction
 ``a0`` (a target crossing the line of sight in a straight line moves at a constant rate in them).
-Per axis a continuous white-noise constant-velocity model (state: position and rate; ``order=3``
-adds the acceleration) with process noise spectral density ``q``, measured at the exposure times
-``E_j dt`` with the standard deviation of the camera's centroid noise and quantisation over the
-focal length and of the encoders' noise and counts (:func:`measurement_std`). A measurement more
+Per axis a continuous white-noise constant-velocity model (``model="cv"``: position and rate,
+process noise spectral density ``q``), a constant-acceleration one (``"ca"``: with the
+acceleration, ``q_turn``), or both mixed by an interacting multiple model filter (``"imm"``,
+:class:`ManoeuvreFilter`: the constant-velocity model for a still or steadily moving target, the
+constant-acceleration one while it turns), measured at the exposure times ``E_j dt`` with the
+standard deviation of the camera's centroid noise and quantisation over the focal length and of
+the encoders' noise and counts (:func:`measurement_std`). A measurement more
 than :data:`GATE_SIGMA` standard deviations (and :data:`GATE_RAD`) off the prediction, e.g. after
 a search, restarts the filter there.
 
@@ -83,12 +86,16 @@ from agents.base import Agent
 from agents.search import IDEAL_SIZE, SENSED_SIZE, SweepSearch, sensed_as_ideal
 from f3r_env.checks import count, scalar
 
-__all__ = ["PredictivePointing", "TargetFilter", "measurement_std", "frame_steps", "TUNED", "COAST_S", "GATE_SIGMA",
+__all__ = ["PredictivePointing", "TargetFilter", "ManoeuvreFilter", "MODELS", "measurement_std", "frame_steps", "TUNED", "COAST_S", "GATE_SIGMA",
            "GATE_RAD", "I_MAX", "searching_predictive"]
 
-TUNED = {"k": 12.0, "k_i": 0.0, "q": 1.0}
-"""The gains chosen by ``scripts/tune_predictive.py`` on tuning seeds (``results/classical/
-predictive_tuning.json``): ``k`` [1/s], ``k_i`` [1/s^2], ``q`` [rad^2/s^3]."""
+TUNED = {"k": 8.0, "k_i": 5.0, "model": "cv", "q": 1e-3, "q_turn": 1.0}
+"""The settings chosen by ``scripts/tune_predictive.py`` on tuning seeds (``results/classical/
+predictive_tuning.json``): ``k`` [1/s], ``k_i`` [1/s^2], the filter's ``model`` (:data:`MODELS`)
+and its process noise spectral densities ``q`` [rad^2/s^3] (constant velocity) and ``q_turn``
+[rad^2/s^5] (constant acceleration)."""
+MODELS = ("cv", "ca", "imm")
+"""The filter's models: constant velocity, constant acceleration, or both (:class:`ManoeuvreFilter`)."""
 
 COAST_S = 0.5
 """How long [s] after its last visible frame's exposure a target out of the image is still
@@ -222,6 +229,118 @@ class TargetFilter:
         return True
 
 
+class ManoeuvreFilter:
+    """An interacting multiple model (IMM) filter of two :class:`TargetFilter` models of a 2-D
+    point: a constant-velocity one (process noise ``q``: a still or steadily moving target) and a
+    constant-acceleration one (``q_turn``: a turning target), each model's chance of switching to
+    the other per measurement ``switch``. Each measurement mixes the two estimates by the models'
+    probabilities (Blom and Bar-Shalom), updates each model, and reweights the models by the
+    likelihood of its innovation; the estimate is the probability-weighted mixture. The state is
+    (3, 2): position, rate, acceleration per axis (the constant-velocity model's acceleration is
+    zero). The interface is :class:`TargetFilter`'s.
+
+    Args:
+        measurement_std: per-axis standard deviation of a measured position.
+        q: the constant-velocity model's process noise spectral density [unit^2/s^3].
+        q_turn: the constant-acceleration model's [unit^2/s^5].
+        switch: the probability of a switch between the models per measurement, in (0, 0.5].
+        initial_std: the standard deviations of the rate and acceleration at the first measurement.
+    """
+
+    def __init__(self, measurement_std: float, q: float, q_turn: float, switch: float = 0.05,
+                 initial_std=(0.5, 5.0)):
+        self.models = (TargetFilter(measurement_std, q, 2, initial_std), TargetFilter(measurement_std, q_turn, 3,
+                                                                                      initial_std))
+        self.r = self.models[0].r
+        self.switch = scalar("switch", switch, low=0.0, low_inclusive=False, high=0.5)
+        self.x: np.ndarray | None = None
+        self.t: float | None = None
+        self.probabilities = np.array([0.5, 0.5])
+        self._states: list[np.ndarray] = []   # each model's (3, 2) state
+        self._covariances: list[np.ndarray] = []  # each model's (2, 3, 3): one per axis (mixing spreads them)
+
+    @property
+    def initialised(self) -> bool:
+        return self.x is not None
+
+    def initialise(self, t: float, z) -> None:
+        """Start at the measured position ``z`` (2,) at time ``t``, both models equally likely."""
+        self._states, self._covariances = [], []
+        for model in self.models:
+            model.initialise(t, z)
+            P = np.zeros((3, 3))
+            P[:model.order, :model.order] = model.P
+            self._states.append(np.vstack([model.x, np.zeros((3 - model.order, 2))]))
+            self._covariances.append(np.stack([P, P]))
+        self.probabilities = np.array([0.5, 0.5])
+        self.t = float(t)
+        self.x = self._states[0].copy()
+
+    def _model(self, i: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        F3, Q3 = np.zeros((3, 3)), np.zeros((3, 3))
+        F, Q = self.models[i]._model(dt)
+        n = len(F)
+        F3[:n, :n], Q3[:n, :n] = F, Q
+        return F3, Q3
+
+    def predicted(self, t: float) -> np.ndarray:
+        """The mixture's state (3, 2) extrapolated to time ``t`` (no change to the filter)."""
+        if self.x is None:
+            raise RuntimeError("the filter has no measurement yet")
+        dt = float(t) - self.t
+        return sum(p * (self._model(i, dt)[0] @ x) for i, (p, x) in enumerate(zip(self.probabilities, self._states)))
+
+    def update(self, t: float, z, gate_sigma: float | None = None, gate: float = 0.0) -> bool:
+        """As :meth:`TargetFilter.update` (the gate on the mixture's prediction, with the larger
+        model's innovation variance)."""
+        z = np.asarray(z, dtype=float)
+        if self.x is None:
+            self.initialise(t, z)
+            return False
+        dt = float(t) - self.t
+        if dt < 0.0:
+            raise ValueError(f"the filter is at t = {self.t}, cannot go back to {t}")
+        stay = 1.0 - self.switch
+        transition = np.array([[stay, self.switch], [self.switch, stay]])
+        predicted = transition.T @ self.probabilities
+        weights = transition * self.probabilities[:, None] / predicted[None, :]  # P(model i before | j now)
+        states, covariances, likelihood = [], [], np.zeros(2)
+        for j in range(2):
+            x0 = sum(weights[i, j] * self._states[i] for i in range(2))
+            P0 = np.zeros((2, 3, 3))
+            for i in range(2):
+                spread = self._states[i] - x0
+                for axis in range(2):
+                    P0[axis] += weights[i, j] * (self._covariances[i][axis] + np.outer(spread[:, axis], spread[:, axis]))
+            F, Q = self._model(j, dt)
+            x = F @ x0
+            P = np.stack([F @ P0[axis] @ F.T + Q for axis in range(2)])
+            states.append(x)
+            covariances.append(P)
+        mixture = sum(p * x for p, x in zip(predicted, states))
+        spread = max(max(P[axis, 0, 0] for axis in range(2)) for P in covariances) + self.r
+        if gate_sigma is not None and np.max(np.abs(z - mixture[0])) > max(gate_sigma * math.sqrt(spread), gate):
+            self.initialise(t, z)
+            return False
+        for j in range(2):
+            x, P = states[j], covariances[j]
+            innovation = z - x[0]
+            S = P[:, 0, 0] + self.r
+            likelihood[j] = math.exp(-0.5 * float(np.sum(innovation ** 2 / S))) / (2.0 * math.pi * math.sqrt(S[0] * S[1]))
+            for axis in range(2):
+                K = P[axis][:, 0] / S[axis]
+                x[:, axis] += K * innovation[axis]
+                P[axis] = P[axis] - np.outer(K, P[axis][0])
+                P[axis] = 0.5 * (P[axis] + P[axis].T)
+        weighted = predicted * likelihood
+        total = float(weighted.sum())
+        self.probabilities = weighted / total if total > 1e-300 else predicted
+        self._states, self._covariances = states, covariances
+        self.t = float(t)
+        self.x = sum(p * x for p, x in zip(self.probabilities, states))
+        return True
+
+
 # -- small rotations -----------------------------------------------------------------------------
 
 def _rotation(vector: np.ndarray) -> np.ndarray:
@@ -277,8 +396,11 @@ class PredictivePointing(Agent):
     Args:
         k: proportional gain on the predicted error [1/s] (default :data:`TUNED`).
         k_i: integral gain [1/s^2].
-        q: the filter's process noise spectral density [rad^2/s^3] (``order=3``: [rad^2/s^5]).
-        order: the filter's model, 2 (constant velocity) or 3 (constant acceleration).
+        q: the constant-velocity model's process noise spectral density [rad^2/s^3].
+        model: the filter (:data:`MODELS`): "cv" (:class:`TargetFilter`, constant velocity, ``q``),
+            "ca" (constant acceleration, ``q_turn``) or "imm" (:class:`ManoeuvreFilter`, both).
+        q_turn: the constant-acceleration model's process noise spectral density [rad^2/s^5].
+        switch: the IMM's probability of a switch between its models per frame.
         feedforward: feed the target's estimated apparent motion forward.
         smith: predict to the time the command acts, turned by the commands sent but not yet
             acting (the command delay).
@@ -289,7 +411,7 @@ class PredictivePointing(Agent):
         ctrl_dt: the control period [s] used until :meth:`reset` reads the env's.
 
     Raises:
-        ValueError: a gain that is negative or not finite, an order other than 2 or 3; in
+        ValueError: a gain that is negative or not finite, an unknown model; in
             :meth:`predict`, an observation that is neither 17 nor 18 values.
     """
 
@@ -299,8 +421,8 @@ class PredictivePointing(Agent):
              "the nominal configs the env exposes)")
     uses_model = "the nominal model's kinematics and its camera-rate layer"
 
-    def __init__(self, k: float | None = None, k_i: float | None = None, q: float | None = None, order: int = 2,
-                 feedforward: bool = True, smith: bool = True, layer_accel_feedforward: bool = False,
+    def __init__(self, k: float | None = None, k_i: float | None = None, q: float | None = None,
+                 model: str | None = None, q_turn: float | None = None, switch: float = 0.05, feedforward: bool = True, smith: bool = True, layer_accel_feedforward: bool = False,
                  coast_s: float = COAST_S, params=None, ctrl_dt: float = 0.02):
         from f3r_env.model import CAMERA_SITE, EYE_CAMERA, build_model
         from f3r_env.sensing import CameraConfig, EncoderConfig
@@ -308,7 +430,11 @@ class PredictivePointing(Agent):
         self.k = scalar("k", TUNED["k"] if k is None else k, low=0.0)
         self.k_i = scalar("k_i", TUNED["k_i"] if k_i is None else k_i, low=0.0)
         self.q = scalar("q", TUNED["q"] if q is None else q, low=0.0)
-        self.order = count("order", order, 2, 3)
+        self.model = TUNED["model"] if model is None else model
+        if self.model not in MODELS:
+            raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+        self.q_turn = scalar("q_turn", TUNED["q_turn"] if q_turn is None else q_turn, low=0.0)
+        self.switch = scalar("switch", switch, low=0.0, low_inclusive=False, high=0.5)
         self.feedforward = bool(feedforward)
         self.smith = bool(smith)
         self.coast_s = scalar("coast_s", coast_s, low=0.0)
@@ -363,8 +489,16 @@ class PredictivePointing(Agent):
 
     def new_memory(self) -> _Memory:
         """A fresh episode's memory."""
-        return _Memory(TargetFilter(self.measurement_std, self.q, self.order), self._history,
-                       self.delay_steps if self.smith else 0)
+        return _Memory(self.new_filter(), self._history, self.delay_steps if self.smith else 0)
+
+    def new_filter(self) -> TargetFilter | ManoeuvreFilter:
+        """A fresh filter of the law's ``model``: "cv" (constant velocity, ``q``), "ca" (constant
+        acceleration, ``q_turn``) or "imm" (both, :class:`ManoeuvreFilter`)."""
+        if self.model == "imm":
+            return ManoeuvreFilter(self.measurement_std, self.q, self.q_turn, self.switch)
+        if self.model == "ca":
+            return TargetFilter(self.measurement_std, self.q_turn, 3)
+        return TargetFilter(self.measurement_std, self.q, 2)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """The action for one observation (18 ideal values: the proportional law; 17 sensed
@@ -439,7 +573,7 @@ class PredictivePointing(Agent):
         t = exposed * self.ctrl_dt
         if memory.basis is None or float(direction @ memory.basis[0]) < 0.3:
             memory.basis = _basis(direction, rotation[:, 0])
-            memory.filter = TargetFilter(self.measurement_std, self.q, self.order)
+            memory.filter = self.new_filter()
         a0, a1, a2 = memory.basis
         along = float(direction @ a0)
         z = (float(direction @ a1) / along, float(direction @ a2) / along)
