@@ -6,7 +6,8 @@ settings (``Args`` below: learning rate 3e-4 annealed to 0, a rollout of 2048 st
 a tanh MLP of 64 x 64 with orthogonal initialisation and a state-independent log std) and
 CleanRL's env wrappers (``ClipAction``, ``NormalizeObservation``, observation clip 10,
 ``NormalizeReward``, reward clip 10). One difference from CleanRL's file: the 2048-step rollout is
-collected from 8 envs of 256 steps (CleanRL: 1 env of 2048), so the policy runs batched.
+collected from 8 envs of 256 steps (CleanRL: 1 env of 2048), so the policy runs batched. As in
+CleanRL, an episode's end (the time limit included) bootstraps nothing.
 
     python scripts/cleanrl_ppo.py --env-id Floating3RCameraRate-v1 --total-timesteps 1000000 --seed 1
 
@@ -137,7 +138,10 @@ def train(args: Args, log=print, timings: dict[str, float] | None = None) -> Tra
     batch_size = args.num_envs * args.num_steps
     minibatch_size = batch_size // args.num_minibatches
     num_iterations = max(1, args.total_timesteps // batch_size)
-    envs = gym.vector.SyncVectorEnv([make_env(args.env_id, args.gamma) for _ in range(args.num_envs)])
+    # SAME_STEP: an ended episode's env is reset within that step, as in the gym versions CleanRL's
+    # file was written for (Gymnasium 1.x's default, NEXT_STEP, adds one step of reward 0 per episode).
+    envs = gym.vector.SyncVectorEnv([make_env(args.env_id, args.gamma) for _ in range(args.num_envs)],
+                                    autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
     obs_size = int(np.prod(envs.single_observation_space.shape))
     action_size = int(np.prod(envs.single_action_space.shape))
     agent = Agent(obs_size, action_size)
@@ -163,8 +167,9 @@ def train(args: Args, log=print, timings: dict[str, float] | None = None) -> Tra
             rewards[step] = torch.as_tensor(reward, dtype=torch.float32)
             next_obs = torch.as_tensor(next_obs, dtype=torch.float32)
             next_done = torch.as_tensor(np.logical_or(terminations, truncations), dtype=torch.float32)
-            if "episode" in infos:
-                returns_seen.extend(infos["episode"]["r"][infos["_episode"]].tolist())
+            ended = infos.get("final_info", {})  # SAME_STEP: an ended episode's info, beside the reset's
+            if "episode" in ended:
+                returns_seen.extend(ended["episode"]["r"][ended["_episode"]].tolist())
         with torch.no_grad():  # GAE; an episode's end (time limit included) bootstraps nothing, as CleanRL does
             next_value = agent.get_value(next_obs).reshape(1, -1)
             advantages = torch.zeros_like(rewards)
