@@ -54,10 +54,10 @@ through the camera-rate layer. The layer is built with its joint-acceleration fe
 (``accel_feedforward=False``; ``layer_accel_feedforward`` turns it back on): rebuilt from the
 observation, the layer's joint-rate command moves with the measured joint rates (its base momentum
 is computed from them with the base's linear velocity taken as zero), and the finite difference of
-that command fed forward as an acceleration closes a fast loop on the measured rates that the
-command delay turns into a 4-5 Hz oscillation of a few tenths of a degree (the tuning's grid
-keeps a row with it on at the chosen gains, and the held-out comparison the proportional law with
-it off: ``results/classical/predictive_tuning.json``).
+that command fed forward as an acceleration closes a fast loop on the measured rates, which the
+command delay can turn into an oscillation of a few tenths of a degree (seen in exploratory runs
+on tuning seeds at 40 ms of delay). The tuning tried the layer both ways, for this law and for
+the proportional law (``results/classical/predictive_tuning.json``).
 
 Before the first frame can have arrived (step ``D_0``) the camera is held (``u = 0``). A target
 that drops out of the image is tracked on the prediction for :data:`COAST_S` s after its last
@@ -67,9 +67,16 @@ sweep search of :mod:`agents.search` runs, its first turn toward where the targe
 On the ideal observation (18 values) there is no latency to predict through: the agent is the
 proportional law (:class:`agents.proportional.ProportionalPointing` at its tuned ideal gain).
 
-**Gains** (``k``, ``k_i``, ``q``): :data:`TUNED`, chosen on tuning seeds only by
-``scripts/tune_predictive.py`` (``results/classical/predictive_tuning.json``, which also holds the
-held-out comparison with the proportional law).
+**Settings** (``k``, ``k_i``, the filter, the layer's feed-forward): :data:`TUNED`, chosen on
+tuning seeds only by ``scripts/tune_predictive.py`` over the proportional law's tuning tasks and the
+stressed conditions (40 ms delay, 10 frames/s, 3 frames of latency, a circular target at
+0.5 rad/s): k = 12 /s, k_i = 10 /s^2, the constant-velocity filter with q = 1e-3 rad^2/s^3, the
+layer's acceleration feed-forward off. ``results/classical/predictive_tuning.json`` holds the grid
+and the held-out comparison with the proportional law. The constant-velocity filter lags a target
+that turns fast (the circular target at 0.5 rad/s turns its apparent velocity at 5 rad/s), and
+there its feed-forward makes the final error larger than the proportional law's; the IMM
+(``model="imm"``) follows such a target more closely but lost one tuning episode more, so the
+tuning did not choose it.
 """
 
 from __future__ import annotations
@@ -86,14 +93,15 @@ from agents.base import Agent
 from agents.search import IDEAL_SIZE, SENSED_SIZE, SweepSearch, sensed_as_ideal
 from f3r_env.checks import count, scalar
 
-__all__ = ["PredictivePointing", "TargetFilter", "ManoeuvreFilter", "MODELS", "measurement_std", "frame_steps", "TUNED", "COAST_S", "GATE_SIGMA",
-           "GATE_RAD", "I_MAX", "searching_predictive"]
+__all__ = ["PredictivePointing", "TargetFilter", "ManoeuvreFilter", "MODELS", "measurement_std", "frame_steps", "TUNED",
+           "COAST_S", "GATE_SIGMA", "GATE_RAD", "I_MAX", "searching_predictive"]
 
-TUNED = {"k": 8.0, "k_i": 5.0, "model": "cv", "q": 1e-3, "q_turn": 1.0}
-"""The settings chosen by ``scripts/tune_predictive.py`` on tuning seeds (``results/classical/
-predictive_tuning.json``): ``k`` [1/s], ``k_i`` [1/s^2], the filter's ``model`` (:data:`MODELS`)
-and its process noise spectral densities ``q`` [rad^2/s^3] (constant velocity) and ``q_turn``
-[rad^2/s^5] (constant acceleration)."""
+TUNED = {"k": 12.0, "k_i": 10.0, "model": "cv", "q": 1e-3, "q_turn": 1.0}
+"""The settings chosen by ``scripts/tune_predictive.py`` on tuning seeds 10_700-10_709
+(``results/classical/predictive_tuning.json``, ``tuning.predictive.chosen``; the layer's
+acceleration feed-forward off): ``k`` [1/s], ``k_i`` [1/s^2], the filter's ``model``
+(:data:`MODELS`) and its process noise spectral densities ``q`` [rad^2/s^3] (constant velocity)
+and ``q_turn`` [rad^2/s^5] (constant acceleration; used by ``"ca"`` and ``"imm"`` only)."""
 MODELS = ("cv", "ca", "imm")
 """The filter's models: constant velocity, constant acceleration, or both (:class:`ManoeuvreFilter`)."""
 
@@ -422,7 +430,8 @@ class PredictivePointing(Agent):
     uses_model = "the nominal model's kinematics and its camera-rate layer"
 
     def __init__(self, k: float | None = None, k_i: float | None = None, q: float | None = None,
-                 model: str | None = None, q_turn: float | None = None, switch: float = 0.05, feedforward: bool = True, smith: bool = True, layer_accel_feedforward: bool = False,
+                 model: str | None = None, q_turn: float | None = None, switch: float = 0.05,
+                 feedforward: bool = True, smith: bool = True, layer_accel_feedforward: bool = False,
                  coast_s: float = COAST_S, params=None, ctrl_dt: float = 0.02):
         from f3r_env.model import CAMERA_SITE, EYE_CAMERA, build_model
         from f3r_env.sensing import CameraConfig, EncoderConfig

@@ -255,3 +255,27 @@ def test_closed_loop_episodes_converge_with_a_slow_camera():
     for episode in _episodes(TUNING[700:703], sensing={"camera": {"frame_rate": 10.0}}):
         final, success, _, _ = episode.pointing_metrics()
         assert success, (episode.seed, final)
+
+
+def test_the_default_settings_are_the_committed_tuning_choice():
+    """agents.predictive.TUNED (the agent's defaults) is what scripts/tune_predictive.py chose in the
+    committed results/classical/predictive_tuning.json, on tuning seeds, and the comparison there ran
+    on held-out seeds."""
+    import json
+    from pathlib import Path
+
+    from f3r_bench.compare import mcnemar_p
+    from f3r_env.seeds import HELD_OUT
+
+    data = json.loads((Path(__file__).resolve().parent.parent / "results" / "classical" /
+                       "predictive_tuning.json").read_text())
+    chosen = data["tuning"]["predictive"]["chosen"]
+    agent = PredictivePointing()
+    assert {name: getattr(agent, name) for name in chosen} == chosen
+    first, last = data["tuning"]["seeds"]
+    assert first in TUNING and last in TUNING
+    first, last = data["comparison"]["seeds"]
+    assert first in HELD_OUT and last in HELD_OUT
+    for condition in data["comparison"]["conditions"].values():
+        pair = condition["comparisons"]["predictive vs proportional"]
+        assert pair["mcnemar_p"] == mcnemar_p(pair["a_only"], pair["b_only"])
