@@ -50,14 +50,12 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a checkout without installing
-
-from agents.predictive import PredictivePointing  # noqa: E402
-from agents.proportional import TUNING_TASKS, searching_proportional  # noqa: E402
-from f3r_bench.compare import compare_pair, holm_adjusted, mcnemar_p  # noqa: E402
-from f3r_bench.runner import run_episode  # noqa: E402
-from f3r_bench.scenarios import CAMERA_ENV, IN_VIEW_DEG, ScenarioSpec  # noqa: E402
-from f3r_env.seeds import HELD_OUT, TUNING  # noqa: E402
+from agents.predictive import PredictivePointing
+from agents.proportional import TUNING_TASKS, searching_proportional
+from f3r_bench.compare import compare_pair, holm_adjusted, mcnemar_p
+from f3r_bench.runner import run_episode
+from f3r_bench.scenarios import CAMERA_ENV, IN_VIEW_DEG, ScenarioSpec
+from f3r_env.seeds import HELD_OUT, TUNING
 
 DEFAULT_JSON = Path("results") / "classical" / "predictive_tuning.json"
 TUNING_START = 700
