@@ -92,6 +92,7 @@ import numpy as np
 from agents.base import Agent
 from agents.search import IDEAL_SIZE, SENSED_SIZE, SweepSearch, sensed_as_ideal
 from f3r_env.checks import count, scalar
+from f3r_env.geometry import rotation_vector_to_matrix as _rotation
 
 __all__ = ["PredictivePointing", "TargetFilter", "ManoeuvreFilter", "MODELS", "measurement_std", "frame_steps", "TUNED",
            "COAST_S", "GATE_SIGMA", "GATE_RAD", "I_MAX", "searching_predictive"]
@@ -350,16 +351,6 @@ class ManoeuvreFilter:
 
 
 # -- small rotations -----------------------------------------------------------------------------
-
-def _rotation(vector: np.ndarray) -> np.ndarray:
-    """The rotation matrix of a rotation vector (Rodrigues)."""
-    angle = math.sqrt(float(vector @ vector))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = vector / angle
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
-
 
 def _basis(direction: np.ndarray, across: np.ndarray) -> np.ndarray:
     """Rows (a0, a1, a2): ``a0 = direction``, ``a1`` the unit part of ``across`` orthogonal to it."""

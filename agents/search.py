@@ -32,6 +32,7 @@ import numpy as np
 
 from agents.base import Agent
 from f3r_env.checks import scalar
+from f3r_env.geometry import rotation_vector_to_matrix as _rotation
 
 __all__ = ["IDEAL_SIZE", "SENSED_SIZE", "sensed_as_ideal", "SweepSearch", "Searching", "searching_pd",
            "searching_ppo", "searching_zoo_torque", "searching_zoo_joint_rate", "OUTSIDE_VIEW_MIN_DEG",
@@ -133,16 +134,6 @@ class SweepSearch:
         state[1] = attitude @ _rotation(omega * self.ctrl_dt)
         state[0] += self.ctrl_dt
         return action
-
-
-def _rotation(vector: np.ndarray) -> np.ndarray:
-    """The rotation matrix of a rotation vector (Rodrigues)."""
-    angle = math.sqrt(float(vector @ vector))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = vector / angle
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
 class Searching(Agent):

@@ -27,6 +27,7 @@ __all__ = [
     "rot_x",
     "rot_y",
     "rot_z",
+    "rotation_vector_to_matrix",
     "xyz_angles_to_matrix",
     "xyz_angles_to_quat",
     "quat_to_xyz_angles",
@@ -73,6 +74,17 @@ def rot_z(angle: float) -> np.ndarray:
     """Rotation matrix about z by ``angle`` [rad]."""
     c, s = math.cos(angle), math.sin(angle)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotation_vector_to_matrix(vector: np.ndarray) -> np.ndarray:
+    """The rotation matrix of a rotation vector [rad] (its direction the axis, its length the angle;
+    Rodrigues' formula); the identity below 1e-12 rad."""
+    angle = math.sqrt(float(vector @ vector))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = vector / angle
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
 def xyz_angles_to_matrix(angles) -> np.ndarray:

@@ -186,3 +186,15 @@ def test_line_of_sight_stays_a_unit_vector_at_astronomical_distances():
     u = geometry.line_of_sight(np.array([1e200, 0.0, 1e200]))
     assert np.linalg.norm(u) == pytest.approx(1.0)
     assert geometry.pointing_errors(np.array([1e200, 0.0, 1e200])) == pytest.approx((1.0, 0.0))
+
+
+def test_rotation_vector_to_matrix_is_scipys_rotvec_and_the_identity_at_zero():
+    from scipy.spatial.transform import Rotation
+
+    from f3r_env.geometry import rotation_vector_to_matrix
+
+    rng = np.random.default_rng(7)
+    for vector in [*rng.normal(0, 1.5, (20, 3)), np.array([1e-3, 0.0, 0.0]), np.array([0.0, 0.0, math.pi])]:
+        np.testing.assert_allclose(rotation_vector_to_matrix(vector), Rotation.from_rotvec(vector).as_matrix(),
+                                   atol=1e-12)
+    np.testing.assert_array_equal(rotation_vector_to_matrix(np.zeros(3)), np.eye(3))
