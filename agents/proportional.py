@@ -17,8 +17,8 @@ scripted search of :mod:`agents.search`.
 
 **Gain.** ``k`` [1/s] is tuned per observation kind (the ideal one and the camera sensor's) on
 seeds of :data:`f3r_env.seeds.TUNING` only, by :func:`tune` (``python -m agents.proportional
---tune``); the chosen values are :data:`TUNED_GAINS` and the procedure and its table are in
-:data:`TUNING_RECORD`.
+--tune``); the chosen values are :data:`TUNED_GAINS`; the run that chose them, its table per gain, is
+``results/classical/proportional_tuning.json`` (the ``--tune --json`` format).
 """
 
 from __future__ import annotations
@@ -44,23 +44,6 @@ GAIN_GRID = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0)
 
 TUNING_SEEDS = TUNING[600:620]
 """The tuning episodes (10_600-10_619; disjoint from agents.pointing's 10_000-10_099 and 10_500-10_519)."""
-
-TUNING_RECORD: dict[str, Any] = {
-    "ideal": {"episodes": 40, "chosen_k": 48,
-              "succeeded": {1: 37, 2: 37, 3: 38, 4: 39, 6: 38, 8: 39, 12: 39, 16: 39, 24: 39, 32: 39, 48: 39, 64: 35},
-              "median_final_error_deg": {1: 0.052, 2: 0.045, 3: 0.038, 4: 0.028, 6: 0.021, 8: 0.016, 12: 0.011, 16: 0.0084, 24: 0.0057, 32: 0.0043, 48: 0.0029, 64: 0.0024}},
-    "camera": {"episodes": 60, "chosen_k": 8,
-              "succeeded": {1: 0, 2: 2, 3: 18, 4: 34, 6: 35, 8: 35, 12: 29, 16: 0, 24: 0, 32: 0, 48: 0, 64: 0},
-              "median_final_error_deg": {1: 1.4, 2: 0.74, 3: 0.5, 4: 0.4, 6: 0.28, 8: 0.22, 12: 0.32, 16: 3.4, 24: 4.5, 32: 5.5, 48: 6.7, 64: 6.7}},
-}
-"""The run of :func:`tune` that chose :data:`TUNED_GAINS` (``python -m agents.proportional --tune``,
-2026-12-15): per gain, the episodes that succeeded (of ``episodes``: 20 seeds x the kind's tasks)
-and the median final error. Ideal: the gains 4 and 8 to 48 succeed in 39 of 40 episodes, the
-finer floor decides (it scales about as 1/k), k = 64 loses 4 more: k = 48. Camera: k = 6 and 8
-succeed in 35 of 60, k = 8 points more finely; from k = 16 on no episode succeeds (median final
-errors of 3.4 to 6.7 deg: at that gain the loop no longer settles with the camera's and the
-actuators' delays): k = 8."""
-
 
 class ProportionalPointing(Agent):
     """``u = clip(k (-los_y, los_x), -1, 1)`` rad/s through the camera-rate layer (module docstring).

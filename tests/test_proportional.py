@@ -3,7 +3,9 @@ scripted search (agents.search), and the seed's PD law on the camera sensor (age
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -13,7 +15,7 @@ import f3r_env  # noqa: F401  (registers the envs)
 from agents.evaluation import record_episode
 from agents.pd import SeedPD
 from agents.pointing import CameraRateLayer
-from agents.proportional import TUNED_GAINS, TUNING_RECORD, ProportionalPointing, searching_proportional, tune
+from agents.proportional import TUNED_GAINS, ProportionalPointing, searching_proportional, tune
 from agents.search import (
     OUTSIDE_VIEW_MIN_DEG,
     Searching,
@@ -49,10 +51,13 @@ def test_the_law_is_the_clipped_proportional_command_through_the_layer():
 
 
 def test_the_tuned_gains_are_the_recorded_choice_on_the_tuning_seeds():
-    for kind, record in TUNING_RECORD.items():
+    records = json.loads((Path(__file__).resolve().parent.parent / "results" / "classical"
+                          / "proportional_tuning.json").read_text())  # the --tune --json run that chose them
+    assert set(records) == set(TUNED_GAINS)
+    for kind, record in records.items():
         assert TUNED_GAINS[kind] == record["chosen_k"]
-        best = max(record["succeeded"], key=lambda k: (record["succeeded"][k], -record["median_final_error_deg"][k]))
-        assert best == record["chosen_k"]
+        best = max(record["rows"], key=lambda row: (row["succeeded"], -row["median_final_error_deg"]))
+        assert best["k"] == record["chosen_k"]
     from agents.proportional import TUNING_SEEDS
 
     assert TUNING_SEEDS.start >= TUNING.start and TUNING_SEEDS.stop <= TUNING.stop
