@@ -18,16 +18,15 @@ __all__ = ["HYPERPARAMS", "hyperparams_for"]
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "Floating3R-v0": {
         # -- budget and parallelism ---------------------------------------------------------
-        "total_timesteps": 300_000,     # measured (results/ppo/variants.json, held-out seeds 900_000-900_099): 96 % and
-                                        # 4.7e-7 deg at 300k; 1M steps: 94 %, 3.2e-6 deg; 119 s wall here
-        "n_envs": 16,                   # measured (scripts/ppo_throughput.py, results/ppo/throughput.json): 16 envs +9 % steps/s over 8
-        "vec_env": "dummy",             # measured: DummyVecEnv +45 % over SubprocVecEnv at 8 envs on 2 cores
+        "total_timesteps": 300_000,     # measured: 300k against 1M steps on held-out seeds 900_000-900_099
+                                        # (results/ppo/variants.json); 1M was no better
+        "n_envs": 16,                   # measured: steps/s against 8 envs (scripts/ppo_throughput.py, results/ppo/throughput.json)
+        "vec_env": "dummy",             # measured: DummyVecEnv against SubprocVecEnv on 2 cores (results/ppo/throughput.json)
         "torch_threads": 1,             # measured: a second thread gains nothing (results/ppo/throughput.json)
         # -- PPO (SB3 names) ----------------------------------------------------------------
         "n_steps": 128,                 # measured (with n_envs, batch_size): 16 x 128 = sb3's 2048 steps per rollout
-        "batch_size": 512,              # measured (results/ppo/throughput.json): 64 (sb3 default) 0.59x the steps/s of 256, 512 +6 %;
-                                        # with the joint-rate interface, 16 x 128 / 512 vs 8 x 256 / 256 over 1M steps:
-                                        # 216 s vs 291 s wall, eval median 0.037 vs 0.052 deg, both 100 % success
+        "batch_size": 512,              # measured: steps/s against 64 (sb3 default) and 256 (results/ppo/throughput.json),
+                                        # and 16 x 128 / 512 against 8 x 256 / 256 on the joint-rate interface (docs/ppo.md)
         "n_epochs": 10,                 # sb3 default / zoo MuJoCo
         "learning_rate": 3e-4,          # sb3 default (zoo MuJoCo: 3e-4 .. 1e-4)
         "lr_schedule": "linear",        # zoo (lin_3e-4 on HalfCheetah/Ant): decay to 0 helps fine pointing
@@ -37,18 +36,15 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "ent_coef": 0.0,                # sb3 default / zoo MuJoCo
         "vf_coef": 0.5,                 # sb3 default
         "max_grad_norm": 0.5,           # sb3 default / zoo MuJoCo
-        "net_arch": [128, 128],         # chosen, not compared with sb3's [64, 64]; ~0.5 MB zip with Adam state
+        "net_arch": [128, 128],         # chosen, not compared with sb3's [64, 64]
         "activation": "tanh",           # sb3 default for PPO MlpPolicy
         "log_std_init": -1.0,           # chosen (not compared): less initial command noise than sb3's 0.0
         "ortho_init": True,             # sb3 default
-        "action_mode": "camera_rate",   # measured (variants.json): the camera's angular velocity through
-                                        # agents.pointing.CameraRateLayer and a centred policy: 96 %, 4.7e-7 deg (seeds 1-3:
-                                        # 96 % each); the joint-rate interface ("rate", 2.5 rad/s, fine_scale 0.01,
-                                        # normalized observations, 1M steps): 100 %, 0.037 deg
-        "rate_max": 1.0,                # measured (variants.json): 2.5 rad/s (fine_scale 0.1, 1M steps): 82 %;
-                                        # 1.0: 94 % at 1M, 96 % at 300k
-        "fine_scale": 0.1,              # measured (variants.json): 0.01 (at 2.5 rad/s): 93 %, 0.016 deg;
-                                        # 0.1: 1e-6 deg and below
+        "action_mode": "camera_rate",   # measured (results/ppo/variants.json): the camera's angular velocity through
+                                        # agents.pointing.CameraRateLayer and a centred policy, against the joint-rate
+                                        # interface ("rate", 2.5 rad/s, fine_scale 0.01, normalized observations, 1M steps)
+        "rate_max": 1.0,                # measured (results/ppo/variants.json): against 2.5 rad/s
+        "fine_scale": 0.1,              # measured (results/ppo/variants.json): against 0.01
         # -- normalization ------------------------------------------------------------------
         "normalize_obs": False,         # required by camera_rate (its policy centres the raw observation, all in [-1, 1]);
                                         # zoo MuJoCo normalizes (the rate interface's default was True)
@@ -57,8 +53,8 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         # -- reward shaping: env keywords for training only (evaluation uses the default task) --
         "env_kwargs": {
             "precision_weight": 1.0,     # chosen: a sharp reward near 0 for the 0.5 deg target (on in every run)
-            "precision_scale_deg": 1.0,  # measured: 0.3 (rate interface, fine_scale 0.002) acquired more slowly (5 % vs
-                                         # 100 % at 200k); camera_rate with 3 or 5: 96 % held out, as 1 (variants.json)
+            "precision_scale_deg": 1.0,  # measured: 0.3 acquired more slowly (rate interface); 3 and 5 did no better on
+                                         # camera_rate (results/ppo/variants.json)
         },
     },
 }

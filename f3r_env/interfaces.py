@@ -56,9 +56,8 @@ SERVO_GAIN = (1.0, 1.0, 0.2)
 accelerates joint 1 by 4-16 rad/s^2 (by configuration), joint 2 by 16 and joint 3 by 50
 (scripts/learnability.py slew), so one control period (0.02 s) closes ``0.02 * accel * gain`` of the
 rate error: 0.08-0.32, 0.32 and 0.2, a first-order lag of about 0.06-0.25 s. Chosen by what PPO
-learns through it (docs/learning.md): stiffer servos track the command more tightly but a policy's
-high gain on the pointing error then dithers around the target (gains (3, 3, 0.6): 85-92 % held-out
-success; (2, 2, 0.4): 92 %; these: 100 % on 50 episodes of seeds.EVALUATION)."""
+learns through it: stiffer servos track the command more tightly but a policy's high gain on the
+pointing error then dithers around the target (the comparison of gains: docs/reports/learning_v0.md)."""
 
 
 MAX_CAMERA_RATE = 1.0
@@ -106,10 +105,9 @@ class JointRateServo(gymnasium.ActionWrapper):
     friction a joint turning at a constant rate needs no torque beyond the arm's coupling, so no
     integral; the coupling leaves a steady error that grows with the rates. Response, from rest, to a
     step command ``u`` with every ``|u_i| <= 0.2`` (0.5 rad/s): every joint within 10 % of
-    ``max_i |command_i|`` of its command within :attr:`SETTLING_TIME_S` = 0.7 s (0.62 s at most over
-    100 random starts and commands; tests/test_interfaces.py). Steady errors (1-2 s after the step,
-    100 random steps each, relative to the largest command): up to 7 % at |u| <= 0.2, 14 % at
-    |u| <= 0.4, 27 % at |u| <= 1, where the coupling torques reach the limits (1, 1, 0.1 N m).
+    ``max_i |command_i|`` of its command within :attr:`SETTLING_TIME_S` = 0.7 s (checked over 100
+    random starts and commands by tests/test_interfaces.py). The steady error grows with the
+    commanded rates, most where the coupling torques reach the limits (1, 1, 0.1 N m).
 
     The observation and reward are the env's, unchanged (the reward's control cost is on the
     torque action the servo applied). ``info["joint_rate_command"]`` is the commanded rate [rad/s].
@@ -168,8 +166,8 @@ class CameraRateServo(gymnasium.Wrapper):
     Response, from a default reset, to a step command with every ``|u_i| <= 0.5`` (0.5 rad/s) and
     ``sight_feedforward=False``: while the arm stays away from the singular arm (``|sin theta2| >=
     0.2`` throughout, the escape's threshold) the camera's rate about x4 and y4 is within 10 % of the
-    largest commanded component from :attr:`SETTLING_TIME_S` = 0.3 s on (0.20 s at most over the 69
-    of 100 random starts and commands of seeds 10_000-10_099 that stayed away; tests/test_camera_rate_env.py).
+    largest commanded component from :attr:`SETTLING_TIME_S` = 0.3 s on (checked over the random
+    starts and commands of seeds 10_000-10_099 that stay away, by tests/test_camera_rate_env.py).
     Nearer the singular arm the damped least squares trades tracking for bounded joint rates and the
     escape turns joint 2 away: the rate is not tracked there.
 
