@@ -270,8 +270,8 @@ def searching_ppo(path=None) -> Searching:
     the ideal observation, whose layout the camera's does not have. The line of sight's rate it is
     given is that of a target fixed in space (``fixed_sight``), which turns its camera-rate layer's
     feed-forward off: on the camera the frame-difference rate is late, and fed forward it made the
-    policy's pointing worse (tuning seeds 10_600-10_607 on ``Floating3RCamera-v0``, targets starting
-    in view: median final error 4.1 deg against 7.7 deg; no episode succeeded either way). Batched (its forward passes run
+    policy's pointing worse (measured on tuning seeds 10_600-10_607 of ``Floating3RCamera-v0``, targets
+    starting in view; no episode succeeded either way). Batched (its forward passes run
     for every episode of a batch at once)."""
     from agents.ppo import DEFAULT_POLICY, PPOAgent
 
@@ -305,8 +305,8 @@ def searching_zoo_torque(path=None, fixed_sight: bool = False) -> Searching:
     the line of sight's rate of a target fixed in space (``s x w_c``, the camera's rate from the
     nominal model's kinematics) in place of the camera's late frame-difference rate, as
     :func:`searching_ppo` does. Measured on ``Floating3RCamera-v0``, tuning seeds 10_600-10_639,
-    targets starting within 25 deg of the optical axis: median final error 4.4 deg off, 4.0 deg on,
-    no episode succeeded either way."""
+    targets starting within 25 deg of the optical axis: it changed the final error little, and no
+    episode succeeded either way."""
     from agents.zoo import torque_agent
 
     return _searching_zoo(torque_agent() if path is None else torque_agent(path), fixed_sight)

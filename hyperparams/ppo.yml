@@ -4,36 +4,36 @@
 #       --conf-file hyperparams/ppo.yml --num-threads 1
 #
 # Every key not set here is Stable-Baselines3's PPO default (gamma 0.99, gae_lambda 0.95, batch_size 64,
-# n_epochs 10, clip_range 0.2, ent_coef 0, net_arch [64, 64], log_std_init 0). docs/learning.md holds
-# the runs each choice was measured by (one factor at a time, seeds.EVALUATION) and the results
-# (three training seeds, seeds.HELD_OUT). env_kwargs and the env_wrapper shaping are for training:
+# n_epochs 10, clip_range 0.2, ent_coef 0, net_arch [64, 64], log_std_init 0). docs/reports/learning_v0.md
+# holds the runs each v0 choice was measured by (one factor at a time, seeds.EVALUATION) and the
+# results (three training seeds, seeds.HELD_OUT). env_kwargs and the env_wrapper shaping are for training:
 # evaluate on the default task (scripts/learnability.py evaluate applies only the wrappers).
 
 # The torque interface (the seed's, the default).
 Floating3R-v0:
   env_wrapper:
-    # Measured: with it success went from 4 % to 72 % (median 1.9 -> 0.22 deg) at 300k steps.
+    # Measured: it made PPO point finely at 300k steps (docs/reports/learning_v0.md).
     - f3r_env.interfaces.FineSight:
         scale: 0.01
   env_kwargs:
     precision_weight: 1.0       # the env's precision term (1 deg scale): a sharp reward below ~2 deg
-    # Measured: with the env's reward alone PPO learned nothing in 12 of 14 runs of 200k steps (gamma 0.9-0.99,
-    # log_std_init 0/-1/-2, n_steps, gSDE, normalization, in-view starts; best: 17 deg median, gamma 0.98);
-    # with this cost on the image's motion all 7 runs learned (median final error 0.12-9 deg). The same term,
+    # Measured: with the env's reward alone PPO learned nothing in most runs of 200k steps (gamma, log_std_init,
+    # n_steps, gSDE, normalization, in-view starts varied); with this cost on the image's motion every run
+    # learned (docs/reports/learning_v0.md). The same term,
     # bit for bit, as the f3r_env.interfaces.SightRateCost(weight=0.05) wrapper the docs' runs were trained with.
     sight_rate_cost_weight: 0.05
   normalize: true               # zoo MuJoCo (observation and reward)
   n_envs: 8
   n_steps: 256                  # 8 x 256 = 2048 steps a rollout (sb3's 2048 x 8 gave 12 updates in 200k steps)
-  learning_rate: lin_3e-4       # zoo (HalfCheetah, Ant): measured 72 % -> 100 % (seeds.EVALUATION, 50 episodes)
+  learning_rate: lin_3e-4       # zoo (HalfCheetah, Ant); measured against a constant rate (seeds.EVALUATION)
   policy: 'MlpPolicy'
   n_timesteps: !!float 3e5
 
 # The joint-rate interface (a joint servo in the env, f3r_env.interfaces.JointRateServo, at its default
-# gains (1, 1, 0.2): 100 % on 50 episodes of seeds.EVALUATION where stiffer servos gave 92-94 %).
+# gains (1, 1, 0.2): PPO learned through them better than through stiffer servos, docs/reports/learning_v0.md).
 Floating3RJointRate-v0:
   env_wrapper:
-    # The servo damps the joints: SightRateCost is not needed here (with it: 90 % vs 94 % without, stiff servo).
+    # The servo damps the joints: SightRateCost is not needed here (measured with a stiff servo).
     - f3r_env.interfaces.FineSight:
         scale: 0.01
   env_kwargs:
@@ -41,12 +41,12 @@ Floating3RJointRate-v0:
   normalize: true
   n_envs: 8
   n_steps: 256
-  learning_rate: lin_3e-4       # measured 78 % -> 94 % (stiff servo)
+  learning_rate: lin_3e-4       # measured against a constant rate (stiff servo)
   policy: 'MlpPolicy'
   n_timesteps: !!float 3e5
 
 # The v1 ids: their own reward and observation (f3r_env.V1_DEFAULTS) teach, so the recipe holds
-# hyperparameters only (no env_wrapper, no env_kwargs). results/zoo_v1.md: the held-out results.
+# hyperparameters only (no env_wrapper, no env_kwargs). results/outside_clients.md: the held-out results.
 Floating3R-v1: &v1
   normalize: true               # zoo MuJoCo (observation and reward)
   n_envs: 8
