@@ -1,4 +1,4 @@
-"""Mutation testing of the core modules with mutmut 3 (docs/mutation.md). Not part of CI: slow.
+"""Mutation testing of the core modules with mutmut 3 (docs/reports/mutation.md). Not part of CI: slow.
 
     nice -n 10 .venv/bin/python scripts/mutation.py metrics geometry      # run, then report
     .venv/bin/python scripts/mutation.py --report-only metrics geometry   # report the last run
@@ -12,7 +12,7 @@ killed / survived / timeout / no-test counts, the kill rate of the non-equivalen
 diff of every survivor that is not argued equivalent.
 
 Equivalent mutants (they cannot change behaviour) are the mutant names written in backticks in
-the "Equivalent mutants" section of docs/mutation.md; the names (``f3r_env.<module>.x_<function>
+the "Equivalent mutants" section of results/mutation.md; the names (``f3r_env.<module>.x_<function>
 __mutmut_<k>``) hold for the source they were generated from, so a changed module needs its
 equivalents checked again. Exit status: 0 if every reported module kills at least ``--target``
 of its non-equivalent mutants, 1 if not, 2 on bad arguments.
@@ -34,7 +34,7 @@ import tomllib
 from mutmut.stats import status_by_exit_code
 
 ROOT = Path(__file__).resolve().parents[1]
-EQUIVALENTS_DOC = ROOT / "docs" / "mutation.md"
+EQUIVALENTS_DOC = ROOT / "results" / "mutation.md"
 STATUSES = ("killed", "survived", "equivalent", "timeout", "no tests", "other", "not run")
 
 
