@@ -112,7 +112,7 @@ def check_joint_stability(model: mujoco.MjModel, params: Params, configurations:
     then ``configurations - 1`` joint angles drawn by ``np.random.default_rng(0).uniform(-pi, pi, 3)``,
     the same on every call. A sampled check: for joint-1 damping, where the configuration matters
     most, 300 more random configurations find a boundary 0.4 % below these 8's (a slow test in
-    ``tests/test_mutation_kills.py`` reproduces and prints it).
+    ``tests/test_model.py`` reproduces and prints it).
     Raises ``ValueError`` naming ``joint_stiffness``/``joint_damping`` and ``sim_dt`` otherwise.
     Free of cost when K = C = 0.
     """

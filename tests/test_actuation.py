@@ -217,3 +217,43 @@ def test_state_round_trip_continues_identically():
 def test_bad_values_raise_naming_the_keyword_and_its_range(changes, message):
     with pytest.raises(ValueError, match=message):
         ActuationConfig(**changes)
+
+
+# ---------------------------------------------------------------------------------------------
+# actuation: the config stores its checked values, the ranges and the messages name their owner
+
+
+def test_actuation_config_stores_each_checked_value():
+    """Every field is stored as its check returns it (floats in tuples, a plain int), not as given."""
+    from f3r_env.actuation import ActuationConfig
+
+    config = ActuationConfig.ideal(delay_steps=np.int64(2), torque_saturation=[0.5, 0.6, 0.7],
+                                   torque_scale=np.array([1.1, 0.9, 1.0]), viscous_friction=[0, 1, 2],
+                                   coulomb_friction=[3, 0, 1])
+    assert type(config.delay_steps) is int and config.delay_steps == 2
+    for name, value in (("torque_saturation", (0.5, 0.6, 0.7)), ("torque_scale", (1.1, 0.9, 1.0)),
+                        ("viscous_friction", (0.0, 1.0, 2.0)), ("coulomb_friction", (3.0, 0.0, 1.0))):
+        stored = getattr(config, name)
+        assert type(stored) is tuple and stored == value and all(type(x) is float for x in stored), name
+    ranged = ActuationConfig.ideal(randomise={"delay_steps": [0, 2]})
+    assert ranged.randomise == (("delay_steps", 0, 2),)  # checked and stored as (name, low, high)
+
+
+def test_actuation_config_coulomb_friction_range_and_owner_in_messages():
+    from f3r_env.actuation import ActuationConfig
+
+    assert ActuationConfig.ideal(coulomb_friction=(100.0, 0.0, 0.0)).coulomb_friction[0] == 100.0
+    for bad in (-0.1, 100.5):
+        with pytest.raises(ValueError, match=r"^coulomb_friction\[0\] must be in \[0.0, 100.0\]"):
+            ActuationConfig.ideal(coulomb_friction=(bad, 0.0, 0.0))
+    with pytest.raises(ValueError, match=r"^ActuationConfig\.randomise must be a mapping"):
+        ActuationConfig.ideal(randomise=5)
+
+
+def test_ideal_actuation_has_no_friction_and_an_actuator_starts_without_ranges():
+    from f3r_env.actuation import ActuationConfig, Actuator
+
+    ideal = ActuationConfig.ideal()
+    assert ideal.viscous_friction == ideal.coulomb_friction == (0.0, 0.0, 0.0)
+    actuator = Actuator(ActuationConfig.ideal(randomise={"delay_steps": (0, 2)}))
+    assert actuator.episode.randomise == ()  # before reset: the config's own values, no ranges

@@ -1,6 +1,7 @@
 """The benchmark's metrics (f3r_env.metrics) on synthetic trajectories with known answers."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -237,3 +238,177 @@ def test_margins_read_the_sweep_rows():
     result = margins(rows, specs, ["A", "missing"])
     assert result["delay"]["agents"]["A"]["margin"] == 3 and "missing" not in result["delay"]["agents"]
     assert result["saturation"]["agents"]["A"]["margin"] == min(s.sweep[1] for s in specs if s.sweep[0] == "saturation")
+
+
+# ---------------------------------------------------------------------------------------------
+# metrics: input checks name the parameter
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: metrics.final_value([]), r"^angle must be a non-empty 1-D array"),
+    (lambda: metrics.hold_window([[0.0, 1.0]]), r"^time must be a non-empty 1-D array"),
+    (lambda: metrics.tracking_window([]), r"^time must be a non-empty 1-D array"),
+    (lambda: metrics.success([], angle_deg=[0.0]), r"^time must be a non-empty 1-D array"),
+    (lambda: metrics.success([0.0], angle_deg=[]), r"^angle_deg must be a non-empty 1-D array"),
+    (lambda: metrics.success([0.0, 1.0], angle_deg=[0.0]), r"^time and angle_deg must have the same shape"),
+    (lambda: metrics.settling_time([0.0, 0.0], angle_deg=[0.0, 0.0]), r"^time must be strictly increasing$"),
+    (lambda: metrics.control_effort([[1.0]], 0.0), r"^dt must be > 0, got 0.0"),
+    (lambda: metrics.control_effort(np.zeros((0, 3)), 1.0), r"^torque must have shape \(n, joints\) with n > 0"),
+    (lambda: metrics.peak_torque(np.zeros((2, 2, 2))), r"^torque must have shape \(n, joints\) with n > 0"),
+    (lambda: metrics.induced_base_rate(np.zeros((0, 3))), r"^omega must have shape \(n, 3\) with n > 0"),
+    (lambda: metrics.induced_base_rate(np.zeros((2, 3, 1))), r"^omega must have shape \(n, 3\) with n > 0"),
+    (lambda: metrics.bootstrap_ci([1.0, 2.0], confidence=0.0), r"^confidence must be in \(0, 1\), got 0.0"),
+])
+def test_metric_input_errors_name_the_parameter(call, message):
+    with pytest.raises(ValueError, match=message):
+        call()
+
+
+@pytest.mark.parametrize("confidence", [0.0, 1.0, 1.5, -0.1, math.nan])
+def test_bootstrap_confidence_outside_the_open_unit_interval_is_refused(confidence):
+    with pytest.raises(ValueError, match="confidence"):
+        metrics.bootstrap_ci([1.0, 2.0, 3.0], confidence=confidence)
+
+
+def test_repeated_sample_times_are_refused():
+    # strictly increasing: an equal pair is as wrong as a decreasing one
+    with pytest.raises(ValueError, match="strictly increasing"):
+        metrics.success([0.0, 1.0, 1.0, 2.0], angle_deg=[0.0] * 4)
+
+
+def test_integer_inputs_are_computed_in_floating_point():
+    # unsigned integers would wrap around (decreasing time looks increasing, 16**2 == 0 in uint8)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        metrics.success(np.array([2, 1], dtype=np.uint8), angle_deg=[0.0, 0.0])
+    assert metrics.control_effort(np.array([[16]], dtype=np.uint8), 1.0) == 256.0
+    assert metrics.induced_base_rate(np.array([[1, 0, 0], [0, 0, 0]], dtype=np.uint8)) == 1.0
+
+
+# ---------------------------------------------------------------------------------------------
+# metrics: window and threshold boundaries
+
+
+def test_final_window_excludes_a_sample_exactly_at_its_start():
+    start = 2.0 - 1.0 + 1e-9  # time[-1] - length + the 1e-9 s tolerance, computed as the module does
+    assert metrics.hold_window([0.0, start, 2.0], 1.0).tolist() == [False, False, True]
+    assert metrics.tracking_window([0.0, start, 2.0], 1.0).tolist() == [False, False, True]
+
+
+def test_success_needs_the_angle_strictly_below_the_threshold():
+    time = np.arange(0, 100) * 0.02
+    assert not metrics.success(time, angle_deg=np.full(100, 0.5), threshold_deg=0.5)
+    assert metrics.success(time, angle_deg=np.full(100, np.nextafter(0.5, 0.0)), threshold_deg=0.5)
+
+
+def test_success_measures_the_episode_length_from_its_first_sample():
+    # 0.5 s observed, starting at t = 5 s: shorter than the hold, so no success
+    assert not metrics.success([5.0, 5.25, 5.5], angle_deg=[0.0, 0.0, 0.0], hold=1.0)
+    # exactly the hold (up to the tolerance) is long enough
+    assert metrics.success([0.0, 1.0 - 1e-9], angle_deg=[0.0, 0.0], hold=1.0)
+
+
+def test_pointing_metrics_are_the_four_single_metrics():
+    time = np.arange(0, 400) * 0.02
+    angle = np.where(time < 3.0, 10.0, 0.1) + 0.01 * np.sin(time)
+    expected = (metrics.final_value(angle), metrics.success(time, angle_deg=angle), metrics.settling_time(time, angle_deg=angle),
+                metrics.rms_over_window(time, angle))
+    assert metrics.pointing_metrics(time, angle_deg=angle) == expected
+    assert expected[0] == pytest.approx(0.1 + 0.01 * math.sin(time[-1]))
+    assert expected[1] is True
+    assert expected[2] == pytest.approx(3.0)
+    assert 0.09 < expected[3] < 0.11
+
+
+# ---------------------------------------------------------------------------------------------
+# metrics: torques and base rate
+
+
+def test_a_one_dimensional_torque_is_one_joint():
+    assert metrics.control_effort([3.0, 4.0], 0.5) == 12.5
+    assert metrics.peak_torque([-3.0, 2.0]) == 3.0
+
+
+def test_a_single_control_interval_is_an_episode():
+    assert metrics.control_effort([[1.0, 2.0, 2.0]], 1.0) == 9.0
+    assert metrics.peak_torque([[1.0, -2.5, 2.0]]) == 2.5
+    assert metrics.induced_base_rate([[1.0, 2.0, 3.0]]) == 0.0
+
+
+def test_induced_base_rate_is_the_largest_change_from_the_first_sample():
+    omega = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [3.0, 0.0, 0.0]]
+    assert metrics.induced_base_rate(omega) == 3.0  # per sample, from omega[0], the largest
+    assert metrics.induced_base_rate([[0.0, 0.0, 0.0], [0.0, 3.0, 4.0]]) == 5.0
+
+
+# ---------------------------------------------------------------------------------------------
+# metrics: the bootstrap recipe of the docstring, step by step
+
+
+def _documented_bootstrap(values, statistic, confidence, n_resamples, seed):
+    values = np.asarray(values, dtype=float)
+    rng = np.random.default_rng(seed)
+    stats = statistic(values[rng.integers(0, values.size, size=(n_resamples, values.size))], axis=1)
+    alpha = (1.0 - confidence) / 2.0
+    return (float(np.quantile(stats, alpha, method="lower")), float(np.quantile(stats, 1.0 - alpha, method="higher")))
+
+
+VALUES = np.random.default_rng(123).normal(size=40)
+
+
+def test_bootstrap_defaults_are_median_95_percent_2000_resamples_seed_0():
+    expected = _documented_bootstrap(VALUES, np.median, 0.95, 2000, 0)
+    assert metrics.bootstrap_ci(VALUES) == expected
+    summary = metrics.summarize(VALUES)
+    assert summary == {"value": float(np.median(VALUES)), "ci_low": expected[0], "ci_high": expected[1], "n": 40}
+
+
+def test_bootstrap_draws_2000_resamples_by_default():
+    # the mean of a resample of 40 normal values is (almost surely) distinct for every resample,
+    # so a 2001st resample moves the 2.5 % quantile (the medians of the default tie too often)
+    expected = _documented_bootstrap(VALUES, np.mean, 0.95, 2000, 0)
+    assert metrics.bootstrap_ci(VALUES, np.mean) == expected
+    summary = metrics.summarize(VALUES, np.mean)
+    assert (summary["ci_low"], summary["ci_high"]) == expected
+
+
+def test_the_statistic_sees_the_values_as_floats():
+    seen = []
+
+    def statistic(values, axis=None):
+        seen.append(values.dtype)
+        return np.median(values, axis=axis)
+
+    metrics.summarize(np.array([1, 5, 2, 7], dtype=np.uint8), statistic)
+    metrics.bootstrap_ci([True, False, True], statistic)
+    assert seen and all(dtype == np.float64 for dtype in seen)
+
+
+def test_bootstrap_passes_every_argument_through():
+    expected = _documented_bootstrap(VALUES, np.mean, 0.8, 500, 7)
+    assert metrics.bootstrap_ci(VALUES, np.mean, 0.8, 500, 7) == expected
+    summary = metrics.summarize(VALUES, np.mean, 0.8, 500, 7)
+    assert (summary["ci_low"], summary["ci_high"]) == expected
+    assert summary["value"] == float(np.mean(VALUES))
+
+
+def test_bootstrap_of_two_values_is_an_interval():
+    low, high = metrics.bootstrap_ci([0.0, 1.0], np.mean)
+    assert low == 0.0 and high == 1.0  # the 2.5 % and 97.5 % of 2000 resamples reach both ends
+
+
+def test_bootstrap_with_infinite_values_warns_nothing():
+    # numpy's interpolating percentile computes inf - inf when a resample's top values are
+    # infinite; bootstrap_ci silences that warning (the resulting interval is not pinned here:
+    # percentile95 gives nan there)
+    values = [1.0, 2.0, math.inf, math.inf, 3.0, math.inf]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        interval = metrics.bootstrap_ci(values, metrics.percentile95)
+    assert len(interval) == 2 and all(isinstance(bound, float) for bound in interval)
+
+
+def test_summary_of_one_and_of_no_values():
+    assert metrics.summarize([3.0]) == {"value": 3.0, "ci_low": 3.0, "ci_high": 3.0, "n": 1}
+    empty = metrics.summarize([])
+    assert set(empty) == {"value", "ci_low", "ci_high", "n"} and empty["n"] == 0
+    assert all(math.isnan(empty[key]) for key in ("value", "ci_low", "ci_high"))

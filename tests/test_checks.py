@@ -65,3 +65,35 @@ def test_count_takes_whole_numbers_in_range_and_names_the_argument():
     with pytest.raises(ValueError, match=r"n must be an integer in \[1, 5\], got 0"):
         checks.count("n", 0, 1, 5)
     assert checks.count("n", 5, 1, 5) == 5 and checks.count("n", 1, 1, 5) == 1
+
+
+# ---------------------------------------------------------------------------------------------
+# checks: the messages name what was expected and what was given
+
+
+def test_vector_messages_for_strings_say_how_many_numbers_were_expected():
+    from f3r_env.checks import vector
+
+    with pytest.raises(ValueError, match=r"^x must be a real number, got the string '0.5'$"):
+        vector("x", "0.5", 1)
+    with pytest.raises(ValueError, match=r"^x must be 2 real numbers, got the string '0.5'$"):
+        vector("x", "0.5", 2)
+
+
+def test_vector_takes_an_object_array_of_numbers():
+    """Only strings among the values are refused as strings: an object array of numbers (e.g.
+    ``Fraction``s) is numbers (the ``and`` of the dtype and element tests)."""
+    from fractions import Fraction
+
+    from f3r_env.checks import vector
+
+    assert vector("x", np.array([Fraction(1, 2), 2], dtype=object), 2) == (0.5, 2.0)
+    with pytest.raises(ValueError, match=r"^x must be 2 real numbers, got strings in"):
+        vector("x", np.array([1, "2"], dtype=object), 2)
+
+
+def test_config_message_names_the_type_given():
+    from f3r_env.checks import config
+
+    with pytest.raises(ValueError, match=r"^sensing must be None, one of \['a'\], a dict or a dict, got int$"):
+        config("sensing", 3, dict, {"a": 1})

@@ -670,3 +670,277 @@ def test_a_reset_that_fails_part_way_needs_a_reset_and_one_refused_at_once_chang
         env.step(np.zeros(3))
     env.reset(seed=1)
     assert not env.step(np.zeros(3))[2]
+
+
+# ---------------------------------------------------------------------------------------------
+# env: the action's accepted forms, the divergence and reset messages, reset_model, the target in
+# the camera frame, deep copies, human rendering on step, the image-centre cross
+
+
+def _env(**kwargs):
+    import gymnasium
+
+    import f3r_env  # noqa: F401
+
+    return gymnasium.make("Floating3R-v0", **kwargs).unwrapped
+
+
+def test_actions_as_object_arrays_of_numbers_are_taken_and_booleans_refused():
+    env = _env()
+    env.reset(seed=0)
+    as_objects = np.array([0.5, 0, np.float32(-0.25)], dtype=object)
+    assert env._check_action(as_objects) == [0.5, 0.0, -0.25]
+    env.step(as_objects)
+    np.testing.assert_array_equal(env.data.ctrl, [0.5, 0.0, -0.25])
+    for refused in (np.array([True, 0.0, 0.0], dtype=object), np.array([True, False, True])):
+        with pytest.raises(ValueError, match=r"^action must be 3 real numbers \(int or float\) in \[-1, 1\], got array"):
+            env.step(refused)
+    with pytest.raises(ValueError, match=r"^action must be 3 real numbers \(int or float\) in \[-1, 1\], got \[\[1, 2\], 3\]$"):
+        env.step([[1, 2], 3])  # ragged: numpy cannot make an array of it
+
+
+
+def test_a_step_before_reset_says_what_reset_sets():
+    from gymnasium.error import ResetNeeded
+
+    with pytest.raises(ResetNeeded) as error:
+        _env().step(np.zeros(3))
+    assert str(error.value) == ("Floating3REnv.step() before reset(): call reset() first (it sets the initial state "
+                                "and the target)")
+
+
+@pytest.mark.parametrize("sensing", [None, "camera"])
+def test_reset_model_gives_the_observation_of_the_envs_kind(sensing):
+    env = _env(sensing=sensing)
+    env.reset(seed=0)
+    observation = env.reset_model()
+    assert observation.shape == env.observation_space.shape == ((18,) if sensing is None else (17,))
+    assert np.all(np.isfinite(observation)) and env.observation_space.contains(observation)
+    if sensing is not None:
+        np.testing.assert_array_equal(observation, env._sensed)
+
+
+def test_target_in_camera_is_the_target_seen_from_the_camera_site():
+    import mujoco
+
+    from f3r_env.model import CAMERA_SITE
+
+    env = _env()
+    env.reset(seed=4)
+    env.step(np.array([0.3, -0.2, 0.1]))
+    site = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_SITE, CAMERA_SITE)
+    rotation = env.data.site_xmat[site].reshape(3, 3)
+    expected = rotation.T @ (env.target_position - env.data.site_xpos[site])
+    np.testing.assert_allclose(env.target_in_camera(), expected, rtol=0, atol=1e-12)
+    assert np.linalg.norm(expected) > 0.1
+
+
+def test_a_deep_copy_keeps_the_keywords_shared_objects_and_the_sensed_observation():
+    import copy
+
+    env = _env(precision_weight=0.5, target_motion="linear", sensing="camera")
+    env.reset(seed=2)
+    env.step(np.array([0.2, 0.1, 0.0]))
+    twin, generator = copy.deepcopy([env, env.np_random])
+    assert twin.precision_weight == 0.5 and twin.target_motion == "linear"
+    assert twin.np_random is generator and generator is not env.np_random  # one copy of a shared object
+    np.testing.assert_array_equal(twin._sensed, env._sensed)
+    for _ in range(3):
+        a, b = env.step(np.array([0.1, 0.0, -0.1])), twin.step(np.array([0.1, 0.0, -0.1]))
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1] == b[1]
+
+
+
+def test_a_reset_draws_angles_rates_and_base_rate_as_documented_and_reports_no_sight_rate_cost():
+    from gymnasium.utils import seeding
+
+    env = _env(joint_rate_std=0.1, base_angular_velocity_std=0.05)
+    _, info = env.reset(seed=11)
+    rng, _ = seeding.np_random(11)
+    angles = rng.uniform(-env.joint_angle_range, env.joint_angle_range, size=3)
+    rates = rng.normal(0.0, 0.1, size=3)
+    omega = rng.normal(0.0, 0.05, size=3)
+    np.testing.assert_allclose(env.data.qpos[7:10], angles, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(env.data.qvel[6:9], rates, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(env.data.qvel[3:6], omega, rtol=0, atol=1e-15)  # the level base: body = earth frame
+    assert info["reward_sight_rate"] == 0.0 and info["reward_pointing"] == 0.0
+
+
+def test_the_marker_is_drawn_on_the_line_of_sight_to_the_target():
+    import mujoco
+
+    from f3r_env.model import CAMERA_SITE, TARGET_MARKER
+
+    env = _env()
+    env.reset(seed=0, options={"target": (1.0, 2.0, 3.0)})
+    site = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_SITE, CAMERA_SITE)
+    camera = env.data.site_xpos[site]
+    marker = env.model.body_mocapid[mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, TARGET_MARKER)]
+    sight = np.array([1.0, 2.0, 3.0]) - camera
+    expected = camera + env.marker_distance * sight / np.linalg.norm(sight)
+    np.testing.assert_allclose(env.data.mocap_pos[marker], expected, rtol=0, atol=1e-12)
+
+
+def test_a_target_at_the_camera_stays_put_and_its_marker_is_on_the_optical_axis():
+    env = _env(target_motion="linear")
+    env.reset(seed=0)
+    camera = env._camera_pos.copy()  # the same start again: the same seed
+    observation, _ = env.reset(seed=0, options={"target": tuple(camera)})
+    assert np.all(np.isfinite(observation)) and np.all(env.target_velocity() == 0.0)
+    axis = env._camera_rot.reshape(3, 3)[:, 2]
+    marker = env.model.body_mocapid[env.model.body("target_marker").id]
+    np.testing.assert_allclose(env.data.mocap_pos[marker], camera + env.marker_distance * axis, rtol=0, atol=1e-12)
+    env.step(np.zeros(3))
+    assert np.all(np.isfinite(env.target_position))
+
+
+@pytest.mark.parametrize("direction", [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.6, 0.0, 0.8)])
+def test_a_linear_target_moves_across_the_line_of_sight_at_the_stated_rate_also_along_the_x_axis(direction):
+    env = _env(target_motion="linear")
+    env.reset(seed=0)
+    camera = env._camera_pos.copy()
+    env.reset(seed=0, options={"target": tuple(camera + 2.0 * np.array(direction))})
+    velocity = env.target_velocity()
+    assert np.all(np.isfinite(velocity))
+    assert abs(velocity @ direction) < 1e-12  # across the line of sight
+    assert np.linalg.norm(velocity) == pytest.approx(env.target_angular_speed * 2.0, rel=1e-12)
+
+
+def test_the_documented_keyword_defaults_are_the_constructors():
+    """The env docstring's table (Parameter | Type | Default | Description) against the signature."""
+    import ast
+    import inspect
+
+    from f3r_env.env import Floating3REnv
+
+    signature = inspect.signature(Floating3REnv.__init__).parameters
+    lines = [line.strip() for line in Floating3REnv.__doc__.splitlines()]
+    start = lines.index("| Parameter | Type | Default | Description |") + 2  # after the header and its rule
+    documented = {}
+    for row in lines[start:]:
+        if not row.startswith("| "):
+            break
+        name, _, default = (cell.strip() for cell in row.strip("|").split("|")[:3])
+        documented[name] = ast.literal_eval(default)
+    assert len(documented) >= 20 and set(documented) <= set(signature)
+    made = Floating3REnv()  # the defaults as the constructor applies them
+    for name, default in documented.items():
+        assert signature[name].default == default, name
+        if name != "params":  # None: the seed's values, Params()
+            assert getattr(made, name) == default, name
+
+
+def test_image_sizes_of_one_pixel_are_whole_numbers():
+    from f3r_env.env import _pixels
+
+    assert _pixels("width", 1) == 1 and _pixels("height", 2.0) == 2
+    with pytest.raises(ValueError, match=r"^width must be a whole number of pixels >= 1, got 0$"):
+        _pixels("width", 0)
+
+
+def test_reset_options_message_and_a_scenario_given_as_an_object():
+    from f3r_env.params import scenario
+
+    env = _env()
+    with pytest.raises(ValueError) as error:
+        env.reset(options="seed-example-1")
+    assert str(error.value) == ("options must be a mapping (None or a dict with keys from ['scenario', 'initial_state', "
+                                "'target', 'target_velocity']), got str 'seed-example-1'; e.g. options={'scenario': "
+                                "'seed-example-1'}")
+    by_name, _ = env.reset(seed=0, options={"scenario": "seed-example-1"})
+    as_object, _ = env.reset(seed=0, options={"scenario": scenario("seed-example-1")})
+    np.testing.assert_array_equal(by_name, as_object)
+
+
+def test_a_reset_state_beyond_float32_is_refused_with_the_way_out():
+    state = np.zeros(18)
+    state[15] = 1e39  # a joint rate beyond float32's range: the observation would be infinite
+    with pytest.raises(ValueError) as error:
+        _env().reset(seed=0, options={"initial_state": state})
+    assert str(error.value) == (
+        "the reset state gives a non-finite observation: initial_state velocities must be finite and far below "
+        "float32's range (episodes end above VELOCITY_LIMIT = 1e+06), and target / target_velocity must keep the "
+        "line-of-sight rate finite")
+
+
+def test_copies_and_pickles_keep_every_keyword():
+    import copy
+    import pickle
+
+    from f3r_env import Params
+
+    keywords = dict(params=Params(base_mass=10.0), sim_dt=0.0025, ctrl_dt=0.01, pointing_weight=0.9,
+                    ctrl_cost_weight=0.02, precision_weight=0.3, precision_scale_deg=2.0, sight_rate_cost_weight=0.1,
+                    target_motion="circular", target_angular_speed=0.2, target_circle_angle=0.05,
+                    target_distance_range=(3.0, 30.0), max_initial_pointing_error_deg=90.0, joint_angle_range=1.0,
+                    joint_rate_std=0.1, base_angular_velocity_std=0.01, marker_distance=2.0, render_mode="rgb_array",
+                    width=64, height=48, camera_name="external", sensing="camera", actuation="realistic")
+    env = _env(**keywords)
+    for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        for name in keywords:
+            assert getattr(twin, name) == getattr(env, name), name
+
+
+def test_env_ranges_and_messages_of_the_timesteps_and_params():
+    _env(ctrl_dt=10.0)  # the longest control period
+    for bad in (10.5, 0.001):  # above 10 s, below sim_dt
+        with pytest.raises(ValueError, match=rf"^ctrl_dt must be in \[0\.005, 10\.0\], got {bad}$"):
+            _env(ctrl_dt=bad)
+    with pytest.raises(ValueError, match=r"^params must be an f3r_env\.Params, a dict or None, got int$"):
+        _env(params=5)
+
+
+_ENV_RANGES = [  # keyword, values accepted at the ends of its range, refused values, the range as the message gives it
+    ("pointing_weight", [0.0], [-0.1], r"\[0\.0, inf\]"),
+    ("ctrl_cost_weight", [0.0], [-0.1], r"\[0\.0, inf\]"),
+    ("precision_weight", [0.0], [-0.1], r"\[0\.0, inf\]"),
+    ("precision_scale_deg", [1e-6, 180.0], [0.0, 181.0], r"\(0\.0, 180\.0\]"),
+    ("sight_rate_cost_weight", [0.0, 1e6], [-1.0, 2e6], r"\[0\.0, 1000000\.0\]"),
+    ("target_angular_speed", [0.0, 100.0], [-0.1, 100.5], r"\[0\.0, 100\.0\]"),
+    ("target_circle_angle", [1e-6, 1.0], [0.0, 1.5], r"\(0\.0, 1\.0\]"),
+    ("max_initial_pointing_error_deg", [0.0, 180.0], [-1.0, 181.0], r"\[0\.0, 180\.0\]"),
+    ("joint_angle_range", [0.0, math.pi], [-0.1, 3.2], r"\[0\.0, 3\.14159\d*\]"),
+    ("joint_rate_std", [0.0, 100.0], [-1.0, 100.5], r"\[0\.0, 100\.0\]"),
+    ("base_angular_velocity_std", [0.0, 100.0], [-1.0, 100.5], r"\[0\.0, 100\.0\]"),
+    ("marker_distance", [1e-6], [0.0], r"\(0\.0, inf\]"),
+]
+
+
+@pytest.mark.parametrize(("name", "accepted", "refused", "accepted_range"), _ENV_RANGES, ids=[r[0] for r in _ENV_RANGES])
+def test_env_keyword_ranges_at_both_ends(name, accepted, refused, accepted_range):
+    for value in accepted:
+        assert getattr(_env(**{name: value}), name) == value
+    for value in refused:
+        with pytest.raises(ValueError, match=rf"^{name} must be in {accepted_range}, got {value}$"):
+            _env(**{name: value})
+
+
+def test_timesteps_and_the_distance_range_at_their_ends():
+    assert _env(sim_dt=1.0, ctrl_dt=1.0).sim_dt == 1.0
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match=rf"^sim_dt must be in \(0\.0, 1\.0\], got {bad}$"):
+            _env(sim_dt=bad, ctrl_dt=2.0)
+    with pytest.raises(ValueError, match=r"^ctrl_dt must be a whole multiple of sim_dt = 0\.005, got 0\.020000001$"):
+        _env(ctrl_dt=0.020000001)  # 5e-8 of a step off: beyond the 1e-9 relative tolerance
+    assert _env(target_distance_range=(1.0, 1.0)).target_distance_range == (1.0, 1.0)
+    with pytest.raises(ValueError, match=r"^target_distance_range\[0\] must be in \(0\.0, inf\], got 0\.0$"):
+        _env(target_distance_range=(0.0, 1.0))
+    with pytest.raises(ValueError, match=r"^target_distance_range must be \(low, high\) with low <= high, got \(2\.0, 1\.0\)$"):
+        _env(target_distance_range=(2.0, 1.0))
+
+
+def test_the_spaces_are_float32():
+    for env in (_env(), _env(sensing="camera")):
+        assert env.observation_space.dtype == np.float32 and env.action_space.dtype == np.float32
+
+
+
+def test_a_model_with_its_joints_elsewhere_is_refused(monkeypatch):
+    from f3r_env import env as env_module
+
+    monkeypatch.setattr(env_module, "JOINTS", ("theta2", "theta1", "theta3"))
+    with pytest.raises(RuntimeError) as error:
+        _env()
+    assert str(error.value) == "floating3r.xml: expected the joints at qpos 7..9 after the free joint"
+

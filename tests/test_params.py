@@ -151,3 +151,47 @@ def test_initial_state_converts_to_mujoco_qpos_qvel():
     # d(gamma) alone is a rotation about the base's own x axis.
     np.testing.assert_allclose(state.qvel[3:6], [0.7, 0.0, 0.0], atol=1e-15)
     np.testing.assert_allclose(state.qvel[[0, 1, 2, 6, 7, 8]], [1, 0, 0, 1, 2, 3])
+
+
+# ---------------------------------------------------------------------------------------------
+# params: stored as checked, every bound, the triangle inequality at its boundary, Scenario's checks
+
+
+def test_params_store_each_checked_value():
+    from f3r_env import Params
+
+    params = Params(base_mass=np.int64(20), link_masses=[1, 1, 1], joint_stiffness=[0, 0, 0], joint_damping=[0, 1, 0],
+                    gravity=np.int64(0), base_inertia=np.float32(2.0), torque_limits=[1, 1, 0.5],
+                    link_inertias=[[1, 1, 1], [1, 1, 1], [1, 1, 1]])
+    for name in ("base_mass", "gravity", "base_inertia"):
+        assert type(getattr(params, name)) is float, name
+    for name in ("link_masses", "joint_stiffness", "joint_damping", "torque_limits"):
+        stored = getattr(params, name)
+        assert type(stored) is tuple and all(type(x) is float for x in stored), name
+    assert params.link_inertias == ((1.0, 1.0, 1.0),) * 3 and all(type(row) is tuple for row in params.link_inertias)
+
+
+def test_params_bounds_and_the_inertia_triangle_inequality():
+    from f3r_env import Params
+
+    with pytest.raises(ValueError, match=r"^joint_damping\[1\] must be in \[0.0, inf\]"):
+        Params(joint_damping=(0.0, -0.1, 0.0))
+    with pytest.raises(ValueError, match=r"^link_inertias must be a 3x3 array of reals"):
+        Params(link_inertias=[[1 + 1j, 1, 1], [1, 1, 1], [1, 1, 1]])  # complex: not reals, as a whole
+    for moments in ((1.0, 1.0, 2.0), (2.0, 1.0, 1.0), (1.0, 2.0, 1.0)):  # equality is allowed, each way
+        assert Params(link_inertias=(moments, (1.0, 1.0, 1.0), (1.0, 1.0, 1.0))).link_inertias[0] == moments
+    message = (r"^link_inertias\[0\] = \(.*\) violates the triangle inequality of principal moments "
+               r"\(each moment must be <= the sum of the other two\)$")
+    for moments in ((1.0, 1.0, 2.1), (2.1, 1.0, 1.0), (1.0, 2.1, 1.0)):  # each of the three conditions alone
+        with pytest.raises(ValueError, match=message):
+            Params(link_inertias=(moments, (1.0, 1.0, 1.0), (1.0, 1.0, 1.0)))
+
+
+def test_scenario_checks_params_and_takes_an_initial_state_as_an_array():
+    from f3r_env.params import InitialState, Scenario
+
+    with pytest.raises(ValueError, match=r"^params must be an f3r_env\.Params, got int$"):
+        Scenario(params=5)
+    scenario = Scenario(initial_state=np.zeros(18), target=[1, 2, 3])
+    assert isinstance(scenario.initial_state, InitialState) and scenario.initial_state == InitialState()
+    assert type(scenario.target) is tuple and scenario.target == (1.0, 2.0, 3.0)  # stored as checked

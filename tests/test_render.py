@@ -79,3 +79,76 @@ def test_external_camera_and_depth():
     depth = depth_env.render()
     assert depth.shape == (120, 160) and np.isfinite(depth).all()
     assert depth.min() < depth.max()
+
+
+
+def _env(**kwargs):
+    """The unwrapped ``Floating3REnv`` that ``gymnasium.make("Floating3R-v0", **kwargs)`` builds."""
+    return gymnasium.make("Floating3R-v0", **kwargs).unwrapped
+
+def test_a_human_render_mode_renders_after_each_step():
+    env = _env(render_mode="human")
+    calls = []
+    env.render = lambda: calls.append(env.data.time)  # no window here: count the calls
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+    env.step(np.zeros(3))
+    assert len(calls) == 3 and calls[1] < calls[2]
+
+
+def _expected_cross(height: int, width: int) -> np.ndarray:
+    """The documented cross, pixel by pixel: arms of max(3, min/20) px, a gap of max(2, min/60) px."""
+    mask = np.zeros((height, width), bool)
+    cy, cx = (height - 1) / 2, (width - 1) / 2
+    short = min(height, width)
+    arm, gap = max(3, short // 20), max(2, short // 60)
+    for r in range(height):
+        if gap <= abs(r - cy) <= arm:
+            mask[r, int(round(cx))] = True
+    for c in range(width):
+        if gap <= abs(c - cx) <= arm:
+            mask[int(round(cy)), c] = True
+    return mask
+
+
+@pytest.mark.parametrize("size", [(480, 640), (48, 64), (31, 17), (120, 120), (600, 200), (130, 130), (151, 151)])
+# (130: an arm of 130 / 20 = 6.5 px would reach the rows 6.5 px from an even image's centre; 151: a gap
+# of 151 / 60 = 2.5 px would leave out the rows 2 px from an odd image's centre: the floors decide)
+def test_the_image_centre_cross_is_green_where_documented_and_nothing_else(size):
+    from f3r_env.env import _mark_image_centre
+
+    image = np.full((*size, 3), 7, np.uint8)
+    _mark_image_centre(image)
+    mask = _expected_cross(*size)
+    np.testing.assert_array_equal(image[mask], np.tile([0, 255, 0], (mask.sum(), 1)))
+    np.testing.assert_array_equal(image[~mask], 7)
+
+
+def test_only_the_eye_cameras_colour_image_gets_the_cross():
+    from f3r_env.model import EXTERNAL_CAMERA
+
+    cross = _expected_cross(48, 64)
+    eye = _env(render_mode="rgb_array", width=64, height=48)
+    eye.reset(seed=0)
+    image = eye.render()
+    assert np.all(image[cross] == [0, 255, 0])
+    external = _env(render_mode="rgb_array", width=64, height=48, camera_name=EXTERNAL_CAMERA)
+    external.reset(seed=0)
+    assert not np.all(external.render()[cross] == [0, 255, 0])
+    depth = _env(render_mode="depth_array", width=64, height=48)
+    depth.reset(seed=0)
+    assert depth.render().shape == (48, 64)  # a depth image is left as measured
+
+
+def test_the_external_camera_renders_another_view_than_the_eye():
+    from f3r_env.model import EXTERNAL_CAMERA
+
+    images = []
+    for name in ("eye", EXTERNAL_CAMERA):
+        env = _env(render_mode="rgb_array", width=64, height=48, camera_name=name)
+        env.reset(seed=0)
+        image = env.render()
+        image[_expected_cross(48, 64)] = 0  # the eye view's cross aside
+        images.append(image.astype(int))
+    assert np.abs(images[0] - images[1]).mean() > 5.0
+

@@ -225,3 +225,64 @@ def test_the_health_check_bounds_the_line_of_sight_rate_in_both_directions(acros
     for speed, healthy in ((2.0 * RATE_LIMIT, False), (0.5 * RATE_LIMIT, True)):  # |r1| + |r2| = 1.4 v at most
         env._target_state[:] = (*(camera + rotation[:, 2]), *(rotation @ (sign * speed * np.array(across))))
         assert (env._observer.observe() is not None) == healthy, (speed, sign)
+
+
+
+def _env(**kwargs):
+    """The unwrapped ``Floating3REnv`` that ``gymnasium.make("Floating3R-v0", **kwargs)`` builds."""
+    return gymnasium.make("Floating3R-v0", **kwargs).unwrapped
+
+# ---------------------------------------------------------------------------------------------
+# observation: the health bound on the line-of-sight rate counts its third component too
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_the_health_check_bounds_a_line_of_sight_rate_along_the_optical_axis(sign):
+    """A target 1 m to the camera's right (x4) moving along the optical axis z4 at v m/s: the rate
+    is v 1/s along z4, its third component (the across-the-axis cases are in test_robust_faults)."""
+    from f3r_env.env import Floating3REnv
+    from f3r_env.observation import RATE_LIMIT
+
+    env = Floating3REnv()
+    env.reset(seed=0, options={"initial_state": np.zeros(18)})
+    camera = env.data.site_xpos[env.camera_site_id].copy()
+    rotation = env.data.site_xmat[env.camera_site_id].reshape(3, 3).copy()
+    for speed, healthy in ((2.0 * RATE_LIMIT, False), (0.5 * RATE_LIMIT, True)):
+        env._target_state[:] = (*(camera + rotation[:, 0]), *(sign * speed * rotation[:, 2]))
+        assert (env._observer.observe() is not None) == healthy, (speed, sign)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_velocity_of_exactly_the_limit_is_healthy(sign):
+    from f3r_env.env import Floating3REnv
+    from f3r_env.observation import VELOCITY_LIMIT
+
+    env = Floating3REnv()
+    env.reset(seed=0, options={"initial_state": np.zeros(18)})
+    env.data.qvel[6] = sign * VELOCITY_LIMIT  # "beyond this" is unhealthy: the limit itself is not
+    assert env._observer.observe() is not None
+    env.data.qvel[6] = sign * np.nextafter(VELOCITY_LIMIT, math.inf)
+    assert env._observer.observe() is None
+
+def test_divergence_names_mujocos_warnings_or_the_health_limits():
+    import mujoco
+
+    from f3r_env.env import RATE_LIMIT, VELOCITY_LIMIT
+
+    env = _env()
+    env.reset(seed=0)
+    assert env._divergence() == (f"a velocity beyond {VELOCITY_LIMIT:g}, a line-of-sight rate of {RATE_LIMIT:g} or "
+                                 "more (|r1| + |r2| + |r3|), or a non-finite state")
+    env.data.warning.number[int(mujoco.mjtWarning.mjWARN_BADQACC)] = 1
+    env.data.warning.number[int(mujoco.mjtWarning.mjWARN_BADCTRL)] = 2
+    assert env._divergence() == "MuJoCo warning: mjWARN_BADQACC, mjWARN_BADCTRL"
+
+
+def test_a_diverged_step_earns_the_worst_reward_of_the_weights():
+    state = np.zeros(18)
+    state[15] = 2e6  # a joint rate above VELOCITY_LIMIT: the first step diverges
+    env = _env(pointing_weight=2.0, ctrl_cost_weight=0.01, precision_weight=0.5)
+    env.reset(seed=0, options={"initial_state": state})
+    _, reward, terminated, _, info = env.step(np.ones(3))
+    assert terminated and info["diverged"]
+    assert reward == pytest.approx(-4.0 * 2.0 - 3.0 * 0.01 - 0.5, abs=1e-12)

@@ -473,3 +473,185 @@ def test_a_randomised_frame_rate_above_the_control_rate_is_refused_when_built():
     with pytest.raises(ValueError, match=r"frame_rate must be in \(0, 50\] Hz"):
         Sensors(config, DT, FOVY)
     Sensors(config, 1 / 60, FOVY)
+
+
+# ---------------------------------------------------------------------------------------------
+# sensing: configs stored as checked and bounded at both ends, the randomisation ranges (their
+# forms, order, messages), the sensor models' noise, bias and quantisation exactly as documented
+
+
+def test_sensing_configs_store_each_checked_value():
+    from f3r_env.sensing import CameraConfig, EncoderConfig, GyroConfig
+
+    camera = CameraConfig(image_width=np.int64(640), image_height=np.int64(480), fovy_deg=np.int64(60),
+                          frame_rate=np.int64(30), centroid_noise_px=np.int64(0), quantisation_px=np.int64(1))
+    for name, kind in (("image_width", int), ("image_height", int), ("fovy_deg", float), ("frame_rate", float),
+                       ("centroid_noise_px", float), ("quantisation_px", float), ("latency_frames", int)):
+        assert type(getattr(camera, name)) is kind, name
+    encoders = EncoderConfig(counts_per_revolution=np.int64(4096), noise_deg=np.int64(0))
+    assert type(encoders.counts_per_revolution) is int and type(encoders.noise_deg) is float
+    gyro = GyroConfig(noise_density_deg=np.int64(0), bias_std_deg=np.int64(0), bias_walk_deg=np.int64(0))
+    for name in ("noise_density_deg", "bias_std_deg", "bias_walk_deg"):
+        assert type(getattr(gyro, name)) is float, name
+    assert camera.to_dict() == {"image_width": 640, "image_height": 480, "fovy_deg": 60.0, "frame_rate": 30.0,
+                                "latency_frames": 1, "centroid_noise_px": 0.0, "quantisation_px": 1.0,
+                                "when_lost": "zeros"}
+
+
+def test_sensing_config_bounds_at_both_ends():
+    from f3r_env.sensing import CameraConfig, EncoderConfig, GyroConfig, check_fovy_deg
+
+    assert CameraConfig(image_height=1).image_height == 1 and CameraConfig(image_height=100_000).image_height == 100_000
+    with pytest.raises(ValueError, match=r"^image_height must be an integer in \[1, 100000\], got 100001$"):
+        CameraConfig(image_height=100_001)
+    assert EncoderConfig(counts_per_revolution=2 ** 32).counts_per_revolution == 2 ** 32
+    with pytest.raises(ValueError, match=r"^counts_per_revolution must be an integer in \[2, 4294967296\]"):
+        EncoderConfig(counts_per_revolution=2 ** 32 + 1)
+    assert GyroConfig(bias_std_deg=100.0).bias_std_deg == 100.0
+    for bad in (-0.1, 100.5):
+        with pytest.raises(ValueError, match=r"^bias_std_deg must be in \[0.0, 100.0\]"):
+            GyroConfig(bias_std_deg=bad)
+    assert check_fovy_deg(0.5) == 0.5  # any angle in (0, 180)
+    for bad in ("60", True, 0.0, 180.0):
+        with pytest.raises(ValueError, match=r"^fovy_deg must be a number in \(0, 180\) degrees"):
+            check_fovy_deg(bad)
+
+
+def test_is_number_takes_real_numbers_but_not_booleans_or_strings():
+    from f3r_env.sensing import _is_number
+
+    assert _is_number(1) and _is_number(0.5) and _is_number(np.float32(2)) and _is_number(np.int8(3))
+    assert not _is_number(True) and not _is_number(np.bool_(False)) and not _is_number("1") and not _is_number(None)
+
+
+def test_randomisation_ranges_forms_order_and_messages():
+    from f3r_env.actuation import ActuationConfig
+    from f3r_env.sensing import SensingConfig
+
+    given = {"gyro.bias_std_deg": (0.0, 0.1), "camera.latency_frames": (2, 2), "encoders.noise_deg": (0.05, 0.0625)}
+    config = SensingConfig(randomise=given)
+    assert config.randomise == (("camera.latency_frames", 2, 2), ("encoders.noise_deg", 0.05, 0.0625),
+                                ("gyro.bias_std_deg", 0.0, 0.1))  # sorted by name (not as given, not by low)
+    assert SensingConfig(randomise=config.randomise) == config  # the stored form is accepted as it is
+    assert SensingConfig().replace(randomise=given).randomise == config.randomise
+    with pytest.raises(ValueError, match=r"^SensingConfig\.randomise: each field may have one range, got more for "
+                                         r"\['camera\.latency_frames'\]$"):
+        SensingConfig(randomise=(("camera.latency_frames", 0, 2), ("camera.latency_frames", 1, 1)))
+    cases = [({3: (0, 1)}, r"^SensingConfig\.randomise: field names must be strings, got 3$"),
+             ({"camera.latency_frames": (-1, 2)}, r"^SensingConfig\.randomise\['camera\.latency_frames'\] = \(-1, 2\): "
+                                                  r"latency_frames range low must be an integer"),
+             ({"camera.centroid_noise_px": ("a", 1)}, r"^SensingConfig\.randomise\[.*\] = .*: centroid_noise_px range low must"),
+             ({"camera.centroid_noise_px": (0.1, "b")}, r"^SensingConfig\.randomise\[.*\] = .*: centroid_noise_px range high must"),
+             ({"camera.a.b": (0, 1)}, r"cannot randomise CameraConfig\.a\.b: randomisable fields are")]
+    for randomise, message in cases:
+        with pytest.raises(ValueError, match=message):
+            SensingConfig(randomise=randomise)
+    with pytest.raises(ValueError, match=r"^camera must be an f3r_env\.sensing\.CameraConfig or a dict, got int$"):
+        SensingConfig(camera=5)
+    joints = ActuationConfig(randomise={"torque_saturation": ([0.5, 0.6, 0.7], 1.0)}).randomise
+    assert joints == (("torque_saturation", (0.5, 0.6, 0.7), (1.0, 1.0, 1.0)),)  # a list end, a scalar end
+    for bounds, end in ((("x", 1.0), "low"), ((0.5, [1.0, "y", 1.0]), "high")):
+        with pytest.raises(ValueError, match=rf"torque_saturation range {end} must be 3 real numbers"):
+            ActuationConfig(randomise={"torque_saturation": bounds})
+    assert ActuationConfig(randomise={"delay_steps": (1, 1)}).randomise == (("delay_steps", 1, 1),)  # low == high
+
+
+def test_an_integer_range_draws_from_its_low_end_up():
+    from f3r_env.sensing import SensingConfig
+
+    config = SensingConfig(randomise={"camera.latency_frames": (2, 3)})
+    rng = np.random.default_rng(0)
+    drawn = {config.sample(rng).camera.latency_frames for _ in range(40)}
+    assert drawn == {2, 3}
+
+
+def _camera(**changes):
+    from f3r_env.sensing import CameraConfig, CameraSensor
+
+    return CameraSensor(CameraConfig.ideal(**changes), 0.02, 60.0)
+
+
+def test_sensor_models_name_ctrl_dt_and_keep_their_config():
+    from f3r_env.sensing import CameraConfig, CameraSensor, EncoderConfig, Encoders, Gyro, GyroConfig
+
+    configs = {"camera": CameraConfig(), "encoders": EncoderConfig(), "gyro": GyroConfig()}
+    makers = {"camera": lambda dt: CameraSensor(configs["camera"], dt, 60.0),
+              "encoders": lambda dt: Encoders(configs["encoders"], dt), "gyro": lambda dt: Gyro(configs["gyro"], dt)}
+    for name, make in makers.items():
+        assert make(0.02).config is configs[name], name
+        for bad in (0.0, -0.02):
+            with pytest.raises(ValueError, match=r"^ctrl_dt must be in \(0\.0, inf\], got"):
+                make(bad)
+    with pytest.raises(ValueError, match=r"^fovy_deg: the camera config has none, so the MJCF camera's must be given$"):
+        CameraSensor(CameraConfig(), 0.02)
+    assert CameraSensor(CameraConfig(), 0.02, 60.0).output == (0.0, 0.0, 0.0, 0.0, 0.0)  # nothing before reset
+    assert Gyro(GyroConfig(), 0.02).bias == (0.0, 0.0, 0.0)  # no bias before reset draws one
+
+
+def test_camera_sees_a_near_target_measures_its_rate_from_zero_and_quantises_both_axes():
+    rng = np.random.default_rng(0)
+    camera = _camera()
+    assert camera.in_view(0.0, 0.0, 0.5)  # half a metre ahead, on the axis
+    assert camera.reset(rng, (0.0, 0.0, 0.5)) == (1.0, 0.0, 0.0, 0.0, 0.0)
+    visible, x, y, rate_x, rate_y = camera.step(rng, (0.01, 0.02, 0.5))
+    assert (visible, x, y) == (1.0, 0.02, 0.04)
+    assert rate_x == pytest.approx(0.02 / 0.02) and rate_y == pytest.approx(0.04 / 0.02)  # from x = 0 too
+    coarse = _camera(quantisation_px=2.0)
+    f = coarse.focal_px
+    _, x, y, _, _ = coarse.reset(rng, (3.3 / f, 2.9 / f, 1.0))
+    assert (x * f, y * f) == pytest.approx((4.0, 2.0))  # 3.3 px and 2.9 px on a 2-pixel grid
+
+
+def test_camera_noise_is_the_generators_normal_draws_added():
+    camera = _camera(centroid_noise_px=0.5)
+    f = camera.focal_px
+    _, x, y, _, _ = camera.reset(np.random.default_rng(7), (10.0 / f, -20.0 / f, 1.0))
+    nx, ny = np.random.default_rng(7).standard_normal(2)
+    assert (x * f, y * f) == pytest.approx((10.0 + 0.5 * nx, -20.0 + 0.5 * ny), abs=1e-9)
+
+
+def test_encoders_add_the_generators_noise_and_count_every_joint_from_zero():
+    from f3r_env.sensing import EncoderConfig, Encoders
+
+    noisy = Encoders(EncoderConfig(counts_per_revolution=None, noise_deg=1.0), 0.02)
+    reading = noisy.measure(np.random.default_rng(3), (0.1, 0.2, 0.3))
+    expected = np.array([0.1, 0.2, 0.3]) + math.radians(1.0) * np.random.default_rng(3).standard_normal(3)
+    np.testing.assert_allclose(reading, expected, rtol=0, atol=1e-15)
+    counted = Encoders(EncoderConfig(counts_per_revolution=8, noise_deg=0.0), 0.02)
+    step = 2 * math.pi / 8
+    angles = (-0.1, 7.0, -7.0)  # below zero and beyond a turn: wrapped into [0, 2 pi)
+    expected = [(math.floor(a / step) * step) % (2 * math.pi) for a in angles]
+    np.testing.assert_allclose(counted.measure(None, angles), expected, rtol=0, atol=1e-12)
+
+
+def test_gyro_reads_rate_plus_bias_plus_the_generators_noise_and_walks_by_its_draws():
+    from f3r_env.sensing import Gyro, GyroConfig
+
+    omega = (0.1, -0.2, 0.3)
+    biased = Gyro(GyroConfig(noise_density_deg=0.0, bias_std_deg=1.0, bias_walk_deg=0.0), 0.02)
+    reading = biased.reset(np.random.default_rng(5), omega)
+    bias = math.radians(1.0) * np.random.default_rng(5).standard_normal(3)
+    np.testing.assert_allclose(biased.bias, bias, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(reading, np.add(omega, bias), rtol=0, atol=1e-15)
+    white = Gyro(GyroConfig(noise_density_deg=1.0, bias_std_deg=0.0, bias_walk_deg=0.0), 0.02)
+    reading = white.reset(np.random.default_rng(5), omega)  # no bias drawn: the first draws are the noise
+    noise = math.radians(1.0) / math.sqrt(0.02) * np.random.default_rng(5).standard_normal(3)
+    np.testing.assert_allclose(reading, np.add(omega, noise), rtol=0, atol=1e-14)
+    walking = Gyro(GyroConfig(noise_density_deg=0.0, bias_std_deg=0.0, bias_walk_deg=1.0), 0.02)
+    walking.reset(np.random.default_rng(9), omega)
+    walking.step(np.random.default_rng(9), omega)
+    walk = math.radians(1.0) * math.sqrt(0.02) * np.random.default_rng(9).standard_normal(3)
+    np.testing.assert_allclose(walking.bias, walk, rtol=0, atol=1e-15)
+
+def test_gyro_reads_rate_plus_bias_plus_noise_when_both_are_on():
+    """Bias and white noise together (each alone is pinned above): the turn-on bias's three draws
+    come first, then the reading's noise."""
+    from f3r_env.sensing import Gyro, GyroConfig
+
+    omega = (0.1, -0.2, 0.3)
+    gyro = Gyro(GyroConfig(noise_density_deg=1.0, bias_std_deg=1.0, bias_walk_deg=0.0), 0.02)
+    reading = gyro.reset(np.random.default_rng(5), omega)
+    draws = np.random.default_rng(5).standard_normal(6)
+    bias = math.radians(1.0) * draws[:3]
+    noise = math.radians(1.0) / math.sqrt(0.02) * draws[3:]
+    np.testing.assert_allclose(reading, np.add(omega, bias) + noise, rtol=0, atol=1e-14)
