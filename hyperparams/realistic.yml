@@ -8,7 +8,7 @@
 #   python -m rl_zoo3.train --algo ppo --env Floating3RCamera-v0 --gym-packages f3r_env \
 #       --conf-file hyperparams/realistic.yml --seed 1 --torch-threads 1 --vec-env dummy
 #
-# docs/realistic_agent.md: the measurement that chose frame stacking over RecurrentPPO, the
+# docs/reports/realistic_agent.md: the measurement that chose frame stacking over RecurrentPPO, the
 # training times and the held-out results against the proportional baseline.
 Floating3RCamera-v0:
   env_kwargs:

@@ -27,7 +27,7 @@ except ModuleNotFoundError:  # Python 3.10
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 DOCS = ROOT / "docs"
-PAGES = [README, ROOT / "CHANGELOG.md", *sorted(DOCS.glob("*.md"))]
+PAGES = [README, ROOT / "CHANGELOG.md", *sorted(DOCS.glob("*.md")), *sorted(DOCS.glob("reports/*.md"))]
 README_MAX_LINES = 250
 
 _FENCE = re.compile(r"^```.*?^```", re.M | re.S)
@@ -276,7 +276,7 @@ def test_ppo_throughput_table_is_the_committed_run():
 def test_servo_gains_the_pages_state_are_the_codes():
     """The joint-rate servo's default gains (f3r_env.interfaces.SERVO_GAIN) where docs/learning.md
     and hyperparams/ppo.yml state them, and the encoder servo's (agents.zoo.ENCODER_SERVO_GAIN) in
-    docs/realistic_agent.md."""
+    docs/reports/realistic_agent.md."""
     from agents.zoo import ENCODER_SERVO_GAIN
     from f3r_env.interfaces import SERVO_GAIN
 
@@ -289,7 +289,7 @@ def test_servo_gains_the_pages_state_are_the_codes():
     assert [row[0] for row in default_rows] == [f"**{written(SERVO_GAIN)}** (the default)"]
     assert f"at its default\n# gains {written(SERVO_GAIN)}:" in (ROOT / "hyperparams" / "ppo.yml").read_text()
     assert (f"`agents.zoo.ENCODER_SERVO_GAIN` = {written(ENCODER_SERVO_GAIN)}"
-            in " ".join((DOCS / "realistic_agent.md").read_text().split()))
+            in " ".join((DOCS / "reports" / "realistic_agent.md").read_text().split()))
 
 
 def test_seed_table_is_f3r_env_seeds():
@@ -378,7 +378,7 @@ def test_speed_prose_quotes_the_committed_run():
 
 # -- what the pages name exists: commands, files, env ids, test counts ----------------------------
 
-CURRENT_PAGES = [README, *sorted(DOCS.glob("*.md"))]  # CHANGELOG.md names what was, too
+CURRENT_PAGES = [README, *sorted(DOCS.glob("*.md")), *sorted(DOCS.glob("reports/*.md"))]  # CHANGELOG.md names what was, too
 _PATH = re.compile(r"(?<![\w/.])((?:scripts|tests|agents|f3r_env|f3r_bench|f3r_train|results|assets)/[\w./*<>-]*\w)")
 
 
