@@ -29,12 +29,13 @@ from f3r_env.model import (
     build_model,
     check_joint_stability,
 )
-from f3r_env.observation import RATE_LIMIT, VELOCITY_LIMIT, Observer, fine_sight
+from f3r_env.observation import RATE_LIMIT, VELOCITY_LIMIT, Observer, Quantities, fine_sight
 from f3r_env.params import InitialState, Params, Scenario, scenario
 from f3r_env.sensing import SENSED_OBSERVATION_NAMES, Sensors, sensing_config
 
 __all__ = ["Floating3REnv", "TARGET_MOTIONS", "OBSERVATION_NAMES", "SENSED_OBSERVATION_NAMES", "RESET_OPTIONS",
-           "VELOCITY_LIMIT", "FINE_SIGHT_NAMES", "SENSED_FINE_SIGHT_NAMES", "sight_rate_term", "observation_names"]
+           "VELOCITY_LIMIT", "FINE_SIGHT_NAMES", "SENSED_FINE_SIGHT_NAMES", "REWARD_TERMS", "sight_rate_term",
+           "observation_names"]
 
 TARGET_MOTIONS = ("static", "linear", "circular")
 RESET_OPTIONS = ("scenario", "initial_state", "target", "target_velocity")
@@ -46,6 +47,14 @@ OBSERVATION_NAMES = (
     "theta1_rate", "theta2_rate", "theta3_rate",
     "base_omega_x", "base_omega_y", "base_omega_z",
 )
+REWARD_TERMS = ("reward_pointing", "reward_ctrl", "reward_precision", "reward_sight_rate")
+"""The names of the reward's terms, in the order :meth:`Floating3REnv._get_rew` adds them; each is a
+key of ``info`` (0.0 after ``reset``)."""
+_NO_REWARD = dict.fromkeys(REWARD_TERMS, 0.0)
+_WORST = (4.0, math.inf, 3.0)
+"""The worst state of the reward's terms (:meth:`Floating3REnv._get_rew`'s arguments): the pointing
+cost at its bound 4 (the target behind the camera), the pointing angle beyond every precision scale
+and every action at +-1."""
 FINE_SIGHT_NAMES = ("fine_los_x", "fine_los_y")
 """The two entries ``fine_sight_scale`` > 0 appends to the ideal observation: tanh(los_x / scale), tanh(los_y / scale)."""
 SENSED_FINE_SIGHT_NAMES = ("fine_image_x", "fine_image_y")
@@ -431,9 +440,6 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._marker = model.body(TARGET_MARKER).mocapid[0]
         if [model.joint(j).qposadr[0] for j in JOINTS] != [7, 8, 9]:
             raise RuntimeError("floating3r.xml: expected the joints at qpos 7..9 after the free joint")
-        # The worst reward terms: the pointing cost at its bound 4, every action at +-1, no precision.
-        self._worst_terms = (-4.0 * self.pointing_weight, -3.0 * self.ctrl_cost_weight, -self.precision_weight)
-        self._worst_reward = sum(self._worst_terms)
         self._target_start = (0.0, 0.0, 0.0)
         self._target_velocity = (0.0, 0.0, 0.0)
         self._circle_axes = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
@@ -529,35 +535,41 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         """The seed's e: the target in the camera frame {4} [m], for the current state."""
         return geometry.target_in_camera(self._camera_pos, self._camera_rot, self._target_state[:3])
 
-    def _get_rew(self, pointing_cost: float, angle: float, action_squared: float) -> tuple[float, tuple[float, ...]]:
-        """(reward, (reward_pointing, reward_ctrl, reward_precision)) for the pointing cost
-        2 (1 - cos(angle)), the pointing angle [rad] and the squared norm of the clipped action."""
+    def _get_rew(self, pointing_cost: float, angle: float, action_squared: float) -> tuple[float, dict[str, float]]:
+        """The reward and its terms by name (:data:`REWARD_TERMS`), the one definition of both:
+        of the pointing cost 2 (1 - cos(angle)) in [0, 4], the pointing angle [rad], the squared
+        norm of the clipped action, and the line of sight's rate in the last healthy observation
+        (the ideal observation's entries 3:6 in {4}, 1/s; the true rate, also with ``sensing``).
+
+        The sum is formed in the order of :data:`REWARD_TERMS`, the sight-rate term last (the order
+        :class:`f3r_env.interfaces.SightRateCost` adds it in). A diverged step's reward is this
+        function at :data:`_WORST` (the lowest value of its first three terms)."""
         reward_pointing = -self.pointing_weight * pointing_cost
         reward_ctrl = -self.ctrl_cost_weight * action_squared
         reward_precision = 0.0
         if self.precision_weight:
             ratio = angle / self._precision_scale
             reward_precision = self.precision_weight * (math.exp(-ratio * ratio) - 1.0)
-        return (reward_pointing + reward_ctrl + reward_precision,
-                (reward_pointing, reward_ctrl, reward_precision))
+        reward = reward_pointing + reward_ctrl + reward_precision
+        reward_sight_rate = 0.0
+        if self.sight_rate_cost_weight:
+            reward_sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation, self._sight_rate_limit)
+            reward = reward + reward_sight_rate
+        return reward, {"reward_pointing": reward_pointing, "reward_ctrl": reward_ctrl,
+                        "reward_precision": reward_precision, "reward_sight_rate": reward_sight_rate}
 
-    def _info(self, quantities: tuple[float, ...], reward_terms=(0.0, 0.0, 0.0),
-              reward_sight_rate: float = 0.0) -> dict[str, Any]:
-        """The step's ``info`` from the Observer's quantities (``f3r_env.observation.QUANTITIES``),
-        the terms of :meth:`_get_rew` and the sight-rate term."""
-        e1, e2, e3, _, _, _, error1, error2, angle, _ = quantities
+    def _info(self, quantities: Quantities, reward_terms: Mapping[str, float] = _NO_REWARD) -> dict[str, Any]:
+        """The step's ``info`` from the Observer's :class:`~f3r_env.observation.Quantities` and
+        the reward's terms by name (:meth:`_get_rew`; 0.0 each after ``reset``)."""
         return {
-            "error1": error1,
-            "error2": error2,
-            "pointing_angle": angle,
-            "target_in_camera": np.array((e1, e2, e3)),
+            "error1": quantities.error1,
+            "error2": quantities.error2,
+            "pointing_angle": quantities.pointing_angle,
+            "target_in_camera": np.array((quantities.e1, quantities.e2, quantities.e3)),
             "base_angular_velocity": self._base_omega.copy(),
             "time": self.data.time,
             "diverged": False,
-            "reward_pointing": reward_terms[0],
-            "reward_ctrl": reward_terms[1],
-            "reward_precision": reward_terms[2],
-            "reward_sight_rate": reward_sight_rate,
+            **reward_terms,
         }
 
     def _check_action(self, action: Any) -> list[float]:
@@ -614,12 +626,9 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         quantities = self._observer.observe()
         if quantities is None:
             return self._diverge()
-        reward, terms = self._get_rew(quantities[9], quantities[8], a0 * a0 + a1 * a1 + a2 * a2)
-        sight_rate = 0.0
-        if self.sight_rate_cost_weight:  # added last: the order SightRateCost adds it in
-            sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation, self._sight_rate_limit)
-            reward = reward + sight_rate
-        info = self._info(quantities, terms, sight_rate)
+        reward, terms = self._get_rew(quantities.pointing_cost, quantities.pointing_angle,
+                                      a0 * a0 + a1 * a1 + a2 * a2)
+        info = self._info(quantities, terms)
         if self.render_mode == "human":
             self.render()
         if self._sensors is None:
@@ -633,10 +642,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             return observation
         return np.concatenate([observation, fine_sight(observation[self._fine_entries], self.fine_sight_scale)])
 
-    def _sense(self, read, quantities: tuple[float, ...], info: dict[str, Any]) -> np.ndarray:
+    def _sense(self, read, quantities: Quantities, info: dict[str, Any]) -> np.ndarray:
         """The sensed observation of the current (healthy) state through ``read`` (the sensors'
         ``reset`` or ``step``), kept as the last healthy one; ``info`` gains ``target_in_view``."""
-        e = quantities[:3]
+        e = quantities.e1, quantities.e2, quantities.e3
         self._sensed[:] = read(self.np_random, e, self._joint_angles.tolist(), self._base_omega.tolist())
         info["target_in_view"] = self._sensors.camera.in_view(*e)
         return self._sensed.copy()
@@ -646,13 +655,10 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         return self._diverged_result()
 
     def _diverged_result(self):
-        pointing, ctrl, precision = self._worst_terms
-        reward, sight_rate = self._worst_reward, 0.0
-        if self.sight_rate_cost_weight:  # of the last healthy observation, returned again
-            sight_rate = sight_rate_term(self.sight_rate_cost_weight, self._observation, self._sight_rate_limit)
-            reward = reward + sight_rate
-        info = {"diverged": True, "divergence": self._diverged, "reward_pointing": pointing, "reward_ctrl": ctrl,
-                "reward_precision": precision, "reward_sight_rate": sight_rate}
+        # The worst reward of the weights; the sight-rate term of the last healthy observation,
+        # which is returned again.
+        reward, terms = self._get_rew(*_WORST)
+        info = {"diverged": True, "divergence": self._diverged, **terms}
         last = self._observation if self._sensors is None else self._sensed
         return self._output(last.copy()), reward, True, False, info
 
@@ -681,7 +687,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             observation = self._sense(self._sensors.reset, quantities, {})
         return self._output(observation)
 
-    def _reset_state(self, options: dict[str, Any]) -> tuple[np.ndarray, tuple[float, ...]]:
+    def _reset_state(self, options: dict[str, Any]) -> tuple[np.ndarray, Quantities]:
         """The new episode's state from the checked ``options``; the env steps only once it succeeded."""
         self._needs_reset = True
         rng = self.np_random

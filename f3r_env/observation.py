@@ -3,7 +3,7 @@
 After ``mj_step`` MuJoCo's frames belong to the start of its last substep, so :class:`Observer`
 first recomputes the kinematics of the new state (``mj_kinematics``, ``mj_comPos``, ``mj_comVel``,
 then ``mj_objectVelocity`` of the camera site), then the 18-value observation and the
-:data:`QUANTITIES` that the reward and ``info`` share, and says whether the state is healthy.
+:class:`Quantities` that the reward and ``info`` share, and says whether the state is healthy.
 
 Healthy: the state is finite, every generalized velocity is within :data:`VELOCITY_LIMIT` and the
 line-of-sight rate below :data:`RATE_LIMIT`, which keeps every observation element far inside
@@ -19,18 +19,44 @@ share inside the step (``step_attribution``).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from f3r_env import geometry
 
-__all__ = ["QUANTITIES", "VELOCITY_LIMIT", "RATE_LIMIT", "Observer", "fine_sight"]
+__all__ = ["Quantities", "QUANTITIES", "VELOCITY_LIMIT", "RATE_LIMIT", "Observer", "fine_sight"]
 
-QUANTITIES = ("e1", "e2", "e3", "u1", "u2", "u3", "error1", "error2", "pointing_angle", "pointing_cost")
-"""The tuple :meth:`Observer.observe` returns: e [m] and the line of sight e/abs(e) in the camera
-frame {4}, the seed's errors (:func:`f3r_env.geometry.tangents`), the pointing angle [rad] and the
-pointing cost 2 (1 - cos(angle)) (:func:`f3r_env.geometry.pointing_cost`)."""
+class Quantities(NamedTuple):
+    """What :meth:`Observer.observe` measures besides the observation, shared by the reward and
+    ``info``: the seed's e and the line of sight in the camera frame {4}, the seed's errors, the
+    pointing angle and the pointing cost."""
+
+    e1: float
+    """The target's position in the camera frame {4}, x [m] (e = R^T (d - p))."""
+    e2: float
+    """e, y [m]."""
+    e3: float
+    """e, z (along the optical axis) [m]."""
+    u1: float
+    """The line of sight e/abs(e) in {4}, x [1] ((0, 0, 1) when e = 0)."""
+    u2: float
+    """The line of sight, y [1]."""
+    u3: float
+    """The line of sight, z [1]: the cosine of the pointing angle."""
+    error1: float
+    """The seed's error1 = e1/e3 (:func:`f3r_env.geometry.tangents`, finite everywhere) [1]."""
+    error2: float
+    """The seed's error2 = e2/e3 [1]."""
+    pointing_angle: float
+    """The angle between the optical axis and the line of sight [rad], in [0, pi]."""
+    pointing_cost: float
+    """2 (1 - cos(pointing_angle)), in [0, 4] (:func:`f3r_env.geometry.pointing_cost`) [1]."""
+
+
+QUANTITIES = Quantities._fields
+"""The names of :class:`Quantities`' fields, in order."""
 
 VELOCITY_LIMIT = 1e6
 """[m/s or rad/s] A generalized velocity beyond this is an unhealthy (diverged) state."""
@@ -58,7 +84,7 @@ _sin, _cos, _isfinite = math.sin, math.cos, math.isfinite
 
 
 class Observer:
-    """The observation, its health and the :data:`QUANTITIES` of the current MuJoCo state.
+    """The observation, its health and the :class:`Quantities` of the current MuJoCo state.
 
     Args:
         model, data: the env's MuJoCo model and data (joints at qpos 7..9 after the free joint).
@@ -77,16 +103,16 @@ class Observer:
         self._target, self._observation = target, observation
         self._velocity = np.zeros(6)  # mj_objectVelocity's output: (angular, linear) in {4}
 
-    def observe(self) -> tuple[float, ...] | None:
+    def observe(self) -> Quantities | None:
         """Measure the current state: if it is healthy, write its observation into ``observation``
-        and return the :data:`QUANTITIES`; otherwise return None and leave ``observation`` as it was."""
+        and return its :class:`Quantities`; otherwise return None and leave ``observation`` as it was."""
         healthy, values, quantities = self._measure()
         if not healthy:
             return None
         self._observation[:] = values
         return quantities
 
-    def observe_any(self) -> tuple[bool, np.ndarray, tuple[float, ...]]:
+    def observe_any(self) -> tuple[bool, np.ndarray, Quantities]:
         """Measure the current state, healthy or not: ``(healthy, observation, quantities)``, the
         observation a fresh float32 array (beyond float32's range: +-inf), also written into
         ``observation`` if healthy."""
@@ -97,7 +123,7 @@ class Observer:
             observation = np.array(values, dtype=np.float32)
         return healthy, observation, quantities
 
-    def _measure(self) -> tuple[bool, tuple[float, ...], tuple[float, ...]]:
+    def _measure(self) -> tuple[bool, tuple[float, ...], Quantities]:
         """Kinematics of the current state, then ``(healthy, the 18 observation values, the quantities)``."""
         model, data = self._model, self._data
         _kinematics(model, data)
@@ -121,6 +147,6 @@ class Observer:
         healthy = (_isfinite(e1 + e2 + e3 + sum(qv)) and abs(r1) + abs(r2) + abs(r3) < RATE_LIMIT
                    and -VELOCITY_LIMIT <= min(qv) and max(qv) <= VELOCITY_LIMIT)
         error1, error2 = _tangents(e1, e2, e3, norm)
-        quantities = (e1, e2, e3, u1, u2, u3, error1, error2, _pointing_angle((e1, e2, e3)),
-                      _pointing_cost((u1, u2, u3)))
+        quantities = Quantities(e1, e2, e3, u1, u2, u3, error1, error2, _pointing_angle((e1, e2, e3)),
+                                _pointing_cost((u1, u2, u3)))
         return healthy, values, quantities
