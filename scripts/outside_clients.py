@@ -65,7 +65,8 @@ class Timer:
         return timed
 
 
-def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None = None) -> tuple[Policy, int]:
+def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None = None,
+          keep: Path | None = None) -> tuple[Policy, int]:
     """Train ``client`` on ``env_id`` for ``steps`` environment steps; (policy for rollout, steps run).
     ``timer`` (optional) gets the time in the vector env's step and in the gradient updates."""
     import torch
@@ -82,7 +83,7 @@ def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None =
 
         model = SAC("MlpPolicy", gymnasium.make(env_id), seed=seed, verbose=0)
     elif client == "zoo-ppo":
-        return _zoo(env_id, steps, seed)
+        return _zoo(env_id, steps, seed, keep)
     elif client == "cleanrl":
         cleanrl_ppo = _cleanrl()
         trained = cleanrl_ppo.train(cleanrl_ppo.Args(env_id=env_id, seed=seed, total_timesteps=steps), log=lambda _: None,
@@ -101,21 +102,23 @@ def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None =
     return policy, int(model.num_timesteps)
 
 
-def _zoo(env_id: str, steps: int, seed: int) -> tuple[Policy, int]:
-    """rl-zoo3 with the shipped ``hyperparams/ppo.yml`` (a subprocess; its run in a temporary folder),
-    and its final model acting through the run's ``VecNormalize`` statistics."""
+def _zoo(env_id: str, steps: int, seed: int, keep: Path | None = None) -> tuple[Policy, int]:
+    """rl-zoo3 with the shipped ``hyperparams/ppo.yml`` (a subprocess; its run in a temporary folder, or
+    under ``keep`` as the zoo lays it out: ``keep/ppo/<env id>_<n>/``), and its final model acting
+    through the run's ``VecNormalize`` statistics."""
     import pickle
     import subprocess
     import tempfile
 
     from stable_baselines3 import PPO
 
-    with tempfile.TemporaryDirectory() as folder:
+    with tempfile.TemporaryDirectory() as scratch:
+        folder = str(keep) if keep is not None else scratch
         subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id, "--gym-packages",
                         "f3r_env", "--conf-file", str(ROOT / "hyperparams" / "ppo.yml"), "-n", str(steps),
                         "--seed", str(seed), "--num-threads", "1", "--eval-freq", "-1", "-f", folder, "--verbose", "0"],
                        check=True, capture_output=True)
-        run = Path(folder) / "ppo" / f"{env_id}_1"
+        run = max((Path(folder) / "ppo").glob(f"{env_id}_*"), key=lambda path: int(path.name.rsplit("_", 1)[1]))
         model = PPO.load(run / f"{env_id}.zip", device="cpu", custom_objects={"learning_rate": 0.0,
                                                                               "lr_schedule": lambda _: 0.0})
         normalizer = None
@@ -150,11 +153,12 @@ def wilson(successes: int, n: int) -> tuple[float, float]:
     return float(interval.low), float(interval.high)
 
 
-def run(client: str, env_id: str, steps: int, seed: int, episodes: int) -> dict:
-    """One training run and its held-out evaluation, as a row of the results."""
+def run(client: str, env_id: str, steps: int, seed: int, episodes: int, keep: Path | None = None) -> dict:
+    """One training run and its held-out evaluation, as a row of the results (``keep``: the zoo's log
+    folder to keep its run in)."""
     timer = Timer()
     started = time.perf_counter()
-    policy, steps_run = train(client, env_id, steps, seed, timer)
+    policy, steps_run = train(client, env_id, steps, seed, timer, keep)
     wall = time.perf_counter() - started
     share = None  # the zoo trains in a subprocess: not timed by part
     if any(timer.seconds.values()):
@@ -225,10 +229,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seeds", default="1,2,3", help="training seeds, comma-separated")
     parser.add_argument("--episodes", type=int, default=100, help="held-out episodes per run (>= 1)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="folder of the json and md (default results/)")
+    parser.add_argument("--keep-runs", type=Path, default=None, metavar="FOLDER",
+                        help="zoo-ppo: keep each run under FOLDER (the zoo's log folder layout: ppo/<env id>_<n>/)")
     args = parser.parse_args(argv)
     clients = _names(args.clients, CLIENTS, "clients")
     envs = _names(args.envs, tuple(f3r_env.V1_IDS) + ("Floating3R-v0", "Floating3RJointRate-v0",
                                                       "Floating3RCameraRate-v0"), "envs")
+    if args.keep_runs is not None and clients != ["zoo-ppo"]:
+        parser.error("--keep-runs is for --clients zoo-ppo only")
     if args.steps < 1 or args.episodes < 1:
         parser.error("--steps and --episodes must be >= 1")
     try:
@@ -238,7 +246,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for env_id in envs:
         for client in clients:
             for seed in seeds:
-                row = run(client, env_id, args.steps, seed, args.episodes)
+                row = run(client, env_id, args.steps, seed, args.episodes, args.keep_runs)
                 write([row], args.out)  # after each run: a stopped sweep keeps what it measured
                 print(f"{client} {env_id} seed {seed}: {row['success_rate']:.0%} of {args.episodes}, median "
                       f"{row['median_final_error_deg']:.3g} deg, {row['train_wall_s']:.0f} s "

@@ -78,3 +78,19 @@ def test_an_unknown_client_or_env_is_refused_naming_the_valid_ones(tmp_path):
     done = _run("--envs", "Nope-v0", "--out", str(tmp_path))
     assert done.returncode != 0 and "--envs must be names from" in done.stderr
     assert not (tmp_path / "outside_clients.json").exists()
+
+
+@pytest.mark.slow
+def test_zoo_runs_are_kept_where_asked_in_the_zoo_layout(tmp_path):
+    done = _run("--clients", "zoo-ppo", "--envs", "Floating3RCameraRate-v1", "--steps", "300", "--seeds", "2",
+                "--episodes", "1", "--out", str(tmp_path), "--keep-runs", str(tmp_path / "runs"))
+    assert done.returncode == 0, done.stderr[-2000:]
+    run = tmp_path / "runs" / "ppo" / "Floating3RCameraRate-v1_1"
+    assert (run / "Floating3RCameraRate-v1.zip").is_file()
+    assert (run / "Floating3RCameraRate-v1" / "config.yml").is_file()
+
+
+def test_keep_runs_is_refused_for_clients_that_are_not_the_zoo(tmp_path):
+    done = _run("--clients", "sb3-ppo", "--keep-runs", str(tmp_path), "--out", str(tmp_path))
+    assert done.returncode == 2 and "--keep-runs is for --clients zoo-ppo only" in done.stderr
+    assert not (tmp_path / "outside_clients.json").exists()
