@@ -252,7 +252,7 @@ class SightRateCost(gymnasium.Wrapper):
     the image's motion: zero when the camera holds a target still in view, also a moving one it
     tracks. On the torque interface it is what lets PPO learn at all: the env's reward gives no
     signal for stopping a turning arm (nothing damps the free-floating joints), and PPO's initial
-    noise spins the arm up (docs/learning.md). ``info["reward_sight_rate"]`` is the added term. Use it
+    noise spins the arm up (docs/reports/learning_v0.md). ``info["reward_sight_rate"]`` is the added term. Use it
     for training; evaluate on the env's own reward (rl-zoo3: ``env_wrapper`` in hyperparams/*.yml).
 
     The env's own keyword ``sight_rate_cost_weight`` gives the same term, bit for bit on the ideal

@@ -7,7 +7,7 @@
 # train_freq 1, gradient_steps 1, automatic entropy). learning_starts is the zoo's MuJoCo value; the
 # smaller network ([64, 64] instead of [256, 256]) keeps a gradient step cheap on one CPU thread.
 # The precision term and FineSight are the PPO entries' (hyperparams/ppo.yml), not tuned for SAC; no
-# SightRateCost. Not a tuned recipe: at 5e4 steps it points coarsely only (docs/learning.md, results).
+# SightRateCost. Not a tuned recipe: at 5e4 steps it points coarsely only (docs/reports/learning_v0.md).
 
 Floating3R-v0:
   env_wrapper:

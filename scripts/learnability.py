@@ -1,4 +1,4 @@
-"""Cheap measurements behind docs/learning.md: why standard PPO learns nothing on the torque interface.
+"""Cheap measurements behind docs/reports/learning_v0.md: why standard PPO learns nothing on the torque interface.
 
 Each subcommand prints one table; none trains anything. Seeds come from ``f3r_env.seeds.TRAINING``
 (offset 200_000: measurements, not training), never from the held-out or benchmark ranges.

@@ -274,7 +274,7 @@ def test_ppo_throughput_table_is_the_committed_run():
 
 
 def test_servo_gains_the_pages_state_are_the_codes():
-    """The joint-rate servo's default gains (f3r_env.interfaces.SERVO_GAIN) where docs/learning.md
+    """The joint-rate servo's default gains (f3r_env.interfaces.SERVO_GAIN) where docs/reports/learning_v0.md
     and hyperparams/ppo.yml state them, and the encoder servo's (agents.zoo.ENCODER_SERVO_GAIN) in
     docs/reports/realistic_agent.md."""
     from agents.zoo import ENCODER_SERVO_GAIN
@@ -283,7 +283,7 @@ def test_servo_gains_the_pages_state_are_the_codes():
     def written(gains):
         return "(" + ", ".join(f"{g:g}" for g in gains) + ")"
 
-    learning = (DOCS / "learning.md").read_text()
+    learning = (DOCS / "reports" / "learning_v0.md").read_text()
     assert f"Gains `{written(SERVO_GAIN)}` normalized torque per rad/s" in learning
     default_rows = [row for row in _table_rows(learning) if row[0].endswith("(the default)")]
     assert [row[0] for row in default_rows] == [f"**{written(SERVO_GAIN)}** (the default)"]
