@@ -47,6 +47,13 @@ realised with the free-floating (Schur-complement) inertia and bias: ``tau = H* 
 ``H* = M_mm - M_mb M_bb^-1 M_bm``, ``c* = c_m - M_mb M_bb^-1 c_b`` (``c`` = ``qfrc_bias -
 qfrc_passive``), then each torque is divided by its limit and clipped to [-1, 1] (the env's
 normalized action). ``ctrl_dt`` is the env's control period.
+
+**Computation.** The blocks above are not formed: one ``mj_solveM`` on MuJoCo's factorised
+inertia gives the arm's rows of ``M^-1`` and ``M^-1 c``, from which ``H* = ((M^-1)_mm)^-1`` (block
+inversion), ``J* = (J M^-1)_m H*``, ``c* = H* (M^-1 c)_m`` and ``w_0 = J qvel - J* dtheta``; the
+2x2 damped least squares and the 3x3 inverse are solved in closed form (``ComputedTorque._realise``).
+The results equal the block formulas to float rounding (tests/test_camera_rate.py, also against
+trajectories recorded before this computation, tests/camera_rate_reference.npz).
 """
 
 from __future__ import annotations
@@ -107,10 +114,13 @@ class ComputedTorque:
             self._model = model
             self._data = mujoco.MjData(model)
             nv = model.nv
-            self._M = np.zeros((nv, nv))
+            self._M = np.zeros((nv, nv))  # for callers that read the full inertia (mj_fullM); _realise does not
             self._jacp = np.zeros((3, nv))
             self._jacr = np.zeros((3, nv))
-            self._limits = np.array(model.actuator_gear[:, 0])
+            self._rows = np.zeros((4, nv))  # mj_solveM's right-hand sides: the arm's unit vectors, then c
+            self._rows[0, 6] = self._rows[1, 7] = self._rows[2, 8] = 1.0
+            self._solved = np.zeros((4, nv))
+            self._limits = tuple(float(x) for x in model.actuator_gear[:, 0])
             self._joint2_body = model.body(LINK_BODIES[1]).id  # joint 2 moves link 2
         self._ctrl_dt = ctrl_dt
         self._site = site_id
@@ -120,55 +130,87 @@ class ComputedTorque:
         """The normalized action that turns the camera at ``w_des`` [rad/s, earth frame] across its
         optical axis (module docstring: generalized Jacobian, singularity escape, computed torque),
         and the joint-rate command ``dtheta_des`` [rad/s] (the next call's ``last_dtheta_des``;
-        None: no acceleration feed-forward). Needs ``self._data`` forwarded at (``qpos``, ``qv``)
-        and ``self._M``, ``self._jacr`` of that state."""
-        M, jacr, data = self._M, self._jacr, self._data
-        dtheta = qv[6:9]
-        rotation = data.site_xmat[self._site].reshape(3, 3)
-        # Generalized Jacobian from momentum conservation.
-        Mbb, Mbm, Mmm = M[:6, :6], M[:6, 6:], M[6:, 6:]
-        bias = data.qfrc_bias - data.qfrc_passive
-        p_b = M[:6] @ qv
-        solved = np.linalg.solve(Mbb, np.column_stack([Mbm, p_b, bias[:6]]))
-        X, base_momentum_vel, base_bias = solved[:, :3], solved[:, 3], solved[:, 4]
-        J_star = jacr[:, 6:] - jacr[:, :6] @ X
-        w_0 = jacr[:, :6] @ base_momentum_vel
+        None: no acceleration feed-forward). Needs ``self._data`` at (``qpos``, ``qv``) with its
+        position and velocity stages computed (``mj_fwdPosition`` and ``mj_fwdVelocity``, or
+        ``mj_forward``: the factorised inertia, the bias and passive forces) and ``self._jacr``
+        of that state.
 
+        Computed from the factorised ``M`` (``mj_solveM``) rather than from its blocks: with
+        ``Y = (M^-1)_mm`` the Schur complement is ``H* = Y^-1``, ``J* = (J M^-1)_m H*`` and
+        ``c* = H* (M^-1 c)_m`` (the same quantities as the module docstring's, by block inversion),
+        and ``w_0 = J qvel - J* dtheta``; the 2x2 damped least squares is solved in closed form,
+        its smallest singular value from ``det(A A^T)`` (the sum of the squared 2x2 minors of ``A``)
+        over the largest eigenvalue of ``A A^T``."""
+        data, jacr, solved = self._data, self._jacr, self._solved
+        rows = self._rows
+        np.subtract(data.qfrc_bias, data.qfrc_passive, out=rows[3])  # c
+        mujoco.mj_solveM(self._model, data, solved, rows)  # rows 0-2: (M^-1)_m (M symmetric), row 3: M^-1 c
+        # H* = Y^-1, Y = (M^-1)_mm symmetric positive definite: its inverse by cofactors.
+        (y00, y01, y02), (_, y11, y12), (_, _, y22) = solved[:3, 6:].tolist()
+        c00, c01, c02 = y11 * y22 - y12 * y12, y02 * y12 - y01 * y22, y01 * y12 - y02 * y11
+        c11, c12, c22 = y00 * y22 - y02 * y02, y01 * y02 - y00 * y12, y00 * y11 - y01 * y01
+        inverse_det = 1.0 / (y00 * c00 + y01 * c01 + y02 * c02)
+        h00, h01, h02 = c00 * inverse_det, c01 * inverse_det, c02 * inverse_det
+        h11, h12, h22 = c11 * inverse_det, c12 * inverse_det, c22 * inverse_det
+        H = np.array(((h00, h01, h02), (h01, h11, h12), (h02, h12, h22)))
+        J_star = (jacr @ solved[:3].T) @ H
+        rotation = data.site_xmat[self._site].reshape(3, 3)
         P = rotation[:, :2].T  # rows: x4, y4 in {E}
         A = P @ J_star
-        b = P @ (w_des - w_0)
-        sigma = np.linalg.svd(A, compute_uv=False)[-1]
+        b = P @ (w_des - jacr @ qv + J_star @ qv[6:9])  # P (w_des - w_0)
+        (a00, a01, a02), (a10, a11, a12) = A.tolist()
+        b0, b1 = b.tolist()
+
+        # Damped least squares, dtheta_des = A^T (A A^T + lam2 I)^-1 b, in closed form.
+        g00 = a00 * a00 + a01 * a01 + a02 * a02
+        g01 = a00 * a10 + a01 * a11 + a02 * a12
+        g11 = a10 * a10 + a11 * a11 + a12 * a12
+        m01, m02, m12 = a00 * a11 - a01 * a10, a00 * a12 - a02 * a10, a01 * a12 - a02 * a11
+        det = m01 * m01 + m02 * m02 + m12 * m12  # det(A A^T), Cauchy-Binet: no cancellation
+        half_gap = 0.5 * (g00 - g11)
+        largest = 0.5 * (g00 + g11) + math.sqrt(half_gap * half_gap + g01 * g01)
+        sigma2 = det / largest if largest > 0.0 else 0.0  # the smallest singular value of A, squared
         lam2 = 0.0
-        if sigma < self.sigma_min:
-            lam2 = (self.damping ** 2) * (1.0 - (sigma / self.sigma_min) ** 2)
-        dtheta_des = A.T @ np.linalg.solve(A @ A.T + lam2 * np.eye(2), b)
+        sigma_min2 = self.sigma_min * self.sigma_min
+        if sigma2 < sigma_min2:
+            lam2 = (self.damping ** 2) * (1.0 - sigma2 / sigma_min2)
+        scale = det + lam2 * (g00 + g11) + lam2 * lam2  # det(A A^T + lam2 I)
+        if scale > 0.0:
+            y0 = ((g11 + lam2) * b0 - g01 * b1) / scale
+            y1 = ((g00 + lam2) * b1 - g01 * b0) / scale
+        else:  # A = 0 and no damping: no joint motion turns the camera
+            y0 = y1 = 0.0
+        d0, d1, d2 = a00 * y0 + a10 * y1, a01 * y0 + a11 * y1, a02 * y0 + a12 * y1
 
         # Singularity escape: the part of the pointing command the damped solution cannot
         # achieve drives joint 2 away from sin(theta2) = 0 (toward |sin theta2| = 1).
         theta2 = float(qpos[8])
         s2 = abs(math.sin(theta2))
         if s2 < self.escape_sin:
-            residual = b - A @ dtheta_des
+            r0 = b0 - (a00 * d0 + a01 * d1 + a02 * d2)
+            r1 = b1 - (a10 * d0 + a11 * d1 + a12 * d2)
             sign = 1.0 if math.sin(2.0 * theta2) >= 0.0 else -1.0
-            dtheta_des[1] += sign * self.escape_gain * (1.0 - s2 / self.escape_sin) * math.sqrt(residual @ residual)
+            d1 += sign * self.escape_gain * (1.0 - s2 / self.escape_sin) * math.sqrt(r0 * r0 + r1 * r1)
 
-        # Computed torque with the free base's reaction.
-        H = Mmm - Mbm.T @ X
-        c = bias[6:] - Mbm.T @ base_bias
-        accel = self.k_v * (dtheta_des - dtheta)
+        # Computed torque with the free base's reaction: tau = H* (accel + (M^-1 c)_m).
+        k_v = self.k_v
+        q0, q1, q2 = qv[6:9].tolist()
+        accel = [k_v * (d0 - q0), k_v * (d1 - q1), k_v * (d2 - q2)]
         if self.accel_feedforward and last_dtheta_des is not None:
-            accel += np.clip((dtheta_des - last_dtheta_des) / self._ctrl_dt, -self.max_accel_ff, self.max_accel_ff)
-        tau = H @ accel + c
-        action = tau / self._limits
-        if not np.all(np.isfinite(action)):
-            action = np.zeros(3)
-        return np.clip(action, -1.0, 1.0).astype(np.float32), dtheta_des
-
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``np.cross`` of two 3-vectors, without its axis handling (several times faster)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+            top, dt = self.max_accel_ff, self._ctrl_dt
+            for i, (new, old) in enumerate(zip((d0, d1, d2), np.asarray(last_dtheta_des, dtype=float).tolist())):
+                accel[i] += min(max((new - old) / dt, -top), top)
+        z0, z1, z2 = solved[3, 6:].tolist()
+        v0, v1, v2 = accel[0] + z0, accel[1] + z1, accel[2] + z2
+        l0, l1, l2 = self._limits
+        u0 = (h00 * v0 + h01 * v1 + h02 * v2) / l0
+        u1 = (h01 * v0 + h11 * v1 + h12 * v2) / l1
+        u2 = (h02 * v0 + h12 * v1 + h22 * v2) / l2
+        dtheta_des = np.array((d0, d1, d2))
+        if not (math.isfinite(u0) and math.isfinite(u1) and math.isfinite(u2)):
+            return np.zeros(3, dtype=np.float32), dtheta_des
+        return np.array((min(max(u0, -1.0), 1.0), min(max(u1, -1.0), 1.0), min(max(u2, -1.0), 1.0)),
+                        dtype=np.float32), dtheta_des
 
 
 class CameraRateLayer:
@@ -214,14 +256,20 @@ class CameraRateLayer:
         self._qpos = np.zeros(model.nq)
         self._qpos[3] = 1.0  # the base level at the origin
         self._qvel = np.zeros(model.nv)
+        data = self._controller._data
+        data.qpos[:] = self._qpos  # the base's pose and linear velocity stay so: only the arm and the
+        data.qvel[:] = self._qvel  # base's angular velocity are written per call (_rebuild)
         self.sight_feedforward = bool(sight_feedforward)
 
     def _rebuild(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The state (qpos, qvel) rebuilt from an observation (18,) (class docstring), in place."""
-        qpos, qvel = self._qpos, self._qvel
+        """The state (qpos, qvel) rebuilt from an observation (18,) of float64 (class docstring), in
+        place, and written into the private ``MjData``."""
+        qpos, qvel, data = self._qpos, self._qvel, self._controller._data
         qpos[7:10] = np.arctan2(obs[6:9], obs[9:12])
         qvel[3:6] = obs[15:18]
         qvel[6:9] = obs[12:15]
+        data.qpos[7:10] = qpos[7:10]
+        data.qvel[3:9] = qvel[3:9]
         return qpos, qvel
 
     def camera_angular_velocity(self, observation: np.ndarray) -> np.ndarray:
@@ -230,7 +278,6 @@ class CameraRateLayer:
         controller = self._controller
         model, data = controller._model, controller._data
         qpos, qvel = self._rebuild(np.asarray(observation, dtype=float))
-        data.qpos[:] = qpos
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         mujoco.mj_jacSite(model, data, controller._jacp, controller._jacr, controller._site)
@@ -247,26 +294,34 @@ class CameraRateLayer:
             ValueError: an observation or command of the wrong shape or not finite (naming it),
                 so that a broken policy is reported rather than turned into some torque.
         """
-        controller = self._controller
-        model, data = controller._model, controller._data
         obs = np.asarray(observation, dtype=float)
         camera_rate = np.asarray(camera_rate, dtype=float)
         if obs.shape != (18,) or camera_rate.shape != (2,) or not (np.isfinite(obs).all()
                                                                    and np.isfinite(camera_rate).all()):
             vector("observation", observation, 18)  # raises, naming the bad entry
             vector("camera_rate", camera_rate, 2)
+        return self._action(obs, float(camera_rate[0]), float(camera_rate[1]), last_command)
+
+    def _action(self, obs: np.ndarray, rate_x: float, rate_y: float,
+                last_command: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`action` without its checks: ``obs`` a finite float64 observation (18,), the
+        command ``(rate_x, rate_y)`` finite [rad/s] (the env's own observation and an action the
+        caller has checked, as :class:`f3r_env.interfaces.CameraRateServo` has)."""
+        controller = self._controller
+        model, data = controller._model, controller._data
         qpos, qvel = self._rebuild(obs)
-        data.qpos[:] = qpos
-        data.qvel[:] = qvel
-        data.ctrl[:] = 0.0
         mujoco.mj_fwdPosition(model, data)
         mujoco.mj_fwdVelocity(model, data)
-        mujoco.mj_fullM(model, data, controller._M)
         mujoco.mj_jacSite(model, data, controller._jacp, controller._jacr, controller._site)
         rotation = data.site_xmat[controller._site].reshape(3, 3)
-        sight, sight_rate = obs[0:3], obs[3:6]
-        command = np.array([camera_rate[0], camera_rate[1], 0.0])
-        if self.sight_feedforward:
-            camera_omega = rotation.T @ (controller._jacr @ qvel)  # in {4}
-            command += _cross(sight, sight_rate + _cross(camera_omega, sight))
+        command = [rate_x, rate_y, 0.0]
+        if self.sight_feedforward:  # s x (ds/dt + w_c x s), all in {4}
+            w0, w1, w2 = (rotation.T @ (controller._jacr @ qvel)).tolist()
+            s0, s1, s2, r0, r1, r2 = obs[0:6].tolist()
+            r0 += w1 * s2 - w2 * s1
+            r1 += w2 * s0 - w0 * s2
+            r2 += w0 * s1 - w1 * s0
+            command[0] += s1 * r2 - s2 * r1
+            command[1] += s2 * r0 - s0 * r2
+            command[2] += s0 * r1 - s1 * r0
         return controller._realise(rotation @ command, qpos, qvel, last_command)
