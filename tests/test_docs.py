@@ -187,19 +187,22 @@ def test_slug_is_githubs():
 
 
 def test_benchmark_tables_are_the_committed_reports():
-    """README's headline tables (each track's glance table) and docs/benchmark.md's tables (each
-    track's three, the margins) are the committed results/benchmark.md's, from one real run; the
-    figures are the run's."""
+    """README's headline tables (each track's glance table) are the committed results/benchmark.md's,
+    from one real run; docs/benchmark.md links that report and copies none of its result rows; the
+    report shows every figure of the run; the reference-run report quotes the run's wall time."""
     report = _committed_text("results/benchmark.md")
     data = json.loads(_committed_text("results/benchmark.json"))
     readme, page = README.read_text(), (DOCS / "benchmark.md").read_text()
     for track in ("Ideal track", "Realistic track"):
-        glance = _report_table(report, f"{track}: at a glance, success rate and median final error")
-        assert _first_table(glance) in readme and glance in page, track
-        for heading in ("pointing accuracy, settling and effort", "tracking and the base's reaction"):
-            assert _report_table(report, f"{track}: {heading}") in page, (track, heading)
-    assert _report_table(report, "Margins: command delay and torque saturation") in page
-    assert f"wall time **{data['meta']['wall_s']} s**" in page
+        glance = _first_table(_report_table(report, f"{track}: at a glance, success rate and median final error"))
+        assert glance in readme, track
+        for heading in ("at a glance, success rate and median final error", "pointing accuracy, settling and effort",
+                        "tracking and the base's reaction"):
+            rows = _first_table(_report_table(report, f"{track}: {heading}")).splitlines()[2:]
+            assert rows and not any(row in page for row in rows), (track, heading)
+    assert "(../results/benchmark.md)" in page
+    reading = (DOCS / "reports" / "benchmark_reference.md").read_text()
+    assert f"wall time **{data['meta']['wall_s']} s**" in reading and "(../../results/benchmark.md)" in reading
     set_up = " ".join(_section(readme, "## Set-up: the two commands").split())
     assert (f"the committed reference run, `python benchmark.py --reference` with every agent and "
             f"{data['meta']['episodes_per_realistic_scenario']} episodes per scenario, took {data['meta']['wall_s']} s "
@@ -211,7 +214,7 @@ def test_benchmark_tables_are_the_committed_reports():
             meta["episodes_per_margin_setting"]) == tuple(REFERENCE_EPISODES.values())
     assert data["meta"]["workers"] == 2 and data["meta"]["machine"].startswith("2-core")
     for path in data["figures"].values():
-        assert f"(../results/{path})" in page and (ROOT / "results" / path).exists(), path
+        assert f"]({path})" in report and (ROOT / "results" / path).exists(), path
     shown = re.findall(r"!\[[^\]]*\]\(results/(figures/[^)]+)\)", readme)
     assert shown and set(shown) <= set(data["figures"].values())
 
