@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
+import inspect
 import math
 import numbers
 import reprlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import mujoco
@@ -16,7 +18,7 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gymnasium.error import ResetNeeded
 
 from f3r_env import geometry
-from f3r_env.actuation import Actuator, actuation_config
+from f3r_env.actuation import ActuationConfig, Actuator, actuation_config
 from f3r_env.checks import scalar, vector
 from f3r_env.headless import no_backend_message
 from f3r_env.model import (
@@ -31,13 +33,14 @@ from f3r_env.model import (
 )
 from f3r_env.observation import RATE_LIMIT, VELOCITY_LIMIT, Observer, Quantities, fine_sight
 from f3r_env.params import InitialState, Params, Scenario, scenario
-from f3r_env.sensing import SENSED_OBSERVATION_NAMES, Sensors, sensing_config
+from f3r_env.sensing import SENSED_OBSERVATION_NAMES, SensingConfig, Sensors, sensing_config
 
-__all__ = ["Floating3REnv", "TARGET_MOTIONS", "OBSERVATION_NAMES", "SENSED_OBSERVATION_NAMES", "RESET_OPTIONS",
+__all__ = ["Floating3REnv", "EnvConfig", "TARGET_MOTIONS", "OBSERVATION_NAMES", "SENSED_OBSERVATION_NAMES", "RESET_OPTIONS",
            "VELOCITY_LIMIT", "FINE_SIGHT_NAMES", "SENSED_FINE_SIGHT_NAMES", "REWARD_TERMS", "sight_rate_term",
            "observation_names"]
 
 TARGET_MOTIONS = ("static", "linear", "circular")
+RENDER_MODES = ("human", "rgb_array", "depth_array")
 RESET_OPTIONS = ("scenario", "initial_state", "target", "target_velocity")
 OBSERVATION_NAMES = (
     "los_x", "los_y", "los_z",
@@ -83,6 +86,169 @@ def sight_rate_term(weight: float, observation: np.ndarray, limit: float = math.
     and :class:`f3r_env.interfaces.SightRateCost`'s added term."""
     rate = observation[3:6].astype(np.float64)
     return -weight * min(float(rate @ rate), limit * limit)
+
+
+# -- the keywords: each one's default, check and documentation, written once ---------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class _Real:
+    """The check of a real keyword: one finite float in [low, high] ((low, high] with
+    ``low_inclusive=False``; None accepted too with ``optional``), refused with ``ValueError``
+    naming the keyword and the range (:func:`f3r_env.checks.scalar`)."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_inclusive: bool = True
+    optional: bool = False
+
+    def __call__(self, name: str, value: Any, checked: Mapping[str, Any]) -> float | None:
+        if value is None and self.optional:
+            return None
+        return scalar(name, value, low=self.low, low_inclusive=self.low_inclusive, high=self.high)
+
+    @property
+    def text(self) -> str:
+        """The range as the docstring's table says it."""
+        if self.high == math.inf:
+            return f"{'>=' if self.low_inclusive else '>'} {_number(self.low)}"
+        return f"in {'[' if self.low_inclusive else '('}{_number(self.low)}, {_number(self.high)}]"
+
+
+def _number(value: float) -> str:
+    return "pi" if value == math.pi else format(value, "g").replace("e+0", "e")
+
+
+def _params(name: str, value: Any, checked: Mapping[str, Any]) -> Params:
+    if value is None:
+        return Params()
+    if isinstance(value, Mapping):
+        return Params.from_dict(value)
+    if not isinstance(value, Params):
+        raise ValueError(f"{name} must be an f3r_env.Params, a dict or None, got {type(value).__name__}")
+    return value
+
+
+def _ctrl_dt(name: str, value: Any, checked: Mapping[str, Any]) -> float:
+    sim_dt = checked["sim_dt"]
+    ctrl_dt = scalar(name, value, low=sim_dt, high=10.0)
+    if abs(round(ctrl_dt / sim_dt) * sim_dt - ctrl_dt) > 1e-9 * ctrl_dt:
+        raise ValueError(f"{name} must be a whole multiple of sim_dt = {sim_dt}, got {ctrl_dt}")
+    return ctrl_dt
+
+
+def _distance_range(name: str, value: Any, checked: Mapping[str, Any]) -> tuple[float, float]:
+    low, high = vector(name, value, 2, low=0.0, low_inclusive=False)
+    if low > high:
+        raise ValueError(f"{name} must be (low, high) with low <= high, got {value}")
+    return low, high
+
+
+def _one_of(*choices: Any) -> Callable[[str, Any, Mapping[str, Any]], Any]:
+    def check(name: str, value: Any, checked: Mapping[str, Any]) -> Any:
+        if value not in choices:
+            if None in choices:
+                valid = [c for c in choices if c is not None]
+                raise ValueError(f"{name} must be None or one of {valid}, got {value!r}")
+            raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+        return value
+    return check
+
+
+def _camera(name: str, value: Any, checked: Mapping[str, Any]) -> str:
+    if value not in (EYE_CAMERA, EXTERNAL_CAMERA):
+        raise ValueError(f"{name} must be {EYE_CAMERA!r} or {EXTERNAL_CAMERA!r}, got {value!r}")
+    return value
+
+
+def _keyword(default: Any, check: Callable[[str, Any, Mapping[str, Any]], Any], doc: str) -> Any:
+    """One env keyword: its default, its check ``check(name, value, the keywords checked before it)``
+    that returns the value as the env keeps it or raises ``ValueError`` naming the keyword and what
+    it accepts, and its line in the docstring's table (a :class:`_Real` adds its range)."""
+    if isinstance(check, _Real):
+        doc = f"{doc}, {check.text}" if "{range}" not in doc else doc.replace("{range}", check.text)
+    return dataclasses.field(default=default, metadata={"check": check, "doc": doc})
+
+
+_WEIGHT = _Real(low=0.0)
+_STD = _Real(0.0, 100.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """The keywords of :class:`Floating3REnv` (and of ``gymnasium.make`` for its ids), checked: the
+    one place that gives each keyword's default, accepted values and meaning. The env's signature,
+    its ``EzPickle`` arguments, its checks and its docstring's ``## Arguments`` table are made from
+    these fields; the env keeps the checked values as attributes of the same names (``params`` as a
+    :class:`~f3r_env.params.Params`, ``sensing`` and ``actuation`` as their configs) and this
+    config as ``env.config``. A wrong value raises ``ValueError`` naming the keyword and what it
+    accepts; an unknown keyword ``TypeError``. Adding a keyword is one field here."""
+
+    params: Params | dict | None = _keyword(
+        None, _params, "physical parameters (``f3r_env.Params``; None = the seed's values)")
+    sim_dt: float = _keyword(0.005, _Real(0.0, 1.0, low_inclusive=False), "MuJoCo timestep [s] (RK4)")
+    ctrl_dt: float = _keyword(0.02, _ctrl_dt, "control period [s], a whole multiple of ``sim_dt``, in [sim_dt, 10]")
+    pointing_weight: float = _keyword(1.0, _WEIGHT, "weight of the pointing cost 2 (1 - cos(angle))")
+    ctrl_cost_weight: float = _keyword(0.01, _WEIGHT, "weight of sum(action^2)")
+    precision_weight: float = _keyword(0.0, _WEIGHT, "weight of the precision term")
+    precision_scale_deg: float = _keyword(1.0, _Real(0.0, 180.0, low_inclusive=False),
+                                          "angular scale of the precision term [deg]")
+    target_motion: str = _keyword("static", _one_of(*TARGET_MOTIONS), "'static', 'linear' or 'circular'")
+    target_angular_speed: float = _keyword(0.1, _Real(0.0, 100.0),
+                                           "apparent angular speed of a moving target [rad/s]")
+    target_circle_angle: float = _keyword(0.1, _Real(0.0, 1.0, low_inclusive=False),
+                                          "circle radius over target distance [rad]")
+    target_distance_range: tuple = _keyword((2.0, 1000.0), _distance_range,
+                                            "initial target distance range [m] (log-uniform), 0 < low <= high")
+    max_initial_pointing_error_deg: float = _keyword(180.0, _Real(0.0, 180.0),
+                                                     "half-angle of the initial target-direction cap [deg]")
+    joint_angle_range: float = _keyword(math.pi, _Real(0.0, math.pi),
+                                        "initial joint angles ~ U(-range, range) [rad]")
+    joint_rate_std: float = _keyword(0.0, _STD, "std of the initial joint rates [rad/s]")
+    base_angular_velocity_std: float = _keyword(0.05, _STD, "std of the initial base angular velocity per axis [rad/s]")
+    marker_distance: float = _keyword(1.5, _Real(0.0, low_inclusive=False),
+                                      "distance from the camera at which the target marker is drawn [m]")
+    render_mode: str | None = _keyword(None, _one_of(None, *RENDER_MODES), "'human', 'rgb_array' or 'depth_array'")
+    width: int = _keyword(480, lambda name, value, checked: _pixels(name, value),
+                          "image width [px], a whole number >= 1")
+    height: int = _keyword(480, lambda name, value, checked: _pixels(name, value),
+                           "image height [px], a whole number >= 1")
+    camera_name: str = _keyword(EYE_CAMERA, _camera, "'eye' (the seed's camera) or 'external'")
+    sensing: None | str | SensingConfig | dict = _keyword(
+        None, lambda name, value, checked: sensing_config(value),
+        "sensor models: None (off), 'camera', 'camera-randomised' or a config (``f3r_env.sensing``)")
+    actuation: None | str | ActuationConfig | dict = _keyword(
+        None, lambda name, value, checked: actuation_config(value),
+        "actuator models: None (off), 'realistic', 'realistic-randomised' or a config (``f3r_env.actuation``)")
+    sight_rate_cost_weight: float = _keyword(0.0, _Real(0.0, 1e6),
+                                             "weight of the line-of-sight rate cost abs(d(los)/dt)^2 [s^2]")
+    fine_sight_scale: float = _keyword(0.0, _Real(0.0, 1.0),
+                                       "scale of the two fine-sight observation entries, {range}; 0: none")
+    sight_rate_limit: float | None = _keyword(None, _Real(0.0, 1e6, low_inclusive=False, optional=True),
+                                              "the rate [1/s] above which that cost stops growing, {range}; "
+                                              "None: unbounded")
+
+    def __post_init__(self) -> None:
+        checked: dict[str, Any] = {}
+        for field in dataclasses.fields(self):
+            checked[field.name] = field.metadata["check"](field.name, getattr(self, field.name), checked)
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+
+_KEYWORDS = dataclasses.fields(EnvConfig)
+_SIGNATURE = inspect.Signature([inspect.Parameter(f.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=f.default,
+                                                  annotation=f.type) for f in _KEYWORDS])
+
+
+def _arguments_table(indent: str) -> str:
+    """The docstring's ``## Arguments`` table, one row per :class:`EnvConfig` field."""
+    rows = ["| Parameter | Type | Default | Description |", "|-----------|------|---------|-------------|"]
+    for f in _KEYWORDS:
+        kinds = [kind.strip() for kind in str(f.type).split("|")]
+        kind = kinds[0] if len(kinds) == 1 else ", ".join(kinds[:-1]) + " or " + kinds[-1]
+        rows.append(f"| {f.name} | {kind} | {f.default!r} | {f.metadata['doc']} |")
+    return "".join(f"{indent}{row}\n" for row in rows)
 
 
 class Floating3REnv(MujocoEnv, utils.EzPickle):
@@ -287,33 +453,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
 
     ## Arguments
 
-    | Parameter | Type | Default | Description |
-    |-----------|------|---------|-------------|
-    | params | Params, dict or None | None | physical parameters (``f3r_env.Params``; None = the seed's values) |
-    | sim_dt | float | 0.005 | MuJoCo timestep [s] (RK4) |
-    | ctrl_dt | float | 0.02 | control period [s], a multiple of ``sim_dt`` |
-    | pointing_weight | float | 1.0 | weight of the pointing cost 2 (1 - cos(angle)) |
-    | ctrl_cost_weight | float | 0.01 | weight of sum(action^2) |
-    | precision_weight | float | 0.0 | weight of the precision term |
-    | precision_scale_deg | float | 1.0 | angular scale of the precision term [deg] |
-    | sight_rate_cost_weight | float | 0.0 | weight of the line-of-sight rate cost abs(d(los)/dt)^2 [s^2], in [0, 1e6] |
-    | sight_rate_limit | float or None | None | the rate [1/s] above which that cost stops growing, in (0, 1e6]; None: unbounded |
-    | fine_sight_scale | float | 0.0 | scale of the two fine-sight observation entries, in [0, 1]; 0: none |
-    | target_motion | str | 'static' | 'static', 'linear' or 'circular' |
-    | target_angular_speed | float | 0.1 | apparent angular speed of a moving target [rad/s] |
-    | target_circle_angle | float | 0.1 | circle radius over target distance [rad] |
-    | target_distance_range | tuple | (2.0, 1000.0) | initial target distance range [m] (log-uniform) |
-    | max_initial_pointing_error_deg | float | 180.0 | half-angle of the initial target-direction cap [deg] |
-    | joint_angle_range | float | 3.141592653589793 | initial joint angles ~ U(-range, range) [rad] |
-    | joint_rate_std | float | 0.0 | std of the initial joint rates [rad/s] |
-    | base_angular_velocity_std | float | 0.05 | std of the initial base angular velocity per axis [rad/s] |
-    | marker_distance | float | 1.5 | distance from the camera at which the target marker is drawn [m] |
-    | render_mode | str or None | None | 'human', 'rgb_array' or 'depth_array' |
-    | width | int | 480 | image width [px], a whole number >= 1 |
-    | height | int | 480 | image height [px], a whole number >= 1 |
-    | camera_name | str | 'eye' | 'eye' (the seed's camera) or 'external' |
-    | sensing | None, str, SensingConfig or dict | None | sensor models: None (off), 'camera', 'camera-randomised' or a config (``f3r_env.sensing``) |
-    | actuation | None, str, ActuationConfig or dict | None | actuator models: None (off), 'realistic', 'realistic-randomised' or a config (``f3r_env.actuation``) |
+    {arguments}
 
     Every keyword is checked when the env is made: a wrong value (numbers written as strings
     included) raises ``ValueError`` naming the keyword and what it accepts. ``render()`` needs a
@@ -337,93 +477,23 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
       ``Floating3RCamera-v0`` were added without changing v0's default behaviour (bit-identical).
     """
 
-    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 50}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
 
-    def __init__(
-        self,
-        params: Params | Mapping[str, Any] | None = None,
-        sim_dt: float = 0.005,
-        ctrl_dt: float = 0.02,
-        pointing_weight: float = 1.0,
-        ctrl_cost_weight: float = 0.01,
-        precision_weight: float = 0.0,
-        precision_scale_deg: float = 1.0,
-        target_motion: str = "static",
-        target_angular_speed: float = 0.1,
-        target_circle_angle: float = 0.1,
-        target_distance_range: tuple[float, float] = (2.0, 1000.0),
-        max_initial_pointing_error_deg: float = 180.0,
-        joint_angle_range: float = math.pi,
-        joint_rate_std: float = 0.0,
-        base_angular_velocity_std: float = 0.05,
-        marker_distance: float = 1.5,
-        render_mode: str | None = None,
-        width: int = 480,
-        height: int = 480,
-        camera_name: str = EYE_CAMERA,
-        sensing: Any = None,
-        actuation: Any = None,
-        sight_rate_cost_weight: float = 0.0,
-        fine_sight_scale: float = 0.0,
-        sight_rate_limit: float | None = None,
-    ):
-        utils.EzPickle.__init__(
-            self, params, sim_dt, ctrl_dt, pointing_weight, ctrl_cost_weight, precision_weight,
-            precision_scale_deg, target_motion,
-            target_angular_speed, target_circle_angle, target_distance_range,
-            max_initial_pointing_error_deg, joint_angle_range, joint_rate_std,
-            base_angular_velocity_std, marker_distance, render_mode, width, height, camera_name,
-            sensing, actuation, sight_rate_cost_weight, fine_sight_scale, sight_rate_limit,
-        )
-        if params is None:
-            params = Params()
-        elif isinstance(params, Mapping):
-            params = Params.from_dict(params)
-        elif not isinstance(params, Params):
-            raise ValueError(f"params must be an f3r_env.Params, a dict or None, got {type(params).__name__}")
-        self.params = params
-        self.sim_dt = scalar("sim_dt", sim_dt, low=0.0, low_inclusive=False, high=1.0)
-        self.ctrl_dt = scalar("ctrl_dt", ctrl_dt, low=self.sim_dt, high=10.0)
-        frame_skip = round(self.ctrl_dt / self.sim_dt)
-        if abs(frame_skip * self.sim_dt - self.ctrl_dt) > 1e-9 * self.ctrl_dt:
-            raise ValueError(f"ctrl_dt must be a whole multiple of sim_dt = {self.sim_dt}, got {self.ctrl_dt}")
-        self.pointing_weight = scalar("pointing_weight", pointing_weight, low=0.0)
-        self.ctrl_cost_weight = scalar("ctrl_cost_weight", ctrl_cost_weight, low=0.0)
-        self.precision_weight = scalar("precision_weight", precision_weight, low=0.0)
-        self.precision_scale_deg = scalar("precision_scale_deg", precision_scale_deg, low=0.0,
-                                           low_inclusive=False, high=180.0)
+    def __init__(self, *args: Any, **kwargs: Any):
+        # The keywords of EnvConfig, in its order (the signature below): checked there.
+        try:
+            arguments = _SIGNATURE.bind(*args, **kwargs)
+        except TypeError as error:  # an unknown keyword, too many arguments, one given twice
+            raise TypeError(f"{type(self).__name__}() {error}") from None
+        arguments.apply_defaults()
+        utils.EzPickle.__init__(self, **arguments.arguments)
+        self.config = config = EnvConfig(**arguments.arguments)
+        for field in _KEYWORDS:
+            setattr(self, field.name, getattr(config, field.name))
         self._precision_scale = math.radians(self.precision_scale_deg)
-        self.sight_rate_cost_weight = scalar("sight_rate_cost_weight", sight_rate_cost_weight, low=0.0, high=1e6)
-        self.fine_sight_scale = scalar("fine_sight_scale", fine_sight_scale, low=0.0, high=1.0)
-        self.sight_rate_limit = sight_rate_limit
-        if sight_rate_limit is not None:
-            self.sight_rate_limit = scalar("sight_rate_limit", sight_rate_limit, low=0.0, low_inclusive=False,
-                                           high=1e6)
-        self._sight_rate_limit = math.inf if sight_rate_limit is None else self.sight_rate_limit
-        if target_motion not in TARGET_MOTIONS:
-            raise ValueError(f"target_motion must be one of {TARGET_MOTIONS}, got {target_motion!r}")
-        self.target_motion = target_motion
-        self.target_angular_speed = scalar("target_angular_speed", target_angular_speed, low=0.0, high=100.0)
-        self.target_circle_angle = scalar("target_circle_angle", target_circle_angle, low=0.0,
-                                           low_inclusive=False, high=1.0)
-        self.target_distance_range = vector("target_distance_range", target_distance_range, 2, low=0.0,
-                                            low_inclusive=False)
-        if self.target_distance_range[0] > self.target_distance_range[1]:
-            raise ValueError(f"target_distance_range must be (low, high) with low <= high, got {target_distance_range}")
-        self.max_initial_pointing_error_deg = scalar("max_initial_pointing_error_deg",
-                                                      max_initial_pointing_error_deg, low=0.0, high=180.0)
-        self.joint_angle_range = scalar("joint_angle_range", joint_angle_range, low=0.0, high=math.pi)
-        self.joint_rate_std = scalar("joint_rate_std", joint_rate_std, low=0.0, high=100.0)
-        self.base_angular_velocity_std = scalar("base_angular_velocity_std", base_angular_velocity_std,
-                                                 low=0.0, high=100.0)
-        self.marker_distance = scalar("marker_distance", marker_distance, low=0.0, low_inclusive=False)
-        if camera_name not in (EYE_CAMERA, EXTERNAL_CAMERA):
-            raise ValueError(f"camera_name must be {EYE_CAMERA!r} or {EXTERNAL_CAMERA!r}, got {camera_name!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        width, height = _pixels("width", width), _pixels("height", height)
-        self.sensing = sensing_config(sensing)
-        self.actuation = actuation_config(actuation)
+        self._sight_rate_limit = math.inf if self.sight_rate_limit is None else self.sight_rate_limit
+        frame_skip = round(self.ctrl_dt / self.sim_dt)
+        render_mode, width, height, camera_name = self.render_mode, self.width, self.height, self.camera_name
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.ctrl_dt)}
 
         observation_space = spaces.Box(low=_OBS_LOW, high=_OBS_HIGH, dtype=np.float32)
@@ -800,6 +870,12 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         if self.render_mode == "rgb_array" and self.camera_name == EYE_CAMERA:
             _mark_image_centre(image)
         return image
+
+
+Floating3REnv.__init__.__signature__ = _SIGNATURE.replace(  # what inspect and help() show
+    parameters=[inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD), *_SIGNATURE.parameters.values()])
+if Floating3REnv.__doc__:  # None under python -OO
+    Floating3REnv.__doc__ = Floating3REnv.__doc__.replace("    {arguments}\n", _arguments_table("    "))
 
 
 def _reset_options(options: Any) -> dict[str, Any]:
