@@ -23,7 +23,7 @@ action in the torque env's action space (normalized torques). On the ideal obser
 rates are the simulator's rounded to float32, so the agent-side servo's torque is the env servo's
 up to that rounding: the same float32 torque where the rates are float32 numbers, otherwise apart by
 at most the gain times the rates' rounding plus one float32 ulp of the torque (about a third of the
-steps differ, by ~1e-7 at most; tests/test_zoo_agents.py). The memory (stack, LSTM state) is the
+steps differ, by ~1e-7 at most; tests/test_zoo_shipped_policies.py). The memory (stack, LSTM state) is the
 ``state`` that :meth:`ZooAgent.predict` returns and takes back; :meth:`ZooAgent.reset` starts it
 afresh.
 

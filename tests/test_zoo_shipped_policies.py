@@ -317,3 +317,19 @@ def test_the_shipped_zoo_policies_load_and_act_without_rl_zoo3():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             cwd=Path(__file__).resolve().parents[1])
     assert result.returncode == 0 and result.stdout.strip() == "ok", result.stderr[-2000:]
+
+
+@pytest.mark.slow
+def test_the_shipped_realistic_policy_loads_and_acts():
+    from agents.zoo import DEFAULT_REALISTIC_POLICY, realistic_agent
+
+    agent = realistic_agent()
+    assert agent.path == DEFAULT_REALISTIC_POLICY and agent.name == "realistic-ppo"
+    assert (agent.frame_stack, agent.observation_size) == (4, 17) and agent.normalizer is not None
+    np.testing.assert_allclose(agent.servo["max_joint_rate"], [0.5, 0.5, 0.5])
+    env = gymnasium.make("Floating3RCamera-v0", sensing="camera-randomised", actuation="realistic-randomised",
+                         max_initial_pointing_error_deg=25.0)
+    observation, _ = env.reset(seed=1)
+    agent.reset(env)
+    action, state = agent.predict(observation)
+    assert action.shape == (3,) and np.all(np.abs(action) <= 1.0) and state["stack"].shape == (1, 68)
