@@ -5,10 +5,11 @@ The benchmark, the tests and the scripts treat all agents alike::
     agent.reset(env)                      # at each episode start
     action, state = agent.predict(observation, state, episode_start, deterministic=True)
 
-``action`` is the env's normalized action (float32, shape (3,), in [-1, 1]). An agent that reads
-simulator state beyond the observation sets ``privileged = True``; the benchmark labels it so.
-Such an agent gets the env in :meth:`Agent.reset` and reads ``env.unwrapped`` (``data``, the
-target) from there.
+``action`` is the env's normalized action (float32, shape (3,), in [-1, 1]). An agent says what
+it is through the class attributes of :class:`Agent` (``privileged``, ``learned``, ``reads``,
+``uses_model``, ``batched``), which the benchmark reads as they are. An agent that reads simulator
+state beyond the observation sets ``privileged = True``; it gets the env in :meth:`Agent.reset`
+and reads ``env.unwrapped`` (``data``, the target) from there.
 """
 
 from __future__ import annotations
@@ -27,19 +28,24 @@ __all__ = ["Agent", "load_agent"]
 class Agent(abc.ABC):
     """Base class of Floating3R agents.
 
-    Attributes (what the benchmark reads; an object that is not an ``Agent`` may leave them out,
-    and these defaults apply):
+    Attributes (what the benchmark and the evaluations read, declared here with their defaults; a
+    subclass overrides them as class attributes or sets them on the instance):
         name: short label used in tables and figures.
-        privileged: True if the agent reads simulator state beyond the observation.
-        reads: what it reads, in words, for the report (None: "observation" or "privileged state").
-        uses_model: which model of the robot it uses, in words (None: not stated).
+        privileged: True if the agent reads simulator state beyond the observation (the true
+            target, the MuJoCo ``data``); False: observation-only.
+        learned: True if the agent acts by a trained policy (PPO, an rl-zoo3 run); False: a
+            classical law written by hand.
+        reads: what it reads, in words, for the report (None: the report says "observation only"
+            or "privileged (simulator state)" from ``privileged``).
+        uses_model: which model of the robot it uses, in words, for the report (None: not stated).
         batched: True if ``predict`` takes a batch (n, size) of observations of n episodes in
-            lockstep, each row with its own state; the benchmark then runs a scenario's episodes
-            together.
+            lockstep, each row with its own state, and returns actions (n, 3); the episode driver
+            (:func:`agents.evaluation.run_lockstep`) then steps those episodes together.
     """
 
     name: str = "agent"
     privileged: bool = False
+    learned: bool = False
     reads: str | None = None
     uses_model: str | None = None
     batched: bool = False
@@ -55,7 +61,8 @@ class Agent(abc.ABC):
 
 
 def load_agent(spec: str, **kwargs: Any) -> Agent:
-    """An agent from an import path ``"package.module:ClassOrFactory"``, called with ``kwargs``.
+    """An agent from an import path ``"package.module:ClassOrFactory"``, called with ``kwargs``
+    (TypeError if it returns anything but an :class:`Agent`).
 
     The module is imported as usual, or, if no module of that name is importable, from the
     working directory (a ``my_agent.py`` or ``my_package/`` there): the working directory is on
@@ -65,8 +72,10 @@ def load_agent(spec: str, **kwargs: Any) -> Agent:
         raise ValueError(f"agent must be given as 'module:ClassOrFactory', got {spec!r}")
     factory = getattr(_import(module_name), attribute)
     agent = factory(**kwargs)
-    if not callable(getattr(agent, "predict", None)):
-        raise TypeError(f"{spec} did not produce an agent with a predict() method")
+    if not isinstance(agent, Agent):
+        raise TypeError(f"{spec} did not produce an agents.base.Agent (got {type(agent).__name__}): subclass "
+                        "agents.base.Agent, which declares what the benchmark reads (name, privileged, learned, "
+                        "reads, uses_model, batched)")
     return agent
 
 

@@ -57,11 +57,11 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent
-from agents.search import IDEAL_SIZE, SENSED_SIZE
+from agents.search import IDEAL_SIZE, SENSED_SIZE, Searching
 from f3r_env import Params, geometry
 from f3r_env.checks import scalar, vector
 
-__all__ = ["SeedPD", "SETTLING_TIME", "GAIN_GRID", "run_seed_example", "error_settle_time"]
+__all__ = ["SeedPD", "searching_pd", "SETTLING_TIME", "GAIN_GRID", "run_seed_example", "error_settle_time"]
 
 SETTLING_TIME = 5.0
 """Time [s] after which both seed examples stay below |error| < 1e-3 (checked by the tests)."""
@@ -90,6 +90,9 @@ class SeedPD(Agent):
 
     name = "seed-pd"
     privileged = False
+    learned = False
+    reads = "observation only: line of sight (ideal) / image point (camera), joint angles and rates"
+    uses_model = "none (the seed's decoupled PD)"
 
     def __init__(self, kp=(3.0, 3.0), kd=(1.5, 1.5), kp3: float = 0.05, kd3: float = 0.01,
                  theta3_ref: float = math.pi / 2, torque_limits=None):
@@ -140,6 +143,13 @@ class SeedPD(Agent):
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         action = self.torques(observation) / self.torque_limits
         return np.clip(action, -1.0, 1.0).astype(np.float32), state
+
+
+def searching_pd() -> Searching:
+    """The seed's PD law (:class:`agents.pd.SeedPD`, which reads the sensed image point as its
+    error1/error2) with the sweep search: the benchmark's ``pd`` agent."""
+    return Searching(SeedPD(), converts=False, reads="observation only (image point and its rate, encoders)",
+                     uses_model="none (the seed's decoupled PD gains)")
 
 
 def run_seed_example(name: str, agent: SeedPD | None = None, duration: float = 10.0) -> dict[str, np.ndarray]:

@@ -95,6 +95,9 @@ class PointingController(Agent, ComputedTorque):
 
     name = "pointing"
     privileged = True
+    learned = False
+    reads = "privileged: the true state (joint and base state, target position and velocity)"
+    uses_model = "the nominal model (generalized Jacobian, computed torque)"
 
     def __init__(self, k_p: float = 6.0, k_v: float = 15.0, max_rate: float = 2.5,
                  sigma_min: float = 0.2, damping: float = 0.1, escape_sin: float = 0.2,

@@ -51,6 +51,7 @@ import numpy as np
 
 from agents.base import Agent
 from agents.evaluation import EvaluationSummary, evaluate_agent, rollout
+from agents.search import Searching
 from f3r_env import metrics, seeds
 from f3r_env.checks import scalar, vector
 from f3r_env.interfaces import BASE_ID, CAMERA_RATE_ID, JOINT_RATE_ID, joint_servo_torque
@@ -58,7 +59,7 @@ from f3r_env.interfaces import BASE_ID, CAMERA_RATE_ID, JOINT_RATE_ID, joint_ser
 __all__ = ["PPOAgent", "DEFAULT_POLICY", "EVAL_SEED_START", "HELD_OUT_SEED_START", "TORQUE_MODE", "INTERFACE_MODES",
            "camera_rate_mode", "rate_mode", "CAMERA_RATE_INPUTS", "check_interface", "policy_observation",
            "to_env_action", "normalized_observation", "policy_action", "training_env_id", "make_training_env",
-           "PolicyObservation", "vecnormalize_path",
+           "PolicyObservation", "vecnormalize_path", "searching_ppo",
            "rollout", "main"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
@@ -377,6 +378,9 @@ class PPOAgent(Agent):
 
     name = "PPO"
     privileged = False
+    learned = True
+    reads = "observation only: line of sight, joint angles (the policy); rates and gyro (its layer)"
+    uses_model = "a learned policy on the nominal model's camera-rate layer"
 
     def __init__(self, path: str | Path = DEFAULT_POLICY, device: str = "cpu"):
         given = Path(path)
@@ -417,6 +421,21 @@ class PPOAgent(Agent):
         (pass it back; ``episode_start`` True, or ``state`` None, starts an episode afresh)."""
         return policy_action(self.model.policy, self.obs_normalizer, self.interface, observation, state,
                              episode_start, deterministic)
+
+
+def searching_ppo(path=None) -> Searching:
+    """The shipped PPO policy (:class:`agents.ppo.PPOAgent`) with the sweep search; on the camera
+    sensor it reads the image point as a line of sight (:func:`agents.search.sensed_as_ideal`): it was trained on
+    the ideal observation, whose layout the camera's does not have. The line of sight's rate it is
+    given is that of a target fixed in space (``fixed_sight``), which turns its camera-rate layer's
+    feed-forward off: on the camera the frame-difference rate is late, and fed forward it made the
+    policy's pointing worse (measured on tuning seeds 10_600-10_607 of ``Floating3RCamera-v0``, targets
+    starting in view; no episode succeeded either way). Batched (its forward passes run
+    for every episode of a batch at once)."""
+    return Searching(PPOAgent(DEFAULT_POLICY if path is None else path), converts=True, batched=True, fixed_sight=True,
+                     reads="observation only (on the camera: the image point as a line of sight, its rate that of a "
+                           "fixed target; trained on the ideal observation)",
+                     uses_model="a learned policy on the nominal model's camera-rate layer")
 
 
 # -- the command line ------------------------------------------------------------------------------

@@ -416,6 +416,7 @@ class PredictivePointing(Agent):
 
     name = "predictive"
     privileged = False
+    learned = False
     reads = ("observation only (the image point with the camera's nominal frame rate and latency, encoders, gyro; "
              "the nominal configs the env exposes)")
     uses_model = "the nominal model's kinematics and its camera-rate layer"

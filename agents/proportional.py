@@ -60,6 +60,7 @@ class ProportionalPointing(Agent):
 
     name = "proportional"
     privileged = False
+    learned = False
     reads = "observation only (line of sight; on the camera: the image point, encoders, gyro)"
     uses_model = "the nominal model in its camera-rate layer"
 

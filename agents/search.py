@@ -25,17 +25,18 @@ Nothing here reads the simulator: every agent built this way is observation-only
 
 from __future__ import annotations
 
+import importlib
 import math
 from typing import Any
 
 import numpy as np
 
 from agents.base import Agent
+from f3r_env.camera_rate import CameraRateLayer
 from f3r_env.checks import scalar
 from f3r_env.geometry import rotation_vector_to_matrix as _rotation
 
-__all__ = ["IDEAL_SIZE", "SENSED_SIZE", "sensed_as_ideal", "SweepSearch", "Searching", "searching_pd",
-           "searching_ppo", "searching_zoo_torque", "searching_zoo_joint_rate", "OUTSIDE_VIEW_MIN_DEG",
+__all__ = ["IDEAL_SIZE", "SENSED_SIZE", "sensed_as_ideal", "SweepSearch", "Searching", "OUTSIDE_VIEW_MIN_DEG",
            "outside_view_target"]
 
 IDEAL_SIZE = 18
@@ -96,8 +97,6 @@ class SweepSearch:
     """
 
     def __init__(self, rate: float = 2.0, turns: int = 3, gain: float = 6.0, ctrl_dt: float = 0.02):
-        from agents.pointing import CameraRateLayer
-
         self.rate = scalar("rate", rate, low=0.0, low_inclusive=False, high=10.0)
         self.gain = scalar("gain", gain, low=0.0, high=100.0)
         self.turns = int(scalar("turns", turns, low=1.0, high=36.0))
@@ -172,10 +171,11 @@ class Searching(Agent):
         self.search = SweepSearch() if search is None else search
         self.ctrl_dt = scalar("ctrl_dt", ctrl_dt, low=0.0, low_inclusive=False)
         self.batched = bool(batched)
-        self.name = getattr(agent, "name", type(agent).__name__)
-        self.privileged = bool(getattr(agent, "privileged", False))
-        self.reads = reads if reads is not None else getattr(agent, "reads", None)
-        self.uses_model = uses_model if uses_model is not None else getattr(agent, "uses_model", None)
+        self.name = agent.name
+        self.privileged = agent.privileged
+        self.learned = agent.learned
+        self.reads = reads if reads is not None else agent.reads
+        self.uses_model = uses_model if uses_model is not None else agent.uses_model
 
     def reset(self, env: Any = None) -> None:
         self.agent.reset(env)
@@ -228,8 +228,6 @@ class Searching(Agent):
         if not self.fixed_sight:
             return plain
         if self._layer is None:
-            from agents.pointing import CameraRateLayer
-
             self._layer = CameraRateLayer(ctrl_dt=self.ctrl_dt)
         omega = np.zeros((len(plain), 3))
         for i in np.flatnonzero(visible):
@@ -255,72 +253,18 @@ def _merge_state(old, new, rows: np.ndarray, axis: int = 0):
     return merged
 
 
-def searching_pd() -> Searching:
-    """The seed's PD law (:class:`agents.pd.SeedPD`, which reads the sensed image point as its
-    error1/error2) with the sweep search: the benchmark's ``pd`` agent."""
-    from agents.pd import SeedPD
-
-    return Searching(SeedPD(), converts=False, reads="observation only (image point and its rate, encoders)",
-                     uses_model="none (the seed's decoupled PD gains)")
+_MOVED = {"searching_pd": "agents.pd", "searching_ppo": "agents.ppo", "searching_zoo_torque": "agents.zoo",
+          "searching_zoo_joint_rate": "agents.zoo"}
+"""The benchmark's factories that lived here, by the module they live in now (the named agents are
+:mod:`agents.registry`'s); ``agents.search:searching_pd`` and the like keep working."""
 
 
-def searching_ppo(path=None) -> Searching:
-    """The shipped PPO policy (:class:`agents.ppo.PPOAgent`) with the sweep search; on the camera
-    sensor it reads the image point as a line of sight (:func:`sensed_as_ideal`): it was trained on
-    the ideal observation, whose layout the camera's does not have. The line of sight's rate it is
-    given is that of a target fixed in space (``fixed_sight``), which turns its camera-rate layer's
-    feed-forward off: on the camera the frame-difference rate is late, and fed forward it made the
-    policy's pointing worse (measured on tuning seeds 10_600-10_607 of ``Floating3RCamera-v0``, targets
-    starting in view; no episode succeeded either way). Batched (its forward passes run
-    for every episode of a batch at once)."""
-    from agents.ppo import DEFAULT_POLICY, PPOAgent
-
-    return Searching(PPOAgent(DEFAULT_POLICY if path is None else path), converts=True, batched=True, fixed_sight=True,
-                     reads="observation only (on the camera: the image point as a line of sight, its rate that of a "
-                           "fixed target; trained on the ideal observation)",
-                     uses_model="a learned policy on the nominal model's camera-rate layer")
-
-
-_ZOO_READS = ("observation only (on the camera: the image point as a line of sight and its frame-difference rate, "
-              "encoder and gyro readings in the ideal layout; trained on the ideal observation, plus FineSight)")
-_ZOO_MODEL = ("none (model-free policy; on the camera the scripted search, while the target is out of view, turns "
-              "the camera through the nominal model's camera-rate layer)")
-"""The ``uses_model`` label of the searching zoo agents: the policy's (:data:`agents.zoo.MODEL_FREE`) and the search's."""
-_ZOO_FIXED_SIGHT_MODEL = ("the nominal model's camera kinematics on the camera (the line of sight's rate of a fixed "
-                          "target, fixed_sight) and its camera-rate layer for the search; the policy model-free")
-
-
-def _searching_zoo(agent, fixed_sight: bool) -> Searching:
-    return Searching(agent, converts=True, batched=True, fixed_sight=fixed_sight,
-                     reads=_ZOO_READS.replace("its frame-difference rate", "the rate of a fixed target") if fixed_sight
-                     else _ZOO_READS, uses_model=_ZOO_FIXED_SIGHT_MODEL if fixed_sight else _ZOO_MODEL)
-
-
-def searching_zoo_torque(path=None, fixed_sight: bool = False) -> Searching:
-    """The shipped zoo PPO on the torque interface (:func:`agents.zoo.torque_agent`) with the sweep
-    search; on the camera sensor it reads :func:`sensed_as_ideal` (it was trained on the ideal
-    observation). Batched.
-
-    ``fixed_sight`` (off by default: the policy then uses no model) gives the policy, on the camera,
-    the line of sight's rate of a target fixed in space (``s x w_c``, the camera's rate from the
-    nominal model's kinematics) in place of the camera's late frame-difference rate, as
-    :func:`searching_ppo` does. Measured on ``Floating3RCamera-v0``, tuning seeds 10_600-10_639,
-    targets starting within 25 deg of the optical axis: it changed the final error little, and no
-    episode succeeded either way."""
-    from agents.zoo import torque_agent
-
-    return _searching_zoo(torque_agent() if path is None else torque_agent(path), fixed_sight)
-
-
-def searching_zoo_joint_rate(path=None, fixed_sight: bool = False) -> Searching:
-    """The shipped zoo PPO on the joint-rate interface (:func:`agents.zoo.joint_rate_agent`: its
-    commands realised agent-side by the env servo's law on the observation's joint rates, on the
-    camera the encoders' rate estimates) with the sweep search, as :func:`searching_zoo_torque`
-    (ideal layout on the camera, batched; ``fixed_sight`` as there: measured the same way, median
-    final error 4.2 deg off, 1.9 deg on, no episode succeeded either way)."""
-    from agents.zoo import joint_rate_agent
-
-    return _searching_zoo(joint_rate_agent() if path is None else joint_rate_agent(path), fixed_sight)
+def __getattr__(name: str):
+    """The factories of :data:`_MOVED`, from their modules (imported on first use: those modules
+    import this one)."""
+    if name in _MOVED:
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module 'agents.search' has no attribute {name!r}")
 
 
 OUTSIDE_VIEW_MIN_DEG = 45.0

@@ -47,6 +47,7 @@ import numpy as np
 import yaml
 
 from agents.base import Agent
+from agents.search import Searching
 from f3r_env.env import OBSERVATION_NAMES
 from f3r_env.interfaces import (
     JOINT_RATE_ID,
@@ -62,7 +63,7 @@ from f3r_env.sensing import SENSED_OBSERVATION_NAMES
 
 __all__ = ["EncoderJointRateServo", "servo_torque", "joint_rate_estimates", "ZooAgent", "ALGORITHMS",
            "DEFAULT_REALISTIC_POLICY", "realistic_agent", "DEFAULT_TORQUE_POLICY", "DEFAULT_JOINT_RATE_POLICY",
-           "torque_agent", "joint_rate_agent", "MODEL_FREE"]
+           "torque_agent", "joint_rate_agent", "MODEL_FREE", "searching_zoo_torque", "searching_zoo_joint_rate"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_REALISTIC_POLICY = POLICY_DIR / "realistic_ppo" / "Floating3RCamera-v0.zip"
@@ -279,6 +280,7 @@ class ZooAgent(Agent):
 
     name = "zoo"
     privileged = False
+    learned = True
     batched = True
 
     def __init__(self, path: str | Path, algo: str | None = None, run_dir: str | Path | None = None,
@@ -442,7 +444,7 @@ def realistic_agent(path: str | Path = DEFAULT_REALISTIC_POLICY, **kwargs: Any) 
 def torque_agent(path: str | Path = DEFAULT_TORQUE_POLICY, **kwargs: Any) -> ZooAgent:
     """The shipped PPO on the torque interface (:data:`DEFAULT_TORQUE_POLICY`, ``hyperparams/ppo.yml``
     ``Floating3R-v0``, training seed 1) as a :class:`ZooAgent` labelled ``zoo-ppo-torque``. Reads the
-    ideal 18-value observation; on the camera sensor use :func:`agents.search.searching_zoo_torque`."""
+    ideal 18-value observation; on the camera sensor use :func:`searching_zoo_torque`."""
     kwargs.setdefault("name", "zoo-ppo-torque")
     return ZooAgent(path, **kwargs)
 
@@ -453,6 +455,44 @@ def joint_rate_agent(path: str | Path = DEFAULT_JOINT_RATE_POLICY, **kwargs: Any
     labelled ``zoo-ppo-joint-rate``: its joint-rate commands are realised agent-side by the env
     servo's law (:func:`servo_torque` at :data:`f3r_env.interfaces.SERVO_GAIN`), so it acts on the
     torque env. Reads the ideal 18-value observation; on the camera sensor use
-    :func:`agents.search.searching_zoo_joint_rate`."""
+    :func:`searching_zoo_joint_rate`."""
     kwargs.setdefault("name", "zoo-ppo-joint-rate")
     return ZooAgent(path, **kwargs)
+
+
+_ZOO_READS = ("observation only (on the camera: the image point as a line of sight and its frame-difference rate, "
+              "encoder and gyro readings in the ideal layout; trained on the ideal observation, plus FineSight)")
+_ZOO_MODEL = ("none (model-free policy; on the camera the scripted search, while the target is out of view, turns "
+              "the camera through the nominal model's camera-rate layer)")
+"""The ``uses_model`` label of the searching zoo agents: the policy's (:data:`agents.zoo.MODEL_FREE`) and the search's."""
+_ZOO_FIXED_SIGHT_MODEL = ("the nominal model's camera kinematics on the camera (the line of sight's rate of a fixed "
+                          "target, fixed_sight) and its camera-rate layer for the search; the policy model-free")
+
+
+def _searching_zoo(agent, fixed_sight: bool) -> Searching:
+    return Searching(agent, converts=True, batched=True, fixed_sight=fixed_sight,
+                     reads=_ZOO_READS.replace("its frame-difference rate", "the rate of a fixed target") if fixed_sight
+                     else _ZOO_READS, uses_model=_ZOO_FIXED_SIGHT_MODEL if fixed_sight else _ZOO_MODEL)
+
+
+def searching_zoo_torque(path=None, fixed_sight: bool = False) -> Searching:
+    """The shipped zoo PPO on the torque interface (:func:`agents.zoo.torque_agent`) with the sweep
+    search; on the camera sensor it reads :func:`agents.search.sensed_as_ideal` (it was trained on the ideal
+    observation). Batched.
+
+    ``fixed_sight`` (off by default: the policy then uses no model) gives the policy, on the camera,
+    the line of sight's rate of a target fixed in space (``s x w_c``, the camera's rate from the
+    nominal model's kinematics) in place of the camera's late frame-difference rate, as
+    :func:`agents.ppo.searching_ppo` does. Measured on ``Floating3RCamera-v0``, tuning seeds 10_600-10_639,
+    targets starting within 25 deg of the optical axis: it changed the final error little, and no
+    episode succeeded either way."""
+    return _searching_zoo(torque_agent() if path is None else torque_agent(path), fixed_sight)
+
+
+def searching_zoo_joint_rate(path=None, fixed_sight: bool = False) -> Searching:
+    """The shipped zoo PPO on the joint-rate interface (:func:`agents.zoo.joint_rate_agent`: its
+    commands realised agent-side by the env servo's law on the observation's joint rates, on the
+    camera the encoders' rate estimates) with the sweep search, as :func:`searching_zoo_torque`
+    (ideal layout on the camera, batched; ``fixed_sight`` as there: measured the same way, median
+    final error 4.2 deg off, 1.9 deg on, no episode succeeded either way)."""
+    return _searching_zoo(joint_rate_agent() if path is None else joint_rate_agent(path), fixed_sight)

@@ -1,7 +1,7 @@
 """A benchmark run's configuration: the agents, the scenarios, the episodes, the limits of each setting.
 
-Agents are looked up by name in :data:`DEFAULT_AGENTS` (import paths, imported lazily in the
-worker processes) or given as ``module:Factory`` (optionally ``label=module:Factory``); the
+Agents are looked up by name in :mod:`agents.registry` (import paths, imported in the worker
+processes; :data:`KNOWN_AGENTS`) or given as ``module:Factory`` (optionally ``label=module:Factory``); the
 factory is called with no arguments and must return an :class:`agents.base.Agent`
 (:func:`agents.base.load_agent`, which also finds modules in the working directory).
 
@@ -17,63 +17,36 @@ import dataclasses
 from collections.abc import Iterable
 from pathlib import Path
 
-from f3r_bench.scenarios import ScenarioSpec
+from agents import registry
+from f3r_bench.scenarios import ScenarioSpec, margin_scenarios
 from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 
-__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "EXTRA_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS", "AGENT_LABELS",
+__all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "EXTRA_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS",
            "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES", "DEFAULT_MARGIN_EPISODES", "REFERENCE_EPISODES",
            "FULL_EPISODES", "DEFAULT_OUT", "DEFAULT_BOOTSTRAP", "EPISODES_RANGE", "WORKERS_RANGE", "BOOTSTRAP_RANGE",
            "reference_folder", "parse_agents"]
 
-DEFAULT_AGENTS: dict[str, str] = {
-    "pd": "agents.search:searching_pd",
-    "pointing": "agents.pointing:PointingController",
-    "proportional": "agents.proportional:searching_proportional",
-    "ppo": "agents.search:searching_ppo",
-}
-"""The agents a run uses when none are named: label -> import path ``module:Factory``. The
-observation-only ones come with the scripted search of :mod:`agents.search` (it acts only on the
-camera sensor, while the target is not in view; on the ideal observation each is the plain agent)."""
+DEFAULT_AGENTS: dict[str, str] = {name: registry.factory(name) for name in registry.names("default")}
+"""The agents a run uses when none are named: label -> import path ``module:Factory``
+(:mod:`agents.registry`'s ``"default"`` set)."""
 
-LEARNED_AGENTS: dict[str, str] = {
-    "zoo-torque": "agents.search:searching_zoo_torque",
-    "zoo-joint-rate": "agents.search:searching_zoo_joint_rate",
-    "zoo-realistic": "agents.zoo:realistic_agent",
-}
-"""Named agents outside the default run (``--agents all`` and the reference run add them): the
-model-free PPO policies trained by rl-zoo3 from ``hyperparams/ppo.yml``, on the torque and the
-joint-rate interface (:mod:`agents.zoo`), with the same scripted search on the camera; and the
-domain-randomised realistic-track policy of ``hyperparams/realistic.yml`` (docs/realistic_agent.md)."""
+LEARNED_AGENTS: dict[str, str] = {name: registry.factory(name) for name in registry.names("learned")}
+"""Named agents outside the default run that ``--agents all`` and the reference run add
+(:mod:`agents.registry`'s ``"learned"`` set)."""
 
-AGENT_TRACKS: dict[str, tuple[str, ...]] = {"agents.zoo:realistic_agent": ("realistic",)}
-"""The tracks an agent acts on, by import path, for the agents that cannot act on every one (any
-other: ``"ideal"``, ``"realistic"`` and ``"margins"``): the realistic policy reads the camera
-sensor's 17 values, which neither the ideal track nor the margins (on the ideal sensors) give."""
+EXTRA_AGENTS: dict[str, str] = {name: registry.factory(name) for name in registry.names("extra")}
+"""Named agents only by name, in neither ``default`` nor ``all`` (:mod:`agents.registry`'s
+``"extra"`` set), so the committed reference run keeps its agents."""
 
-EXTRA_AGENTS: dict[str, str] = {
-    "predictive": "agents.predictive:searching_predictive",
-}
-"""Named agents only by name (``--agents predictive``), in neither ``default`` nor ``all`` (so the
-committed reference run keeps its agents): the observation-only predictive law of
-:mod:`agents.predictive` (latency-compensating Kalman filter, Smith predictor, feed-forward of the
-target's motion; it runs the scripted search itself)."""
+AGENT_TRACKS: dict[str, tuple[str, ...]] = {entry.factory: entry.tracks for entry in registry.NAMED.values()
+                                            if entry.tracks != registry.TRACKS}
+"""The tracks an agent acts on, by import path, for the named agents that cannot act on every one
+(any other: ``"ideal"``, ``"realistic"`` and ``"margins"``; :attr:`agents.registry.Named.tracks`)."""
 
 KNOWN_AGENTS: dict[str, str] = {**DEFAULT_AGENTS, **LEARNED_AGENTS, **EXTRA_AGENTS}
 
 AGENT_SETS: dict[str, list[str]] = {"default": list(DEFAULT_AGENTS), "all": [*DEFAULT_AGENTS, *LEARNED_AGENTS]}
 """Names for several agents at once in ``--agents``."""
-
-AGENT_LABELS: dict[str, tuple[str, str]] = {
-    "agents.pointing:PointingController": (
-        "privileged: the true state (joint and base state, target position and velocity)",
-        "the nominal model (generalized Jacobian, computed torque)"),
-    "agents.pd:SeedPD": ("observation only: line of sight (ideal) / image point (camera), joint angles and rates",
-                         "none (the seed's decoupled PD)"),
-    "agents.ppo:PPOAgent": ("observation only: line of sight, joint angles (the policy); rates and gyro (its layer)",
-                            "a learned policy on the nominal model's camera-rate layer"),
-}
-"""What an agent reads and what model it uses, for agents that do not say so themselves
-(attributes ``reads`` and ``model``)."""
 
 DEFAULT_EPISODES = 10
 """Episodes per random scenario of the ideal track by default: with the realistic track's
@@ -150,7 +123,7 @@ class Config:
     @staticmethod
     def acts_on(agent_spec: str, track: str) -> bool:
         """Whether the agent of import path ``agent_spec`` runs on ``track`` (:data:`AGENT_TRACKS`)."""
-        return track in AGENT_TRACKS.get(agent_spec, ("ideal", "realistic", "margins"))
+        return track in AGENT_TRACKS.get(agent_spec, registry.TRACKS)
 
     def episodes_of(self, spec: ScenarioSpec) -> int:
         """Episodes of ``spec`` in this run (its own fixed number, or its track's)."""
@@ -160,8 +133,6 @@ class Config:
 
     def all_scenarios(self) -> list[ScenarioSpec]:
         """The scenarios, then the margin sweeps' settings if asked for."""
-        from f3r_bench.scenarios import margin_scenarios
-
         return list(self.scenarios) + (list(margin_scenarios()) if self.margins else [])
 
 

@@ -74,14 +74,14 @@ def _run(config: Config, out: Path, ray: str | None = None) -> dict[str, Any]:
     by_pair: dict[tuple[str, str], list] = {}
     frames: dict[str, Any] = {}
     agent_info: dict[str, dict[str, Any]] = {
-        label: {"spec": spec, "name": label, "privileged": None, "loaded": False, "load_error": None,
-                "reads": None, "model": None}
+        label: {"spec": spec, "name": label, "privileged": None, "learned": None, "loaded": False,
+                "load_error": None, "reads": None, "model": None}
         for label, spec in config.agents}
     for task in done:
         info = agent_info[task["agent"]]
         if "agent_name" in task:
-            info.update(name=task["agent_name"], privileged=task["privileged"], loaded=True,
-                        reads=task.get("reads"), model=task.get("model"))
+            info.update(name=task["agent_name"], privileged=task["privileged"], learned=task["learned"],
+                        loaded=True, reads=task.get("reads"), model=task.get("model"))
         elif "load_error" in task:
             info["load_error"] = task["load_error"]
         if task["kind"] == "frames":

@@ -209,8 +209,9 @@ def run_batch(agent: Any, spec: ScenarioSpec, seeds: list[int]) -> list[EpisodeR
 
 def run_task(task: dict[str, Any]) -> dict[str, Any]:
     """A chunk of episodes of one agent on one scenario (what a worker process runs): the task
-    with its ``episodes`` and what the agent said of itself (``agent_name``, ``privileged``) or
-    why it could not be built (``load_error``)."""
+    with its ``episodes`` and what the agent says of itself (:class:`agents.base.Agent`'s
+    ``name``, ``privileged``, ``learned``, ``reads``, ``uses_model`` as ``agent_name``,
+    ``privileged``, ``learned``, ``reads``, ``model``) or why it could not be built (``load_error``)."""
     seeds = task["seeds"]
     try:
         agent = _get_agent(task["agent_spec"])
@@ -219,13 +220,8 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
         if task["kind"] == "sweep":  # its first setting failed: the sweep ends there
             return {**task, "load_error": str(error), "sweep_episodes": [(task["scenarios"][0].name, episodes)]}
         return {**task, "load_error": str(error), "episodes": episodes}
-    from f3r_bench.config import AGENT_LABELS
-
-    reads, model = AGENT_LABELS.get(task["agent_spec"], (None, None))
-    about = {"agent_name": str(getattr(agent, "name", task["agent_spec"])),
-             "privileged": bool(getattr(agent, "privileged", False)),
-             "reads": _text(getattr(agent, "reads", None)) or reads,
-             "model": _text(getattr(agent, "uses_model", None)) or model}
+    about = {"agent_name": str(agent.name), "privileged": bool(agent.privileged), "learned": bool(agent.learned),
+             "reads": agent.reads or None, "model": agent.uses_model or None}
     if task["kind"] == "frames":
         episodes = [run_episode(agent, task["scenario"], seeds[0], frame_times=task["frame_times"],
                                 frame_size=task.get("frame_size", 160))]
@@ -240,7 +236,7 @@ def _run_seeds(agent: Any, spec: ScenarioSpec, seeds: list[int]) -> list[Episode
     """The episodes of ``seeds``: a batched agent in lockstep, in batches of :data:`BATCH` aligned
     on the scenario's seed list (so the batches are the same whatever the number of workers);
     every other one episode at a time."""
-    if getattr(agent, "batched", False) and len(seeds) > 1:
+    if agent.batched and len(seeds) > 1:
         return [episode for i in range(0, len(seeds), BATCH) for episode in run_batch(agent, spec, seeds[i:i + BATCH])]
     return [run_episode(agent, spec, seed) for seed in seeds]
 
@@ -260,10 +256,6 @@ def _run_sweep(agent: Any, specs: list[ScenarioSpec], seeds: list[int]) -> list[
         if below >= SWEEP_STOP_AFTER:
             break
     return done
-
-
-def _text(value: Any) -> str | None:
-    return value if isinstance(value, str) and value else None
 
 
 def build_tasks(config: Config) -> list[dict[str, Any]]:

@@ -164,3 +164,10 @@ class GatedAgent(ZeroAgent):
             time.sleep(0.01)  # polling the gate: no time limit, the test opens it or ends the run
         self.waited = True
         return super().predict(observation, state, episode_start, deterministic)
+
+
+class LearnedZero(ZeroAgent):
+    """No torque, but declared a learned (trained) agent: the report's learned mark."""
+
+    name = "learned-zero"
+    learned = True

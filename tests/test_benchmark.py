@@ -39,6 +39,7 @@ TEST_AGENTS = {
     "raises": "_bench_agents:RaisingAgent",
     "broken": "_bench_agents:broken_factory",
     "priv": "_bench_agents:PrivilegedZero",
+    "learned": "_bench_agents:LearnedZero",
 }
 
 
@@ -119,6 +120,17 @@ def test_privileged_agents_are_labelled_and_see_the_nominal_model(tiny_run):
     # PrivilegedZero raises if it is shown the perturbed parameters; it ran every episode
     assert _rows(report)[("priv", "mismatch")]["status"] == "ok"
     assert _rows(report)[("priv", "cam-mismatch")]["status"] == "ok"
+
+
+def test_the_json_marks_each_agent_learned_or_classical_and_privileged_or_observation_only(tmp_path):
+    """What each agent declares (agents.base.Agent's ``learned`` and ``privileged``) is in the
+    JSON's agents, for the comparisons to be computed; an agent that could not be built has
+    neither mark (None)."""
+    config = _config(tmp_path, ["zero", "priv", "learned", "broken"], ["seed-example-1"], figures=False, frames=False)
+    run_benchmark(config)
+    agents = json.loads((tmp_path / "benchmark.json").read_text())["agents"]
+    marks = {label: (info["learned"], info["privileged"]) for label, info in agents.items()}
+    assert marks == {"zero": (False, False), "priv": (False, True), "learned": (True, False), "broken": (None, None)}
 
 
 @pytest.mark.slow  # the tiny run: ~8 s

@@ -1,0 +1,105 @@
+"""The named agents: one table, name -> factory, with the set each belongs to and the tracks it acts on.
+
+A name is what a user types (``python benchmark.py --agents pd``); its factory is an import path
+``"module:Factory"`` (:func:`agents.base.load_agent`), called with no arguments, so that the table
+is read without importing any agent (the learned ones import torch when they are built) and a
+benchmark's worker processes build their agents from the path. :func:`make` builds one by name.
+
+The sets (:attr:`Named.group`):
+
+- ``"default"``: the agents a benchmark run uses when none are named. The observation-only ones
+  come with the scripted search of :mod:`agents.search` (it acts only on the camera sensor, while
+  the target is not in view; on the ideal observation each is the plain agent).
+- ``"learned"``: outside the default run (``--agents all`` and the reference run add them): the
+  model-free PPO policies trained by rl-zoo3 from ``hyperparams/ppo.yml`` on the torque and the
+  joint-rate interface (:mod:`agents.zoo`), with the same scripted search on the camera, and the
+  domain-randomised realistic-track policy of ``hyperparams/realistic.yml``.
+- ``"extra"``: only by name, in neither ``default`` nor ``all`` (so the committed reference run
+  keeps its agents): the observation-only predictive law of :mod:`agents.predictive`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from agents.base import Agent, load_agent
+
+__all__ = ["Named", "NAMED", "TRACKS", "GROUPS", "names", "factory", "make"]
+
+TRACKS = ("ideal", "realistic", "margins")
+"""The benchmark's tracks; an agent acts on all of them unless its entry says otherwise."""
+GROUPS = ("default", "learned", "extra")
+
+
+@dataclasses.dataclass(frozen=True)
+class Named:
+    """One named agent.
+
+    Attributes:
+        factory: its import path ``"module:Factory"`` (a class or a function returning an
+            :class:`agents.base.Agent`, called with no arguments).
+        group: the set it belongs to (:data:`GROUPS`; module docstring).
+        tracks: the benchmark tracks it acts on (:data:`TRACKS`).
+        about: what it is, in a line.
+    """
+
+    factory: str
+    group: str
+    about: str
+    tracks: tuple[str, ...] = TRACKS
+
+    def __post_init__(self):
+        if self.group not in GROUPS:
+            raise ValueError(f"group must be one of {', '.join(GROUPS)}, got {self.group!r}")
+        if not self.tracks or any(track not in TRACKS for track in self.tracks):
+            raise ValueError(f"tracks must be a non-empty subset of {', '.join(TRACKS)}, got {self.tracks!r}")
+        module, sep, attribute = self.factory.partition(":")
+        if not (module and sep and attribute):
+            raise ValueError(f"factory must be 'module:Factory', got {self.factory!r}")
+
+
+NAMED: dict[str, Named] = {
+    "pd": Named("agents.pd:searching_pd", "default", "the seed's decoupled PD law with the scripted search"),
+    "pointing": Named("agents.pointing:PointingController", "default",
+                      "the model-based pointing controller (privileged: reads the simulator state)"),
+    "proportional": Named("agents.proportional:searching_proportional", "default",
+                          "the proportional law on the camera-rate layer with the scripted search"),
+    "ppo": Named("agents.ppo:searching_ppo", "default", "the shipped PPO policy with the scripted search"),
+    "zoo-torque": Named("agents.zoo:searching_zoo_torque", "learned",
+                        "rl-zoo3 PPO on the torque interface with the scripted search"),
+    "zoo-joint-rate": Named("agents.zoo:searching_zoo_joint_rate", "learned",
+                            "rl-zoo3 PPO on the joint-rate interface with the scripted search"),
+    "zoo-realistic": Named("agents.zoo:realistic_agent", "learned",
+                           "the domain-randomised realistic-track policy; it reads the camera sensor's 17 values, "
+                           "which neither the ideal track nor the margins give", tracks=("realistic",)),
+    "predictive": Named("agents.predictive:searching_predictive", "extra",
+                        "the observation-only predictive law (latency-compensating Kalman filter, Smith predictor, "
+                        "feed-forward of the target's motion; it runs the scripted search itself)"),
+}
+"""Every named agent, in the order the benchmark lists them."""
+
+
+def names(group: str | None = None) -> list[str]:
+    """The names of ``group`` (all names if None), in :data:`NAMED`'s order."""
+    if group is not None and group not in GROUPS:
+        raise ValueError(f"group must be one of {', '.join(GROUPS)}, got {group!r}")
+    return [name for name, entry in NAMED.items() if group is None or entry.group == group]
+
+
+def _entry(name: str) -> Named:
+    try:
+        return NAMED[name]
+    except KeyError:
+        raise ValueError(f"unknown agent {name!r}: the named agents are {', '.join(NAMED)}") from None
+
+
+def factory(name: str) -> str:
+    """The import path of the agent named ``name`` (ValueError naming the known ones if unknown)."""
+    return _entry(name).factory
+
+
+def make(name: str, **kwargs: Any) -> Agent:
+    """The agent named ``name``, built by its factory with ``kwargs``."""
+    return load_agent(_entry(name).factory, **kwargs)
+

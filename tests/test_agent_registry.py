@@ -1,0 +1,100 @@
+"""The agents' declared protocol (the attributes of agents.base.Agent the benchmark reads) and the
+one registry of named agents (agents.registry), with the import paths users already use."""
+
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+from agents import registry
+from agents.base import Agent, load_agent
+from f3r_bench import config as bench_config
+
+
+def test_the_base_declares_what_the_benchmark_reads():
+    """Every attribute the benchmark reads is declared on the base, with its default."""
+    class Bare(Agent):
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            return observation, state
+
+    bare = Bare()
+    assert (bare.name, bare.privileged, bare.learned, bare.reads, bare.uses_model, bare.batched) == \
+        ("agent", False, False, None, None, False)
+
+
+def test_load_agent_refuses_an_object_that_is_not_an_agent():
+    with pytest.raises(TypeError, match=r"agents\.base\.Agent \(got SimpleNamespace\)"):
+        load_agent("types:SimpleNamespace")
+
+
+def test_the_named_agents_and_sets_users_type_are_kept():
+    assert registry.names() == ["pd", "pointing", "proportional", "ppo", "zoo-torque", "zoo-joint-rate",
+                                "zoo-realistic", "predictive"]
+    assert bench_config.AGENT_SETS == {"default": ["pd", "pointing", "proportional", "ppo"],
+                                       "all": ["pd", "pointing", "proportional", "ppo", "zoo-torque",
+                                               "zoo-joint-rate", "zoo-realistic"]}
+    assert bench_config.KNOWN_AGENTS == {name: entry.factory for name, entry in registry.NAMED.items()}
+    assert bench_config.AGENT_TRACKS == {"agents.zoo:realistic_agent": ("realistic",)}
+    assert bench_config.parse_agents(["pd", "zoo-realistic"]) == [("pd", "agents.pd:searching_pd"),
+                                                                  ("zoo-realistic", "agents.zoo:realistic_agent")]
+
+
+@pytest.mark.parametrize("name", list(registry.NAMED))
+def test_every_factory_is_importable(name):
+    module, _, attribute = registry.factory(name).partition(":")
+    assert callable(getattr(importlib.import_module(module), attribute))
+
+
+@pytest.mark.parametrize("old, new", [("agents.search:searching_pd", "agents.pd:searching_pd"),
+                                      ("agents.search:searching_ppo", "agents.ppo:searching_ppo"),
+                                      ("agents.search:searching_zoo_torque", "agents.zoo:searching_zoo_torque"),
+                                      ("agents.search:searching_zoo_joint_rate", "agents.zoo:searching_zoo_joint_rate")])
+def test_the_factories_moved_out_of_agents_search_keep_their_old_import_path(old, new):
+    def resolve(spec):
+        module, _, attribute = spec.partition(":")
+        return getattr(importlib.import_module(module), attribute)
+
+    assert resolve(old) is resolve(new)
+    from agents.search import searching_pd  # noqa: F401  (the from-import form too)
+
+    with pytest.raises(AttributeError, match="no attribute 'searching_nothing'"):
+        resolve("agents.search:searching_nothing")
+
+
+def test_agents_search_imports_no_agent_module():
+    """The search is imported by the agents; it imports none of them (no pd <-> search cycle)."""
+    code = ("import sys, agents.search; print(sorted(m for m in sys.modules if m in "
+            "('agents.pd', 'agents.ppo', 'agents.zoo', 'agents.proportional', 'agents.predictive', 'agents.registry')))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("name, privileged, learned", [("pd", False, False), ("pointing", True, False),
+                                                       ("proportional", False, False), ("predictive", False, False)])
+def test_the_classical_named_agents_are_built_and_marked(name, privileged, learned):
+    agent = registry.make(name)
+    assert isinstance(agent, Agent)
+    assert (agent.privileged, agent.learned) == (privileged, learned)
+    assert agent.reads and agent.uses_model
+
+
+def test_the_learned_agents_are_marked_learned_and_observation_only():
+    from agents.ppo import PPOAgent
+    from agents.zoo import ZooAgent
+
+    for cls in (PPOAgent, ZooAgent):
+        assert cls.learned is True and cls.privileged is False
+    ppo = registry.make("ppo")  # the wrapper carries the wrapped agent's marks
+    assert ppo.learned is True and ppo.privileged is False and ppo.batched is True
+
+
+def test_the_registry_refuses_an_unknown_name_and_a_malformed_entry():
+    with pytest.raises(ValueError, match=r"unknown agent 'nope': the named agents are pd, pointing"):
+        registry.make("nope")
+    with pytest.raises(ValueError, match="group must be one of default, learned, extra"):
+        registry.Named("a:b", "other", "x")
+    with pytest.raises(ValueError, match="tracks must be a non-empty subset"):
+        registry.Named("a:b", "extra", "x", tracks=("moon",))
+    with pytest.raises(ValueError, match="factory must be 'module:Factory'"):
+        registry.Named("a.b", "extra", "x")
