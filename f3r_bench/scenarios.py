@@ -12,12 +12,14 @@ scenarios' perturbed parameters.
 - **Margin sweeps** (:func:`margin_scenarios`): the command delay and the torque saturation swept,
   one at a time, on the in-view starts with ideal sensors and otherwise ideal actuators.
 
-Seeds: episode ``i`` of scenario number ``k`` (in :data:`BENCHMARK_SCENARIOS` order, the ideal
-track first) uses seed ``base_seed + BENCHMARK_BLOCK k + i``, ``base_seed`` =
-:data:`f3r_env.seeds.BENCHMARK_START` (1_000_000): disjoint from PPO training, its periodic and
-held-out evaluations and the classical controllers' tuning seeds (:mod:`f3r_env.seeds`). Every
-setting of the margin sweeps uses the same seeds, those of block :data:`MARGIN_INDEX`. Every agent
-sees the same episodes.
+Seeds: episode ``i`` of the scenario whose seed block is ``k`` (:data:`SEED_BLOCKS`, keyed by
+the scenario's name, not its place in a list) uses seed ``base_seed + BENCHMARK_BLOCK k + i``,
+``base_seed`` = :data:`f3r_env.seeds.BENCHMARK_START` (1_000_000): disjoint from PPO training, its
+periodic and held-out evaluations and the classical controllers' tuning seeds
+(:mod:`f3r_env.seeds`). Every setting of the margin sweeps uses the same seeds, those of block
+:data:`MARGIN_INDEX`. Every agent sees the same episodes. A new scenario needs a new entry in
+:data:`SEED_BLOCKS` (the next unused block; the module refuses at import a suite scenario without
+one or two names sharing a block), so adding one anywhere in the suite moves no other's seeds.
 
 (The seed's two worked examples, ``f3r_env.SCENARIOS``, are reset options the first two scenarios
 here use; :data:`BENCHMARK_SCENARIOS` is this benchmark's suite.)
@@ -36,7 +38,8 @@ from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 from f3r_env.sensing import EPISODE_S
 
 __all__ = ["ScenarioSpec", "TRACKS", "IDEAL_SCENARIOS", "REALISTIC_SCENARIOS", "BENCHMARK_SCENARIOS",
-           "MARGIN_DELAYS", "MARGIN_SATURATIONS", "MARGIN_INDEX", "MARGIN_SUCCESS", "margin_scenarios",
+           "MARGIN_DELAYS", "MARGIN_SATURATIONS", "SEED_BLOCKS", "MARGIN_INDEX", "OUTSIDE_INDEX",
+           "check_seed_blocks", "MARGIN_SUCCESS", "margin_scenarios",
            "FRAME_SCENARIO", "FRAME_TIMES", "IN_VIEW_DEG", "episode_seeds", "reset_options", "perturbed_params",
            "parse_scenarios", "PIXELS_PER_RAD", "linear_apparent_rate", "CIRCLE_ANGLE"]
 
@@ -171,7 +174,8 @@ REALISTIC_SCENARIOS: tuple[ScenarioSpec, ...] = (
 """The realistic track: ``Floating3RCamera-v0`` (module docstring)."""
 
 BENCHMARK_SCENARIOS: tuple[ScenarioSpec, ...] = IDEAL_SCENARIOS + REALISTIC_SCENARIOS
-"""The benchmark's suite, in seed-block order (scenario ``k`` draws its seeds from block ``k``)."""
+"""The benchmark's suite, in report order (the ideal track first); each scenario's seeds come from its
+name's block in :data:`SEED_BLOCKS`, not from its place here."""
 
 TRACKS = {"ideal": IDEAL_SCENARIOS, "realistic": REALISTIC_SCENARIOS}
 """The tracks by name."""
@@ -183,8 +187,51 @@ MARGIN_SATURATIONS = (1.0, 0.7, 0.5, 0.35, 0.25, 0.15, 0.1)
 MARGIN_SUCCESS = 0.9
 """A margin is the largest delay / smallest saturation at which an agent still succeeds in at
 least this fraction of the sweep's episodes (and at every milder setting)."""
-MARGIN_INDEX = len(BENCHMARK_SCENARIOS)
-"""The seed block of the margin sweeps (the block after the suite's)."""
+SEED_BLOCKS: dict[str, int] = {
+    # the ideal track
+    "seed-example-1": 0, "seed-example-2": 1, "acquisition": 2, "moving-linear": 3, "moving-circular": 4,
+    "tumbling": 5, "mismatch": 6, "disturbance": 7,
+    # the realistic track
+    "cam-in-view": 8, "cam-outside-view": 9, "cam-linear-0.1": 10, "cam-linear-0.3": 11, "cam-circular-0.1": 12,
+    "cam-circular-0.3": 13, "cam-tumbling": 14, "cam-mismatch": 15, "cam-mixed": 16,
+}
+"""Each suite scenario's seed block, by name: its episodes use seeds from
+``BENCHMARK_START + BENCHMARK_BLOCK * block``. Blocks are never reused: a new scenario takes the
+next unused block (19 onward), a retired one keeps its entry."""
+MARGIN_INDEX = 17
+"""The seed block of the margin sweeps, every setting the same."""
+OUTSIDE_INDEX = 18
+"""The seed block of a scenario outside the suite (a user's own :class:`ScenarioSpec`)."""
+
+
+def check_seed_blocks(scenarios: Iterable[ScenarioSpec], blocks: dict[str, int] | None = None) -> None:
+    """Refuse (``ValueError``) a scenario name given twice, a scenario without an entry in
+    ``blocks`` (default :data:`SEED_BLOCKS`), a block that is not a whole number >= 0, two names
+    sharing a block, or a block equal to :data:`MARGIN_INDEX` or :data:`OUTSIDE_INDEX`."""
+    blocks = SEED_BLOCKS if blocks is None else blocks
+    names = [spec.name for spec in scenarios]
+    twice = sorted({name for name in names if names.count(name) > 1})
+    if twice:
+        raise ValueError(f"scenario names must be unique, got {twice} more than once")
+    missing = [name for name in names if name not in blocks]
+    if missing:
+        raise ValueError(f"scenarios {missing} have no seed block: add each to SEED_BLOCKS with the next unused "
+                         f"block, {max([*blocks.values(), MARGIN_INDEX, OUTSIDE_INDEX]) + 1} onward")
+    owners: dict[int, list[str]] = {}
+    for name, block in blocks.items():
+        if isinstance(block, bool) or not isinstance(block, int) or block < 0:
+            raise ValueError(f"SEED_BLOCKS[{name!r}] must be a whole number >= 0, got {block!r}")
+        owners.setdefault(block, []).append(name)
+    shared = {block: owner for block, owner in owners.items() if len(owner) > 1}
+    if shared:
+        raise ValueError(f"SEED_BLOCKS gives one block to several scenarios: {shared}; each needs its own")
+    reserved = {name: block for name, block in blocks.items() if block in (MARGIN_INDEX, OUTSIDE_INDEX)}
+    if reserved:
+        raise ValueError(f"SEED_BLOCKS {reserved}: blocks {MARGIN_INDEX} (the margin sweeps) and {OUTSIDE_INDEX} "
+                         "(scenarios outside the suite) are taken")
+
+
+check_seed_blocks(BENCHMARK_SCENARIOS)
 
 
 def margin_scenarios() -> tuple[ScenarioSpec, ...]:
@@ -209,7 +256,6 @@ def margin_scenarios() -> tuple[ScenarioSpec, ...]:
     return tuple(specs)
 
 
-_INDEX = {spec.name: k for k, spec in enumerate(BENCHMARK_SCENARIOS)}
 FRAME_SCENARIO = "seed-example-1"
 """The scenario of the eye-camera frame strip (one episode per agent)."""
 FRAME_TIMES = (0.0, 0.5, 1.0, 2.0, 4.0, 10.0)
@@ -221,10 +267,11 @@ pointing error of ``angle`` is ``PIXELS_PER_RAD tan(angle)`` px from the image c
 
 
 def episode_seeds(spec: ScenarioSpec, episodes: int, base_seed: int = BENCHMARK_START) -> list[int]:
-    """The seeds of ``spec``'s episodes (the module docstring); a margin setting uses block
-    :data:`MARGIN_INDEX`, a scenario outside the suite the block after that."""
+    """The seeds of ``spec``'s episodes (the module docstring): from its block in
+    :data:`SEED_BLOCKS`; a margin setting uses block :data:`MARGIN_INDEX`, a scenario outside the
+    suite :data:`OUTSIDE_INDEX`."""
     count = spec.episodes if spec.episodes is not None else episodes
-    index = MARGIN_INDEX if spec.track == "margins" else _INDEX.get(spec.name, MARGIN_INDEX + 1)
+    index = MARGIN_INDEX if spec.track == "margins" else SEED_BLOCKS.get(spec.name, OUTSIDE_INDEX)
     return [base_seed + BENCHMARK_BLOCK * index + i for i in range(count)]
 
 

@@ -28,6 +28,6 @@ TUNING = range(10_000, 11_000)
 EVALUATION = range(500_000, 900_000)
 HELD_OUT = range(900_000, 1_000_000)
 BENCHMARK_START = 1_000_000
-"""The first benchmark seed; scenario ``k`` of the benchmark uses seeds from
-``BENCHMARK_START + k * BENCHMARK_BLOCK``."""
+"""The first benchmark seed; the benchmark scenario whose seed block is ``k`` (by its name:
+``f3r_bench.scenarios.SEED_BLOCKS``) uses seeds from ``BENCHMARK_START + k * BENCHMARK_BLOCK``."""
 BENCHMARK_BLOCK = 100_000
