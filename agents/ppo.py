@@ -249,6 +249,10 @@ def make_training_env(interface: dict[str, Any] | None, env_id: str = BASE_ID, *
     (:func:`training_env_id`) made with ``env_kwargs``, seen through :class:`PolicyObservation`
     (none for torque). Its spaces are the policy's; the action is realised by the env."""
     variant, keywords = training_env_id(interface, env_id)
+    if (interface or {}).get("mode") == "camera_rate" and env_kwargs.get("sensing") is not None:
+        raise ValueError(f"sensing must be None for the PPO agent's camera_rate interface: its policy reads the ideal "
+                         f"observation's entries {list(CAMERA_RATE_INPUTS)} (line of sight, sin, cos); the realistic "
+                         "arm on camera rates is Floating3RCameraCameraRate-v1, with its own observation")
     env = gymnasium.make(variant, **keywords, **env_kwargs)
     return PolicyObservation(env, interface) if _sees_more_than_the_env(interface) else env
 

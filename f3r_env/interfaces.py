@@ -9,6 +9,10 @@ env id                       action                                             
 ``Floating3RCameraRate-v0``  the camera's angular velocity about x4, y4 (CameraRateServo)    **yes**
 ===========================  ==============================================================  ===========
 
+``Floating3RCameraCameraRate-v1`` (:data:`CAMERA_ARM_CAMERA_RATE_ID`) is the realistic camera arm
+(``Floating3RCamera-v1``: ``sensing="camera", actuation="realistic"``) on the camera-rate interface,
+its layer reading the sensed observation.
+
 Every variant keeps the base env's observation (the 18 values of
 :class:`f3r_env.env.Floating3REnv`, the camera-frame line of sight first), its reward, its time
 limit and its keywords: ``gymnasium.make("Floating3RJointRate-v0", precision_weight=1.0)`` passes
@@ -18,8 +22,9 @@ limit and its keywords: ``gymnasium.make("Floating3RJointRate-v0", precision_wei
 
 The camera-rate variant is **model-based**: the nominal model (``f3r_env.model.build_model(nominal_params)``,
 the robot as designed, ``Params()`` by default, whatever the env's ``params``) realises the command,
-through :class:`f3r_env.camera_rate.CameraRateLayer` on the env's own observation; the PPO agent's
-``camera_rate`` interface acts through the same layer.
+through :class:`f3r_env.camera_rate.CameraRateLayer` on the env's own observation (the ideal one, or
+with ``sensing`` the sensed one: encoders and gyro); the PPO agent's ``camera_rate`` interface acts
+through the same layer.
 
 :func:`register_variants` registers the variants (idempotent); ``import f3r_env`` calls it.
 This module imports no torch and no agents.
@@ -27,6 +32,7 @@ This module imports no torch and no agents.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -40,7 +46,7 @@ from f3r_env.params import Params
 
 __all__ = ["JointRateServo", "CameraRateServo", "SightRateCost", "FineSight", "make_joint_rate_env",
            "make_camera_rate_env", "register_variants", "servo_parameters", "joint_servo_torque", "BASE_ID", "JOINT_RATE_ID",
-           "CAMERA_RATE_ID", "VARIANTS", "V1_DEFAULTS", "V1_IDS", "MAX_JOINT_RATE", "SERVO_GAIN", "MAX_CAMERA_RATE"]
+           "CAMERA_RATE_ID", "CAMERA_ARM_CAMERA_RATE_ID", "SENSED_IDS", "VARIANTS", "V1_DEFAULTS", "V1_IDS", "MAX_JOINT_RATE", "SERVO_GAIN", "MAX_CAMERA_RATE"]
 
 BASE_ID = "Floating3R-v0"
 JOINT_RATE_ID = "Floating3RJointRate-v0"
@@ -153,7 +159,8 @@ class CameraRateServo(gymnasium.Wrapper):
     the optical axis is left free). Finite out-of-range values are clipped; a NaN, +-inf or a wrong
     shape raises ``ValueError``. Each control step :class:`f3r_env.camera_rate.CameraRateLayer` turns the command
     into the env's normalized torques from the env's last observation alone (the 18 values: joint
-    angles from their sin and cos, joint rates, the base's gyro, the line of sight and its rate), on
+    angles from their sin and cos, joint rates, the base's gyro, the line of sight and its rate; on a
+    sensed env, below, the encoders' and the gyro's readings), on
     the nominal model ``f3r_env.model.build_model(nominal_params)`` at the env's ``ctrl_dt``: the generalized Jacobian with the free base's reaction, damped least squares with
     the singularity escape, computed torque clipped to the actuators' limits, and the acceleration
     feed-forward, whose memory (the last joint-rate command) is kept across steps and cleared at
@@ -171,6 +178,16 @@ class CameraRateServo(gymnasium.Wrapper):
     Nearer the singular arm the damped least squares trades tracking for bounded joint rates and the
     escape turns joint 2 away: the rate is not tracked there.
 
+    **With sensing** (``sensing`` on: ``Floating3RCamera-v0/v1``'s observation, the id
+    :data:`CAMERA_ARM_CAMERA_RATE_ID`) the layer uses only what the real arm has: the encoders'
+    angles (sin, cos) and rate estimates, the gyro (bias and noise included) and the nominal model;
+    no true state. The sight feed-forward is then off by default (``sight_feedforward=None``): the
+    camera's rate estimate is a difference of frames one or two frames late, and 0 while the target
+    is lost, so fed forward it returns the camera's own past rotation as a command; ``True`` turns it
+    on, from the line of sight through the measured image point
+    (:func:`f3r_env.camera_rate.sensed_as_ideal`). The image point itself is for the policy: the
+    command is its output. The actuators' delay, saturation and friction are not in the model.
+
     The observation and reward are the env's, unchanged (the control cost is on the torque the
     layer applied). ``info["camera_rate_command"]`` is the commanded rate [rad/s] about x4, y4.
     The defaults are the shipped PPO policy's interface (``agents.ppo.camera_rate_mode``): its
@@ -178,11 +195,13 @@ class CameraRateServo(gymnasium.Wrapper):
     (tests/test_camera_rate_env.py).
 
     Args:
-        env: a Floating3R env with the ideal observation (``sensing=None``: the layer reads the 18
-            values; a sensed env is refused with ``ValueError``).
+        env: a Floating3R env, its own observation (ideal, 18 or 20 values; sensed, 17 or 19): an
+            observation wrapper inside the servo, whose layout the layer cannot read, is refused
+            with ``ValueError``.
         max_camera_rate: the rate [rad/s] at an action of 1, in (0, 100] (default
             :data:`MAX_CAMERA_RATE`).
-        sight_feedforward: add the line of sight's own rate to the command (a bool, default True).
+        sight_feedforward: add the line of sight's own rate to the command: True, False, or None
+            (the default: on for the ideal observation, off with sensing).
         nominal_params: the robot the layer's model is built from: an ``f3r_env.Params``, a dict of
             its fields, or None (default: ``Params()``, the seed's robot and the PPO agent's layer's).
     """
@@ -192,19 +211,25 @@ class CameraRateServo(gymnasium.Wrapper):
     SETTLING_COMMAND = 0.5
     SINGULAR_SIN = 0.2
 
-    def __init__(self, env: gymnasium.Env, max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool = True,
+    def __init__(self, env: gymnasium.Env, max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool | None = None,
                  nominal_params: Any = None):
         super().__init__(env)
-        from f3r_env.camera_rate import CameraRateLayer  # here: ``import f3r_env`` stays without the model
+        # here, not at the top: ``import f3r_env`` stays without the model
+        from f3r_env.camera_rate import IDEAL_SIZE, SENSED_SIZE, CameraRateLayer
 
         base = env.unwrapped
-        if getattr(base, "sensing", None) is not None or env.observation_space.shape not in ((18,), (20,)):
-            raise ValueError(f"sensing must be None for {CAMERA_RATE_ID} (its model-based layer reads the ideal "
-                             f"18-value observation), got sensing={getattr(base, 'sensing', None)!r}")
+        self.sensed = getattr(base, "sensing", None) is not None
+        size = SENSED_SIZE if self.sensed else IDEAL_SIZE
+        shape = env.observation_space.shape
+        if shape not in ((size,), (size + 2,)):
+            kind = "sensed" if self.sensed else "ideal"
+            raise ValueError(f"{type(self).__name__} reads the env's own {kind} observation ({size} values, or "
+                             f"{size + 2} with the fine-sight entries), got observation shape {shape}: wrap the env "
+                             "with observation wrappers outside it, not inside")
         self.max_camera_rate = scalar("max_camera_rate", max_camera_rate, low=0.0, low_inclusive=False, high=100.0)
-        if not isinstance(sight_feedforward, (bool, np.bool_)):
-            raise ValueError(f"sight_feedforward must be True or False, got {sight_feedforward!r}")
-        self.sight_feedforward = bool(sight_feedforward)
+        if not (sight_feedforward is None or isinstance(sight_feedforward, (bool, np.bool_))):
+            raise ValueError(f"sight_feedforward must be True, False or None, got {sight_feedforward!r}")
+        self.sight_feedforward = (not self.sensed) if sight_feedforward is None else bool(sight_feedforward)
         if isinstance(nominal_params, Mapping):
             nominal_params = Params.from_dict(nominal_params)
         elif not (nominal_params is None or isinstance(nominal_params, Params)):
@@ -214,6 +239,8 @@ class CameraRateServo(gymnasium.Wrapper):
         self.layer = CameraRateLayer(self.nominal_params, base.ctrl_dt, sight_feedforward=self.sight_feedforward)
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._observation = None  # the env's last observation: what the layer acts on
+        self._layer_input = np.zeros(IDEAL_SIZE)  # that observation in the layer's float64 ideal layout
+        self._layer_input[2] = 1.0
         self._last_joint_rate_command = None  # the acceleration feed-forward's memory [rad/s]
         self._command = np.zeros(2)
 
@@ -222,19 +249,39 @@ class CameraRateServo(gymnasium.Wrapper):
         self._observation, self._last_joint_rate_command = observation, None
         return observation, info
 
+    def _layer_observation(self) -> np.ndarray:
+        """The last observation as the layer reads it (float64, the ideal 18-value layout): on a
+        sensed env the encoders' sin, cos and rates and the gyro, and with the sight feed-forward
+        the line of sight and its rate from the image point (:func:`f3r_env.camera_rate.sensed_as_ideal`;
+        without it the layer reads no sight entry)."""
+        observation, layer_input = self._observation, self._layer_input
+        if not self.sensed:
+            layer_input[:] = observation[:18]
+        elif self.sight_feedforward:
+            from f3r_env.camera_rate import sensed_as_ideal
+
+            layer_input[:] = sensed_as_ideal(observation[:17])
+        else:
+            layer_input[6:18] = observation[5:17]
+        return layer_input
+
     def action(self, action) -> np.ndarray:
         """The env's normalized torque (float32, (3,)) for ``action`` at the last observation; it
         advances the acceleration feed-forward's memory (call it once per step, as :meth:`step` does)."""
         command = np.asarray(action, dtype=np.float64)
         if command.shape != (2,):
             raise ValueError(f"action must have shape (2,), got shape {command.shape}")
-        if not np.isfinite(command).all():
+        rate_x, rate_y = command.tolist()
+        if not (math.isfinite(rate_x) and math.isfinite(rate_y)):
             raise ValueError(f"action contains NaN or inf (each value must be finite, in [-1, 1]): {command}")
         if self._observation is None:
-            raise gymnasium.error.ResetNeeded(f"{CAMERA_RATE_ID}: call reset() before step()")
-        self._command = np.clip(command, -1.0, 1.0) * self.max_camera_rate
-        torque, self._last_joint_rate_command = self.layer.action(self._observation[:18], self._command,
-                                                                  self._last_joint_rate_command)
+            raise gymnasium.error.ResetNeeded(f"{type(self).__name__}: call reset() before step()")
+        top = self.max_camera_rate
+        rate_x, rate_y = min(max(rate_x, -1.0), 1.0) * top, min(max(rate_y, -1.0), 1.0) * top
+        self._command = np.array((rate_x, rate_y))
+        # the env's own observation is finite and the command checked: the layer's unchecked path
+        torque, self._last_joint_rate_command = self.layer._action(self._layer_observation(), rate_x, rate_y,
+                                                                   self._last_joint_rate_command)
         return torque
 
     def step(self, action):
@@ -313,10 +360,10 @@ def make_joint_rate_env(max_joint_rate=MAX_JOINT_RATE, servo_gain=SERVO_GAIN, **
     return JointRateServo(Floating3REnv(**env_kwargs), max_joint_rate=max_joint_rate, servo_gain=servo_gain)
 
 
-def make_camera_rate_env(max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool = True,
+def make_camera_rate_env(max_camera_rate: float = MAX_CAMERA_RATE, sight_feedforward: bool | None = None,
                          nominal_params: Any = None, **env_kwargs: Any) -> CameraRateServo:
-    """The entry point of ``Floating3RCameraRate-v0``: a :class:`f3r_env.env.Floating3REnv` built with
-    ``env_kwargs`` inside a :class:`CameraRateServo`."""
+    """The entry point of ``Floating3RCameraRate-v0`` (and of its v1 and :data:`CAMERA_ARM_CAMERA_RATE_ID`):
+    a :class:`f3r_env.env.Floating3REnv` built with ``env_kwargs`` inside a :class:`CameraRateServo`."""
     from f3r_env.env import Floating3REnv
 
     return CameraRateServo(Floating3REnv(**env_kwargs), max_camera_rate=max_camera_rate,
@@ -342,15 +389,26 @@ V1_IDS = {
 v0 id with the v1 reward and observation; keywords given to ``gymnasium.make`` override them."""
 
 
+CAMERA_ARM_CAMERA_RATE_ID = "Floating3RCameraCameraRate-v1"
+"""The realistic camera arm (``Floating3RCamera-v1``: ``sensing="camera", actuation="realistic"``,
+the v1 reward and observation) commanded through the camera-rate interface: the layer reads the
+sensed observation (encoders, gyro; :class:`CameraRateServo`)."""
+
+SENSED_IDS = {CAMERA_ARM_CAMERA_RATE_ID: ("f3r_env.interfaces:make_camera_rate_env",
+                                         {"sensing": "camera", "actuation": "realistic"})}
+"""The ids on the realistic camera arm beside ``Floating3RCamera-v0/v1``: env id -> (entry point, the
+keywords it sets beside :data:`V1_DEFAULTS`)."""
+
+
 def register_variants() -> None:
-    """Register every id of :data:`VARIANTS` and :data:`V1_IDS` (those already registered are left as they are), with
-    the base env's time limit (``Floating3R-v0``'s spec, which must be registered first)."""
+    """Register every id of :data:`VARIANTS`, :data:`V1_IDS` and :data:`SENSED_IDS` (those already registered are
+    left as they are), with the base env's time limit (``Floating3R-v0``'s spec, which must be registered first)."""
     if BASE_ID not in registry:
         raise RuntimeError(f"register {BASE_ID} before its variants (import f3r_env)")
     steps = registry[BASE_ID].max_episode_steps
     for env_id, entry_point in VARIANTS.items():
         if env_id not in registry:
             register(id=env_id, entry_point=entry_point, max_episode_steps=steps)
-    for env_id, (entry_point, kwargs) in V1_IDS.items():
+    for env_id, (entry_point, kwargs) in {**V1_IDS, **SENSED_IDS}.items():
         if env_id not in registry:
             register(id=env_id, entry_point=entry_point, max_episode_steps=steps, kwargs={**V1_DEFAULTS, **kwargs})

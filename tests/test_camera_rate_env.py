@@ -17,7 +17,9 @@ import pytest
 from _torque_limits import drive_at_extremes  # tests/_torque_limits.py: pytest puts tests/ on sys.path
 
 import f3r_env
+from f3r_env.camera_rate import sensed_as_ideal
 from f3r_env.interfaces import (
+    CAMERA_ARM_CAMERA_RATE_ID,
     CAMERA_RATE_ID,
     MAX_CAMERA_RATE,
     VARIANTS,
@@ -219,9 +221,8 @@ def test_the_shipped_ppo_policy_through_the_variant_is_the_ppo_agent():
     ({"max_camera_rate": float("nan")}, "max_camera_rate must be finite"),
     ({"max_camera_rate": "1.0"}, "max_camera_rate must be a real number"),
     ({"max_camera_rate": True}, "max_camera_rate must be a real number"),
-    ({"sight_feedforward": "yes"}, "sight_feedforward must be True or False"),
-    ({"sight_feedforward": 1}, "sight_feedforward must be True or False"),
-    ({"sensing": "camera"}, "sensing must be None"),
+    ({"sight_feedforward": "yes"}, "sight_feedforward must be True, False or None"),
+    ({"sight_feedforward": 1}, "sight_feedforward must be True, False or None"),
     ({"nominal_params": 5}, "nominal_params must be an f3r_env.Params, a dict or None"),
     ({"nominal_params": {"base_mass": -1.0}}, "base_mass must be in"),
     ({"precision_weight": -1.0}, "precision_weight"),  # the base env's own check
@@ -241,9 +242,91 @@ def test_the_nominal_model_is_the_layers_not_the_envs():
     assert not np.array_equal(default.action([0.5, -0.5]), light.action([0.5, -0.5]))
 
 
-def test_the_camera_variants_sensed_observation_is_refused():
-    with pytest.raises(ValueError, match=re.escape(f"sensing must be None for {CAMERA_RATE_ID}")):
-        CameraRateServo(gymnasium.make(f3r_env.CAMERA_ENV_ID))
+def test_an_observation_the_layer_cannot_read_is_refused_in_one_line():
+    """Only a layout the layer cannot place is refused: an observation wrapper inside the servo."""
+    for inner, kind, size in ((gymnasium.make(f3r_env.CAMERA_ENV_ID), "sensed", 17),
+                              (gymnasium.make(f3r_env.ENV_ID), "ideal", 18)):
+        wrapped = gymnasium.wrappers.FrameStackObservation(inner, 2)
+        with pytest.raises(ValueError, match=re.escape(f"reads the env's own {kind} observation ({size} values, or "
+                                                       f"{size + 2} with the fine-sight entries), got observation "
+                                                       f"shape (2, {size})")) as raised:
+            CameraRateServo(wrapped)
+        assert "\n" not in str(raised.value)
+
+
+# -- the camera-rate interface on the realistic camera arm (sensed observation) ------------------------
+
+def test_the_realistic_camera_arm_on_camera_rates_is_registered_as_the_v1_camera_arm():
+    spec = gymnasium.spec(CAMERA_ARM_CAMERA_RATE_ID)
+    assert CAMERA_ARM_CAMERA_RATE_ID == "Floating3RCameraCameraRate-v1"
+    assert spec.entry_point == "f3r_env.interfaces:make_camera_rate_env"
+    assert spec.max_episode_steps == f3r_env.MAX_EPISODE_STEPS
+    camera_arm = gymnasium.spec("Floating3RCamera-v1")
+    assert spec.kwargs == camera_arm.kwargs  # the v1 defaults, sensing="camera", actuation="realistic"
+    env = gymnasium.make(CAMERA_ARM_CAMERA_RATE_ID)
+    assert env.action_space == gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    assert env.observation_space == gymnasium.make("Floating3RCamera-v1").observation_space  # the sensed 19
+    servo = _servo(env)
+    assert servo.sensed and not servo.sight_feedforward and not servo.layer.sight_feedforward  # off by default
+    assert _servo(gymnasium.make(CAMERA_ARM_CAMERA_RATE_ID, sight_feedforward=True)).layer.sight_feedforward
+
+
+def test_on_the_sensed_arm_the_layer_reads_only_the_sensed_observation():
+    """The servo's torques on the sensed arm are the proportional agent's (agents.proportional, which
+    reads only the encoders, gyro and image point), bit for bit along an episode; the layer's input
+    is the encoders' and gyro's values, and changing the simulator's true state under the servo does
+    not change its torque."""
+    from agents.proportional import ProportionalPointing
+
+    kwargs = dict(sensing="camera", actuation="realistic", max_initial_pointing_error_deg=25.0)
+    agent, agent_env = ProportionalPointing(), gymnasium.make(f3r_env.CAMERA_ENV_ID, max_initial_pointing_error_deg=25.0)
+    variant = gymnasium.make(CAMERA_RATE_ID, **kwargs)
+    obs_a, _ = agent_env.reset(seed=901_000)
+    obs_v, _ = variant.reset(seed=901_000)
+    state, k = None, agent.gain(17)
+    for _ in range(120):
+        torque, state = agent.predict(obs_a, state)
+        obs_a, r_a, *_ = agent_env.step(torque)
+        sight = sensed_as_ideal(obs_v)[:2]  # the agent's law: on the line of sight through the image point
+        obs_v, r_v, *_ = variant.step(np.clip(k * np.array([-sight[1], sight[0]]), -1, 1))  # float64, as the agent
+        np.testing.assert_array_equal(obs_a, obs_v)
+        assert r_a == r_v
+    servo = _servo(variant)
+    layer_input = servo._layer_observation()
+    np.testing.assert_array_equal(layer_input[6:18], obs_v[5:17])  # encoders' sin, cos, rates; gyro
+    np.testing.assert_array_equal(layer_input[:6], [0, 0, 1, 0, 0, 0])  # no sight entry without the feed-forward
+    memory = servo._last_joint_rate_command
+    torque = servo.action(np.array([0.3, -0.2]))
+    servo._last_joint_rate_command = memory
+    data = variant.unwrapped.data
+    data.qpos[7:10] += 0.3  # the true joint angles and rates move, the observation does not
+    data.qvel[:] += 0.2
+    again = servo.action(np.array([0.3, -0.2]))
+    np.testing.assert_array_equal(torque, again)
+
+
+@pytest.mark.parametrize("seed", [901_010, 901_011, 901_012])
+def test_the_proportional_law_on_the_image_point_points_the_realistic_camera_arm(seed):
+    """Realistic defaults (camera at 30 fps, one frame late, noisy encoders and gyro, a step of
+    command delay, saturation and friction), a target in view at the start: the law
+    u = clip(k (-image_y, image_x)) through the registered id ends the episode pointing (the
+    project's success: below 0.5 degrees over the final second), with the agent's tuned gain."""
+    from agents.proportional import TUNED_GAINS
+    from f3r_env.metrics import success
+
+    env = gymnasium.make(CAMERA_ARM_CAMERA_RATE_ID, max_initial_pointing_error_deg=25.0)
+    obs, info = env.reset(seed=seed)
+    times, angles = [], []
+    k = TUNED_GAINS["camera"]
+    for _ in range(f3r_env.MAX_EPISODE_STEPS):
+        command = np.clip(k * np.array([-obs[2], obs[1]]), -1, 1) if obs[0] == 1.0 else np.zeros(2)
+        obs, _, terminated, truncated, info = env.step(command.astype(np.float32))
+        times.append(info["time"])
+        angles.append(np.degrees(info["pointing_angle"]))
+        assert not terminated
+    assert truncated
+    assert angles[0] > 1.0  # the law had to point
+    assert success(np.array(times), angle_deg=np.array(angles)), angles[-50:]
 
 
 def test_bad_actions_and_a_step_before_reset_are_refused():
