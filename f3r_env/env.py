@@ -74,7 +74,8 @@ def observation_names(sensed: bool = False, fine_sight: bool = False) -> tuple[s
 
 
 _EPISODE_STATE = ("_np_random", "_np_random_seed", "_target_start", "_target_velocity", "_circle_axes",
-                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_needs_reset")
+                  "_circle_radius", "_circle_rate", "_motion", "_diverged", "_needs_reset", "_episode_params",
+                  "_mismatch")
 _SHARED_BUFFERS = ("_target_state", "_observation")  # held by the Observer too
 _mj_step = mujoco.mj_step  # bound once: step runs it every control step
 
@@ -227,6 +228,10 @@ class EnvConfig:
     sight_rate_limit: float | None = _keyword(None, _Real(0.0, 1e6, low_inclusive=False, optional=True),
                                               "the rate [1/s] above which that cost stops growing, {range}; "
                                               "None: unbounded")
+    mismatch_range: float = _keyword(0.0, _Real(0.0, 0.5),
+                                     "model mismatch: each episode's masses, inertias and link lengths are "
+                                     "``params``' scaled by factors ~ U(1 - range, 1 + range) from ``np_random`` "
+                                     "at reset, {range}; 0: none")
 
     def __post_init__(self) -> None:
         checked: dict[str, Any] = {}
@@ -415,6 +420,22 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     ``step`` before the first ``reset``, or after a ``reset`` that raised part-way, raises
     ``gymnasium.error.ResetNeeded`` (also on the unwrapped env) until a ``reset`` succeeds.
 
+    ## Model Mismatch
+
+    With ``mismatch_range`` > 0 (default 0: off, bit for bit) every reset first draws from
+    ``np_random`` 11 factors ~ U(1 - ``mismatch_range``, 1 + ``mismatch_range``), for the base mass,
+    the base inertia, the link masses, the link inertias (each link's three moments together) and
+    the link lengths (``f3r_env.Params.mismatched``), and the simulator runs the episode with
+    ``params`` scaled by them: ``env.unwrapped.episode_params``, the factors in ``info["mismatch"]``
+    after ``reset``. The start is drawn after them, in the perturbed arm's camera frame: a seeded
+    reset is reproducible, but it does not start as the same seed without mismatch. ``params``
+    stays the nominal model, and ``env.unwrapped.model`` is the episode's (true) one: a privileged
+    agent that must not see it is given ``f3r_env.wrappers.NominalModelView``, as in the
+    benchmark's mismatch scenarios (which draw their factors from the episode seed instead, in the
+    same order, ``f3r_bench.scenarios.perturbed_params``; ``mismatch_range=0.3`` is their range).
+    At make time the lightest arm the range allows must be stable under RK4 with the joints'
+    damping (and the actuators' friction), else ``ValueError``.
+
     ## Moving Targets
 
     ``target_motion="static"`` (default), ``"linear"`` or ``"circular"``. Both moving kinds
@@ -518,6 +539,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         self._motion = "static"
         self._diverged: str | None = None  # why the episode diverged, None while it runs
         self._needs_reset = True  # until a reset has placed the target and the initial state
+        self._episode_params = self.params  # what the simulator runs: params, or their mismatch this episode
+        self._mismatch: dict[str, Any] | None = None  # this episode's mismatch factors
         # Shared with the Observer: the target's position and velocity (earth frame, the one
         # record of where the target is) and the last healthy observation (returned again on
         # divergence).
@@ -549,6 +572,17 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             self._joint_dofs = [int(model.joint(j).dofadr[0]) for j in JOINTS]
             damping = np.add(self.params.joint_damping, self.actuation.highest_viscous_friction())
             check_joint_stability(model, self.params.replace(joint_damping=tuple(damping.tolist())))
+        if self.mismatch_range:  # the lightest arm the mismatch can draw (the fastest joint modes): stable too
+            low = 1.0 - self.mismatch_range
+            lightest = self.params.scaled({"base_mass": low, "base_inertia": low, "link_masses": [low] * 3,
+                                           "link_inertias": [low] * 3, "link_lengths": [low] * 3})
+            try:
+                lightest_model = build_model(lightest, sim_dt=self.sim_dt)
+                if self.actuation is not None:
+                    check_joint_stability(lightest_model, lightest.replace(joint_damping=tuple(damping.tolist())))
+            except ValueError as error:
+                raise ValueError(f"with mismatch_range = {self.mismatch_range} (every mass, inertia and length "
+                                 f"at {low:g} times params'): {error}") from None
 
     def __deepcopy__(self, memo):
         """An independent env: rebuilt from the constructor arguments, then the simulation state
@@ -560,6 +594,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             setattr(new, name, copy.deepcopy(getattr(self, name), memo))
         for name in _SHARED_BUFFERS:  # in place: the new Observer holds these arrays
             getattr(new, name)[:] = getattr(self, name)
+        if self._mismatch is not None:
+            _copy_model(build_model(new._episode_params, sim_dt=new.sim_dt), new.model)
         if self._sensors is not None:
             new._sensors.set_state(self._sensors.get_state())
             new._sensed[:] = self._sensed
@@ -591,6 +627,13 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             self._target_state[:] = (s0 + radius * (c * a0 + s * b0), s1 + radius * (c * a1 + s * b1),
                                      s2 + radius * (c * a2 + s * b2), speed * (dc * a0 + ds * b0),
                                      speed * (dc * a1 + ds * b1), speed * (dc * a2 + ds * b2))
+
+    @property
+    def episode_params(self) -> Params:
+        """The physical parameters the simulator runs this episode: ``params``, or with
+        ``mismatch_range`` > 0 the episode's mismatch of them (``info["mismatch"]`` after
+        ``reset`` gives its factors). ``params`` stays the nominal model."""
+        return self._episode_params
 
     def target_velocity(self) -> np.ndarray:
         """The target's velocity in the earth frame [m/s] at the current time (a copy)."""
@@ -747,6 +790,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
             info["sensing"] = self._sensors.episode
         if self._actuator is not None:
             info["actuation"] = self._actuator.episode
+        if self._mismatch is not None:
+            info["mismatch"] = copy.deepcopy(self._mismatch)
         if self.render_mode == "human":
             self.render()
         return self._output(observation), info
@@ -761,6 +806,9 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
         """The new episode's state from the checked ``options``; the env steps only once it succeeded."""
         self._needs_reset = True
         rng = self.np_random
+        if self.mismatch_range:  # the episode's model first: the start is drawn in its camera's frame
+            self._episode_params, self._mismatch = self.params.mismatched(rng, self.mismatch_range)
+            _copy_model(build_model(self._episode_params, sim_dt=self.sim_dt), self.model)
         target = None
         if "scenario" in options:
             chosen = options["scenario"]
@@ -876,6 +924,24 @@ Floating3REnv.__init__.__signature__ = _SIGNATURE.replace(  # what inspect and h
     parameters=[inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD), *_SIGNATURE.parameters.values()])
 if Floating3REnv.__doc__:  # None under python -OO
     Floating3REnv.__doc__ = Floating3REnv.__doc__.replace("    {arguments}\n", _arguments_table("    "))
+
+
+_MODEL_ARRAYS = tuple(name for name in dir(mujoco.MjModel) if not name.startswith("_")
+                      and isinstance(getattr(mujoco.MjModel, name, None), property))
+_MODEL_STATISTICS = ("center", "extent", "meaninertia", "meanmass", "meansize")
+
+
+def _copy_model(source: mujoco.MjModel, target: mujoco.MjModel) -> None:
+    """Make ``target`` simulate as ``source`` (a model of the same structure, built from other
+    ``Params``): every array of ``source`` (masses, inertias, positions and what the compiler
+    derived from them) and its statistics, in place, so that the env's ``MjData``, its Observer and
+    its renderer keep theirs. The visual settings (``vis``) and options (``opt``) stay."""
+    for name in _MODEL_ARRAYS:
+        array = getattr(target, name)
+        if isinstance(array, np.ndarray):
+            array[...] = getattr(source, name)
+    for name in _MODEL_STATISTICS:
+        setattr(target.stat, name, getattr(source.stat, name))
 
 
 def _reset_options(options: Any) -> dict[str, Any]:

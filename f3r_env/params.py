@@ -107,6 +107,36 @@ class Params:
         """Plain-Python dict of every field (JSON-serialisable)."""
         return dataclasses.asdict(self)
 
+    def mismatched(self, rng: np.random.Generator, bound: float) -> tuple[Params, dict[str, Any]]:
+        """A model mismatch: these parameters with the masses, the inertias (the base's, and each
+        link's three moments together) and the link lengths each scaled by a factor drawn
+        uniformly in [1 - bound, 1 + bound] from ``rng`` (11 draws, in this order: base mass,
+        base inertia, link masses 1..3, link inertias 1..3, link lengths 1..3; ``bound`` in
+        [0, 1)). Returns ``(params, factors)``, ``factors`` as :meth:`scaled` takes them."""
+        bound = scalar("bound", bound, low=0.0, high=1.0 - 1e-12)
+        factors = {
+            "base_mass": float(rng.uniform(1 - bound, 1 + bound)),
+            "base_inertia": float(rng.uniform(1 - bound, 1 + bound)),
+            "link_masses": rng.uniform(1 - bound, 1 + bound, 3).tolist(),
+            "link_inertias": rng.uniform(1 - bound, 1 + bound, 3).tolist(),
+            "link_lengths": rng.uniform(1 - bound, 1 + bound, 3).tolist(),
+        }
+        return self.scaled(factors), factors
+
+    def scaled(self, factors: Mapping[str, Any]) -> Params:
+        """These parameters with ``base_mass``, ``base_inertia`` (floats) and ``link_masses``,
+        ``link_inertias`` (one factor per link, for its three moments), ``link_lengths`` (3
+        floats each) multiplied by the factors of those names in ``factors`` (each > 0; all five
+        keys required); the other fields are kept (validated again)."""
+        return self.replace(
+            base_mass=self.base_mass * factors["base_mass"],
+            base_inertia=self.base_inertia * factors["base_inertia"],
+            link_masses=tuple(np.multiply(self.link_masses, factors["link_masses"])),
+            link_inertias=tuple(tuple(row * f) for row, f in zip(np.asarray(self.link_inertias),
+                                                                 factors["link_inertias"])),
+            link_lengths=tuple(np.multiply(self.link_lengths, factors["link_lengths"])),
+        )
+
 
 @dataclasses.dataclass(frozen=True)
 class InitialState:

@@ -566,7 +566,7 @@ NUMERIC_KEYWORDS = [name for name, parameter in inspect.signature(Floating3REnv.
 def test_every_numeric_keyword_is_listed():
     assert {"sim_dt", "ctrl_dt", "ctrl_cost_weight", "precision_scale_deg", "target_distance_range", "width",
             "height", "marker_distance"} <= set(NUMERIC_KEYWORDS)
-    assert len(NUMERIC_KEYWORDS) == 18
+    assert len(NUMERIC_KEYWORDS) == 19
 
 
 @pytest.mark.parametrize("keyword", NUMERIC_KEYWORDS)

@@ -49,7 +49,8 @@ def errors(infos):
 # -- off: Floating3R-v0 exactly --------------------------------------------------------------------
 
 @pytest.mark.parametrize("seed, kwargs", CASES)
-@pytest.mark.parametrize("off", [{}, {"sensing": None, "actuation": None}, {"actuation": ActuationConfig.ideal()}])
+@pytest.mark.parametrize("off", [{}, {"sensing": None, "actuation": None}, {"actuation": ActuationConfig.ideal()},
+                                 {"mismatch_range": 0.0}])
 def test_with_every_option_off_observations_and_rewards_are_bit_identical(seed, kwargs, off):
     reference = np.load(REFERENCE)
     observations, rewards, infos = rollout(seed, **kwargs, **off)
