@@ -12,10 +12,10 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from _processes import cleaned_up, stop, wait_for_gate  # tests/ is on sys.path
 from _timing import HANG_GUARD
 
 from f3r_bench import cli
@@ -198,19 +198,6 @@ def _caught_signals(pid: int) -> int:
     raise AssertionError("no SigCgt line")
 
 
-def _alive(processes) -> list:
-    import psutil
-
-    alive = []
-    for process in processes:
-        try:
-            if process.status() != psutil.STATUS_ZOMBIE:
-                alive.append(process)
-        except psutil.NoSuchProcess:
-            pass
-    return alive
-
-
 @pytest.mark.slow  # ~10 s: a real run in 2 worker processes
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads signal dispositions from /proc (Linux)")
 @pytest.mark.parametrize("signum, background", [(signal.SIGTERM, False), (signal.SIGINT, True)],
@@ -220,7 +207,7 @@ def test_a_signal_mid_run_stops_the_benchmark_as_ctrl_c_does(tmp_path, signum, b
     background (the shell starts it with SIGINT ignored), sent while both workers are in an
     episode: exit status 130, one line, no lock left in --out, nothing written, and no process of
     the run alive (the workers and multiprocessing's resource tracker)."""
-    psutil = pytest.importorskip("psutil")
+    pytest.importorskip("psutil")
     gate, out = tmp_path / "gate", tmp_path / "out"
     gate.mkdir()
 
@@ -233,31 +220,15 @@ def test_a_signal_mid_run_stops_the_benchmark_as_ctrl_c_does(tmp_path, signum, b
          "--no-frames", "--out", str(out)],
         cwd=HERE, env=_env(BENCH_GATE=str(gate)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         preexec_fn=as_in_the_background if background else None)
-    run = psutil.Process(proc.pid)
-    processes = []
-    try:
-        deadline = time.monotonic() + HANG_GUARD
-        while len(list(gate.glob("started-*"))) < 2 and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.05)  # both tasks' first episode has started: each worker holds one (the gate is shut)
-        assert proc.poll() is None, proc.communicate()[1][-2000:]
-        processes = run.children(recursive=True)
+    with cleaned_up(proc) as tracked:
+        wait_for_gate(proc, gate)  # both tasks' first episode has started: each worker holds one
+        processes = tracked[0].children(recursive=True)
+        tracked.extend(processes)
         workers = [p for p in processes if "spawn_main" in " ".join(p.cmdline())]
         assert len(workers) == 2, [p.cmdline() for p in processes]
         assert (out / bench_output.LOCK_NAME).exists()
         assert _caught_signals(proc.pid) & (1 << (signum - 1)), "the run does not handle the signal: it would be ignored"
-        proc.send_signal(signum)
-        stdout, stderr = proc.communicate(timeout=HANG_GUARD)
-        deadline = time.monotonic() + HANG_GUARD
-        while _alive(processes) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        left = [p.cmdline() for p in _alive(processes)]
-    finally:
-        for process in [run, *processes]:  # whatever a failing run left behind
-            try:
-                process.kill()
-            except psutil.Error:
-                pass
-        proc.wait()
+        stdout, stderr, left = stop(proc, processes, lambda: proc.send_signal(signum))
     assert proc.returncode == 130, stderr[-2000:]
     assert _last_error_line(stderr) == f"benchmark.py: interrupted by {signal.Signals(signum).name}; nothing written to {out}"
     assert not left, left

@@ -15,10 +15,10 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from _processes import cleaned_up, stop, wait_for_gate  # tests/ is on sys.path
 from _timing import HANG_GUARD
 
 from f3r_bench import cli, ray_pool
@@ -170,19 +170,6 @@ def test_a_ray_worker_that_dies_is_retried_and_one_that_always_dies_fails_only_i
     assert any(error.startswith("worker failed") for error in always["errors"]), always["errors"]
 
 
-def _alive(processes) -> list:
-    import psutil
-
-    alive = []
-    for process in processes:
-        try:
-            if process.status() != psutil.STATUS_ZOMBIE:
-                alive.append(process)
-        except psutil.NoSuchProcess:
-            pass
-    return alive
-
-
 @pytest.mark.slow  # ~15 s each: a local Ray started, stopped mid-run
 @pytest.mark.parametrize("signum, group", [(signal.SIGTERM, False), (signal.SIGINT, True)],
                          ids=["sigterm", "ctrl-c-to-the-process-group"])
@@ -202,33 +189,16 @@ def test_a_signal_mid_run_cancels_the_ray_tasks_and_leaves_no_ray_process(tmp_pa
          "--no-frames", "--ray", "--out", str(out)],
         cwd=HERE, env=_env(BENCH_GATE=str(gate)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=group)
-    run = psutil.Process(proc.pid)
-    processes = []
-    try:
-        deadline = time.monotonic() + HANG_GUARD
-        while len(list(gate.glob("started-*"))) < 2 and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.05)  # both tasks' first episode has started: each Ray worker holds one (the gate is shut)
-        assert proc.poll() is None, proc.communicate()[1][-3000:]
+    with cleaned_up(proc) as tracked:
+        wait_for_gate(proc, gate)  # both tasks' first episode has started: each Ray worker holds one
+        run = tracked[0]
         processes = run.children(recursive=True)
+        tracked.extend(processes)
         workers = {int(p.name.split("-")[1]) for p in gate.glob("started-*")}
         assert workers <= {p.pid for p in processes}, [p.cmdline() for p in processes]  # the run's own Ray
         assert {psutil.Process(pid).nice() for pid in workers} == {run.nice()}  # as the pool's, not Ray's 15
-        if group:
-            os.killpg(proc.pid, signum)
-        else:
-            proc.send_signal(signum)
-        stdout, stderr = proc.communicate(timeout=HANG_GUARD)
-        deadline = time.monotonic() + HANG_GUARD
-        while _alive(processes) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        left = [p.cmdline() for p in _alive(processes)]
-    finally:
-        for process in [run, *processes]:  # whatever a failing run left behind
-            try:
-                process.kill()
-            except psutil.Error:
-                pass
-        proc.wait()
+        send = (lambda: os.killpg(proc.pid, signum)) if group else (lambda: proc.send_signal(signum))
+        stdout, stderr, left = stop(proc, processes, send)
     assert proc.returncode == 130, stderr[-3000:]
     assert "Traceback" not in stderr, stderr[-3000:]
     assert stderr.strip().splitlines()[-1] == \

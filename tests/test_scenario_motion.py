@@ -39,6 +39,14 @@ def _rates(times, sights):
     return 0.5 * (times[1:] + times[:-1]), turned / np.diff(times)
 
 
+def _observed(name: str):
+    """Scenario ``name``: its spec, its target_angular_speed [rad/s] and, over one episode with the
+    agent still, the sample times [s], the lines of sight, the rates' midpoints [s] and the rates [rad/s]."""
+    spec = parse_scenarios([name])[0]
+    times, sights = _line_of_sight(spec)
+    return (spec, spec.env_kwargs.get("target_angular_speed", 0.1), times, sights, *_rates(times, sights))
+
+
 def test_the_moving_scenarios_are_the_ones_described_here():
     assert MOVING == ["moving-linear", "moving-circular", "cam-linear-0.1", "cam-linear-0.3",
                       "cam-circular-0.1", "cam-circular-0.3"]
@@ -49,10 +57,7 @@ def test_the_moving_scenarios_are_the_ones_described_here():
 
 @pytest.mark.parametrize("name", ["moving-linear", "cam-linear-0.1", "cam-linear-0.3"])
 def test_a_linear_target_slows_as_described_and_as_the_env_moves_it(name):
-    spec = parse_scenarios([name])[0]
-    speed = spec.env_kwargs.get("target_angular_speed", 0.1)
-    times, sights = _line_of_sight(spec)
-    middle, rates = _rates(times, sights)
+    spec, speed, times, sights, middle, rates = _observed(name)
     assert rates[0] == pytest.approx(speed, rel=1e-3)  # the name's number: the rate at the start
     final = middle > times[-1] - 1.0
     expected = [linear_apparent_rate(speed, t) for t in middle[final]]
@@ -72,10 +77,7 @@ def test_the_final_second_is_fastest_for_the_slowest_named_start():
 
 @pytest.mark.parametrize("name", ["moving-circular", "cam-circular-0.1", "cam-circular-0.3"])
 def test_a_circular_target_keeps_its_rate_within_2_percent(name):
-    spec = parse_scenarios([name])[0]
-    speed = spec.env_kwargs.get("target_angular_speed", 0.1)
-    times, sights = _line_of_sight(spec)
-    _, rates = _rates(times, sights)
+    spec, speed, _, sights, _, rates = _observed(name)
     assert np.all(rates <= speed * (1 + 1e-3)) and np.all(rates >= 0.98 * speed)
     off = np.degrees(np.arccos(np.clip(sights @ sights[0], -1.0, 1.0)))
     assert off.max() == pytest.approx(math.degrees(math.atan(2 * CIRCLE_ANGLE)), abs=0.05)  # 11.3 deg
