@@ -378,7 +378,8 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     ## Rewards
 
     ``reward = reward_pointing + reward_ctrl + reward_precision + reward_sight_rate``, each term
-    in ``info``:
+    in ``info`` (their names: ``REWARD_TERMS``; one function, ``_get_rew``, defines them all and
+    the diverged step's worst reward):
 
     - ``reward_pointing = -pointing_weight * 2 (1 - cos(angle))``, with ``angle`` the pointing
       angle between the optical axis and the line of sight. Near the target it equals
