@@ -20,6 +20,11 @@ physics costs far more than the env's, which would hide most of Reacher's overhe
 timed the same way; its raw loop runs on the env's model, joint friction included (MuJoCo's
 ``frictionloss`` runs the constraint solver), and replays the commanded actions, so its overhead is
 the sensor and actuator models' Python and the physics column carries the friction's cost.
+The action interfaces are timed side by side too (:func:`interface_steps`: each v1 id's
+``env.step``, the realistic camera arm on torques and on camera rates), and the camera-rate step
+once more with the layer as it was before its speed-up (``f3r_env/camera_rate.py`` at
+:data:`LAYER_BEFORE`, read from git, in today's servo), interleaved with it on the same seeds and
+actions: the "before" and "now" columns of one run.
 Single-process timings use this process's CPU time
 (``time.process_time``), so other jobs on a shared machine do not inflate them; the vector-env
 throughputs, which span processes, are wall-clock. Absolute times are for the machine the script
@@ -300,6 +305,125 @@ def vector_throughput(n_envs: int, kind: str, steps: int) -> float:
     return n_envs * steps / elapsed
 
 
+# -- the action interfaces, and the camera-rate layer before and after its speed-up -------------------
+
+INTERFACE_IDS = ("Floating3R-v1", "Floating3RJointRate-v1", "Floating3RCameraRate-v1", "Floating3RCamera-v1",
+                 "Floating3RCameraCameraRate-v1")
+"""The ids whose step :func:`interface_steps` times: each action interface on the ideal arm, the
+realistic camera arm on torques and on camera rates (the v1 ids, the ones to learn on)."""
+
+LAYER_BEFORE = "955b6e3"
+"""The commit whose ``f3r_env/camera_rate.py`` is the camera-rate layer before its speed-up
+(``mj_fullM`` blocks, ``np.linalg.solve``, ``np.linalg.svd``): the "before" column."""
+
+
+def layer_module_at(revision: str):
+    """``f3r_env/camera_rate.py`` as it was at a git ``revision`` of this repository, imported as a
+    module of its own (None, with a note on stderr, where git or the revision is not at hand)."""
+    import subprocess
+    import types
+
+    try:
+        source = subprocess.run(["git", "show", f"{revision}:f3r_env/camera_rate.py"], cwd=ROOT, check=True,
+                                capture_output=True, text=True, timeout=60).stdout
+    except (OSError, subprocess.SubprocessError) as error:
+        print(f"the layer at {revision} is not at hand ({error}): no 'before' column", file=sys.stderr)
+        return None
+    module = types.ModuleType(f"camera_rate_at_{revision}")
+    exec(compile(source, f"{revision}:f3r_env/camera_rate.py", "exec"), module.__dict__)  # noqa: S102 - our own file
+    return module
+
+
+class _LayerBefore:
+    """The layer of another revision in today's :class:`f3r_env.interfaces.CameraRateServo`: its
+    public ``action`` (with that revision's own checks) behind the servo's ``_action`` call."""
+
+    def __init__(self, module, servo):
+        self._layer = module.CameraRateLayer(servo.nominal_params, servo.unwrapped.ctrl_dt,
+                                             sight_feedforward=servo.sight_feedforward)
+
+    def _action(self, observation, rate_x, rate_y, last_command):
+        return self._layer.action(observation, np.array((rate_x, rate_y)), last_command)
+
+
+def _servo(env):
+    """The :class:`f3r_env.interfaces.CameraRateServo` inside ``env``, or None."""
+    from f3r_env.interfaces import CameraRateServo
+
+    while env is not None and not isinstance(env, CameraRateServo):
+        env = getattr(env, "env", None)
+    return env
+
+
+def interface_steps(blocks: int, block_steps: int, seed: int = 0, before: str | None = LAYER_BEFORE) -> dict:
+    """Median CPU µs per ``env.step`` (``gymnasium.make``, wrappers included) of each id of
+    :data:`INTERFACE_IDS`, random actions, in interleaved blocks of ``block_steps`` steps from a
+    seeded reset; for the ideal camera-rate id also with the layer of the git revision ``before``
+    (:func:`layer_module_at`) in the same servo, interleaved with it, on the same seeds and actions
+    (both integrate the same trajectory). Also the camera-rate servo's ``action`` alone (the layer
+    and the servo's checks, no physics) at a mid-episode observation, after and before."""
+    module = layer_module_at(before) if before else None
+    envs = {env_id: gymnasium.make(env_id) for env_id in INTERFACE_IDS}
+    timed = dict(envs)
+    if module is not None:
+        slow = gymnasium.make("Floating3RCameraRate-v1")
+        servo = _servo(slow)
+        servo.layer = _LayerBefore(module, servo)
+        timed["Floating3RCameraRate-v1, layer before"] = slow
+    rng = np.random.default_rng(seed)
+    actions = {name: rng.uniform(-1, 1, (block_steps,) + env.action_space.shape).astype(np.float32)
+               for name, env in timed.items()}
+    samples: dict[str, list[float]] = {name: [] for name in timed}
+    for block in range(blocks):
+        for name, env in timed.items():
+            env.reset(seed=seed + block)
+            samples[name].append(_per_step_time(env.step, actions[name]))
+    result = {"env_step_us": {name: _median_us(values) for name, values in samples.items()}}
+
+    layer_calls = {"after": _servo(envs["Floating3RCameraRate-v1"])}
+    if module is not None:
+        layer_calls["before"] = _servo(timed["Floating3RCameraRate-v1, layer before"])
+    command = np.array([0.3, -0.2])
+    calls: dict[str, list[float]] = {name: [] for name in layer_calls}
+    for block in range(blocks):
+        for name, servo in layer_calls.items():
+            servo.reset(seed=seed + block)
+            for _ in range(10):
+                servo.step(command)
+            calls[name].append(_per_step_time(servo.action, [command] * block_steps))
+    result["servo_action_us"] = {name: _median_us(values) for name, values in calls.items()}
+    result["before_revision"] = before if module is not None else None
+    for env in timed.values():
+        env.close()
+    return result
+
+
+INTERFACE_ACTIONS = {"Floating3R-v1": "joint torques", "Floating3RJointRate-v1": "joint rates (servo)",
+                     "Floating3RCameraRate-v1": "camera rate (model-based layer)",
+                     "Floating3RCamera-v1": "joint torques, realistic camera arm",
+                     "Floating3RCameraCameraRate-v1": "camera rate, realistic camera arm"}
+
+
+def _interface_lines(figures: dict) -> list[str]:
+    """The Markdown tables of :func:`interface_steps`' figures."""
+    steps = figures["env_step_us"]
+    torque = steps["Floating3R-v1"]
+    lines = ["", "| interface (v1 ids) | action | env.step, µs | over Floating3R-v1's |", "|---|---|---|---|"]
+    lines += [f"| {env_id} | {INTERFACE_ACTIONS[env_id]} | {steps[env_id]:.2f} | {steps[env_id] / torque:.2f} |"
+              for env_id in INTERFACE_IDS]
+    before = figures["before_revision"]
+    if before is None:
+        return lines
+    after_step, before_step = steps["Floating3RCameraRate-v1"], steps["Floating3RCameraRate-v1, layer before"]
+    after_call, before_call = figures["servo_action_us"]["after"], figures["servo_action_us"]["before"]
+    lines += ["", f"| Floating3RCameraRate-v1 | layer now | layer of {before} | before / now |", "|---|---|---|---|",
+              f"| env.step, µs | {after_step:.2f} | {before_step:.2f} | {before_step / after_step:.2f} |",
+              f"| the servo's action alone (layer + checks), µs | {after_call:.2f} | {before_call:.2f} | "
+              f"{before_call / after_call:.2f} |",
+              f"| env.step over Floating3R-v1's | {after_step / torque:.2f} | {before_step / torque:.2f} | |"]
+    return lines
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (for tests)")
@@ -324,6 +448,7 @@ def main(argv=None) -> dict:
     results["step"] = {"Floating3R-v0": floating, f3r_env.CAMERA_ENV_ID: camera, "Reacher-v5": reacher,
                        "overhead_ratio_vs_reacher": floating["overhead_us"] / reacher["overhead_us"],
                        "camera_step_ratio_vs_floating3r": camera["env_step_us"] / floating["env_step_us"]}
+    results["interfaces"] = interface_steps(blocks, block_steps)
     results["reset_us"] = reset_cost(repeats)
     results["step_parts_us"] = step_parts(max(5, repeats // 5))
     results["step_attribution_us"] = step_attribution(blocks, block_steps)
@@ -350,6 +475,7 @@ def main(argv=None) -> dict:
         lines.append(f"| {label} | {floating[key]:.2f} | {camera[key]:.2f} | {reacher[key]:.2f} |")
     lines.append(f"| overhead ratio (Floating3R / Reacher) | {results['step']['overhead_ratio_vs_reacher']:.2f} | | 1 |")
     lines.append(f"| env.step over Floating3R-v0's | 1 | {results['step']['camera_step_ratio_vs_floating3r']:.2f} | |")
+    lines += _interface_lines(results["interfaces"])
     for title, key in (("step part (each timed alone)", "step_parts_us"),
                        ("overhead inside the step (interleaved blocks)", "step_attribution_us")):
         lines += ["", f"| {title} | µs |", "|---|---|"]

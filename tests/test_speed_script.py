@@ -33,6 +33,14 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
     assert step["overhead_ratio_vs_reacher"] == pytest.approx(
         step["Floating3R-v0"]["overhead_us"] / step["Reacher-v5"]["overhead_us"])
     assert figures["load_average_before"] >= 0 and figures["load_average_after"] >= 0
+    interfaces = figures["interfaces"]
+    assert interfaces["before_revision"] == "955b6e3"  # the layer before its speed-up, from git
+    assert set(interfaces["env_step_us"]) == {"Floating3R-v1", "Floating3RJointRate-v1", "Floating3RCameraRate-v1",
+                                              "Floating3RCamera-v1", "Floating3RCameraCameraRate-v1",
+                                              "Floating3RCameraRate-v1, layer before"}
+    assert all(v > 0 for v in interfaces["env_step_us"].values())
+    assert set(interfaces["servo_action_us"]) == {"after", "before"}
+    assert all(v > 0 for v in interfaces["servo_action_us"].values())
     assert figures["reset_us"] > 0 and set(figures["render_us"]) == {"eye 84x84", "eye 480x480", "eye 84x84, shadows on", "eye 480x480, shadows on"}
     parts = figures["step_parts_us"]
     assert set(parts) == {"observation (Observer.observe: MuJoCo calls + the rest)",
@@ -54,6 +62,41 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
     table = (tmp_path / "speed.md").read_text()
     assert "overhead per step" in table and "kernel" not in table and table.strip() in result.stdout
     assert "| measurement | Floating3R-v0 | Floating3RCamera-v0 | Reacher-v5 |" in table
+    assert "| Floating3RCameraRate-v1 | layer now | layer of 955b6e3 | before / now |" in table
+    assert "| Floating3RCameraCameraRate-v1 | camera rate, realistic camera arm |" in table
+
+
+def test_the_layer_before_its_speed_up_is_read_from_git_and_gives_the_same_steps():
+    """The "before" column times the layer of LAYER_BEFORE: loaded from git, it is the old code
+    (np.linalg.svd in it) and, in today's servo, integrates the trajectory the layer now does."""
+    import gymnasium
+    import numpy as np
+
+    import f3r_env  # noqa: F401
+    speed = _speed_module()
+    module = speed.layer_module_at(speed.LAYER_BEFORE)
+    source = subprocess.run(["git", "show", f"{speed.LAYER_BEFORE}:f3r_env/camera_rate.py"], cwd=ROOT,
+                            capture_output=True, text=True, check=True).stdout
+    assert "np.linalg.svd" in source and hasattr(module, "CameraRateLayer")
+    now, before = gymnasium.make("Floating3RCameraRate-v1"), gymnasium.make("Floating3RCameraRate-v1")
+    servo = speed._servo(before)
+    servo.layer = speed._LayerBefore(module, servo)
+    obs_now, _ = now.reset(seed=3)
+    obs_before, _ = before.reset(seed=3)
+    for action in np.random.default_rng(3).uniform(-1, 1, (60, 2)).astype(np.float32):
+        obs_now, *_ = now.step(action)
+        obs_before, *_ = before.step(action)
+        np.testing.assert_allclose(obs_now, obs_before, rtol=0, atol=1e-6)
+    assert speed.layer_module_at("0000000") is None  # no such revision: no "before" column, no crash
+
+
+def _speed_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("speed_script", ROOT / "scripts" / "speed.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_speed_script_defaults_to_runs_and_refuses_two_destinations():
