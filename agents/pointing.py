@@ -192,7 +192,7 @@ TRACKING_ERROR_DEG = {"linear": 3e-4, "circular": 0.013}
 median over episodes of the RMS pointing angle over the last 5 s
 (:func:`f3r_env.metrics.rms_over_window`) stays below these [deg]: 10x the medians measured on
 the tests' seeds 10_500-10_509 (linear 3.0e-5, circular 1.27e-3; on 10_500-10_519 1.7e-5 and
-1.2e-3: ``python -m agents.pointing`` and ``docs/agents.md``)."""
+1.2e-3: ``python -m agents.pointing``, results/classical/pointing_eval.txt)."""
 
 STATIC_SEEDS = TUNING[:100]
 """The default-distribution episodes of ``python -m agents.pointing`` and the tests (10_000-10_099)."""

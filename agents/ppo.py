@@ -123,7 +123,7 @@ def camera_rate_mode(rate_max: float = 1.0, fine_scale: float = 0.1) -> dict[str
     plus ``tanh(los_x / fine_scale), tanh(los_y / fine_scale)`` as in :func:`rate_mode`; not
     normalized (every value is in [-1, 1]). The rates are left to the layer: the command sets the
     camera's rate directly, and a policy that also fed back the line-of-sight rate learned a
-    period-2 chatter (``docs/ppo.md``). The policy, :class:`agents.ppo_policy.CentredMlpPolicy`,
+    period-2 chatter (``docs/reports/ppo.md``). The policy, :class:`agents.ppo_policy.CentredMlpPolicy`,
     centres its mean action at the values of a centred target: ``centre`` = line of sight
     (0, 0, 1), fine features 0 (indices into this observation)."""
     fine_scale = float(fine_scale)

@@ -51,7 +51,7 @@ AGENT_SETS: dict[str, list[str]] = {"default": list(DEFAULT_AGENTS), "all": [*DE
 DEFAULT_EPISODES = 10
 """Episodes per random scenario of the ideal track by default: with the realistic track's
 :data:`DEFAULT_REALISTIC_EPISODES` and the margins' :data:`DEFAULT_MARGIN_EPISODES`, sized so that
-``python benchmark.py`` finishes in about 3 minutes on 2 cores (docs/benchmark.md); the committed
+``python benchmark.py`` finishes in minutes on 2 cores (its wall time is in each report); the committed
 reference run (``results/``) is larger (:data:`REFERENCE_EPISODES`)."""
 DEFAULT_REALISTIC_EPISODES = 10
 DEFAULT_MARGIN_EPISODES = 8

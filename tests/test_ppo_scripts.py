@@ -119,7 +119,7 @@ def test_pointing_floor_prints_the_floors_and_the_shipped_policys_gain():
     assert len(floors) == 3 and floors[0] > floors[1] > floors[2] > 0  # falls with the gain
     gains = [(float(a), float(b)) for a, b in re.findall(r"w_x from los_y (\S+), w_y from los_x (\S+)\)", printed)]
     assert len(gains) == 3
-    for w_x, w_y in gains:  # docs/ppo.md's 52-62 rad/s per rad, turning the camera toward the target
+    for w_x, w_y in gains:  # docs/reports/ppo.md's 52-62 rad/s per rad, turning the camera toward the target
         assert 45 < -w_x < 70 and 45 < w_y < 70
 
 
