@@ -111,8 +111,8 @@ def check_joint_stability(model: mujoco.MjModel, params: Params, configurations:
     ``|R(lambda dt)| <= 1``, at every configuration tried (M depends on the joint angles): theta = 0,
     then ``configurations - 1`` joint angles drawn by ``np.random.default_rng(0).uniform(-pi, pi, 3)``,
     the same on every call. A sampled check: for joint-1 damping, where the configuration matters
-    most, 300 more random configurations find a boundary 0.4 % below these 8's (a slow test in
-    ``tests/test_model.py`` reproduces and prints it).
+    most, 300 more random configurations find a boundary slightly below these 8's, at most 0.5 %
+    lower (a slow test in ``tests/test_model.py`` checks and prints it; docs/reports/mutation.md).
     Raises ``ValueError`` naming ``joint_stiffness``/``joint_damping`` and ``sim_dt`` otherwise.
     Free of cost when K = C = 0.
     """
