@@ -15,6 +15,7 @@ import pytest
 import f3r_env  # noqa: F401
 from f3r_env import Params
 from f3r_env.env import VELOCITY_LIMIT, Floating3REnv
+from f3r_env.observation import Observer
 
 TINY_LINKS = dict(link_inertias=((1e-9,) * 3,) * 3, link_masses=(1e-6,) * 3)
 
@@ -67,7 +68,7 @@ def assert_reset_recovers(env) -> None:
     obs, info = env.reset(seed=123)
     u = env.unwrapped
     assert np.isfinite(obs).all() and not info["diverged"] and info["time"] == 0.0
-    assert not u.data.warning.number.any() and u._diverged is None
+    assert not u.data.warning.number.any()
     obs, reward, terminated, truncated, info = env.step(np.zeros(3))  # a fresh step, not the stale flag
     assert np.isfinite(obs).all() and math.isfinite(reward)
     if not terminated:
@@ -201,15 +202,25 @@ def test_a_large_negative_velocity_ends_the_episode_as_diverged(index):
     assert steps == 20 and not result[2]
 
 
+def _healthy(env, target=None) -> bool:
+    """Whether :class:`f3r_env.observation.Observer` finds ``env``'s MuJoCo state (``env.data``)
+    healthy, with the target's position [m] and velocity [m/s] (earth frame) ``target``; default
+    the env's target, at rest."""
+    if target is None:
+        target = (*env.target_position, 0.0, 0.0, 0.0)
+    observer = Observer(env.model, env.data, env.camera_site_id, np.array(target, dtype=float), np.zeros(18, np.float32))
+    return observer.observe() is not None
+
+
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 @pytest.mark.parametrize("dof", range(9))
 def test_the_health_check_bounds_every_velocity_in_both_directions(dof, sign):
     env = Floating3REnv()
     env.reset(seed=0, options={"initial_state": np.zeros(18)})
     env.data.qvel[dof] = sign * 2.0 * VELOCITY_LIMIT
-    assert env._observer.observe() is None
+    assert not _healthy(env)
     env.data.qvel[dof] = sign * 0.5 * VELOCITY_LIMIT
-    assert env._observer.observe() is not None
+    assert _healthy(env)
 
 
 @pytest.mark.parametrize("sign", [1.0, -1.0])
@@ -223,8 +234,8 @@ def test_the_health_check_bounds_the_line_of_sight_rate_in_both_directions(acros
     camera = env.data.site_xpos[env.camera_site_id].copy()
     rotation = env.data.site_xmat[env.camera_site_id].reshape(3, 3).copy()
     for speed, healthy in ((2.0 * RATE_LIMIT, False), (0.5 * RATE_LIMIT, True)):  # |r1| + |r2| = 1.4 v at most
-        env._target_state[:] = (*(camera + rotation[:, 2]), *(rotation @ (sign * speed * np.array(across))))
-        assert (env._observer.observe() is not None) == healthy, (speed, sign)
+        target = (*(camera + rotation[:, 2]), *(rotation @ (sign * speed * np.array(across))))
+        assert _healthy(env, target) == healthy, (speed, sign)
 
 
 
@@ -239,8 +250,7 @@ def _env(**kwargs):
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_the_health_check_bounds_a_line_of_sight_rate_along_the_optical_axis(sign):
     """A target 1 m to the camera's right (x4) moving along the optical axis z4 at v m/s: the rate
-    is v 1/s along z4, its third component (the across-the-axis cases are in test_robust_faults)."""
-    from f3r_env.env import Floating3REnv
+    is v 1/s along z4, its third component (the across-the-axis cases are above)."""
     from f3r_env.observation import RATE_LIMIT
 
     env = Floating3REnv()
@@ -248,34 +258,40 @@ def test_the_health_check_bounds_a_line_of_sight_rate_along_the_optical_axis(sig
     camera = env.data.site_xpos[env.camera_site_id].copy()
     rotation = env.data.site_xmat[env.camera_site_id].reshape(3, 3).copy()
     for speed, healthy in ((2.0 * RATE_LIMIT, False), (0.5 * RATE_LIMIT, True)):
-        env._target_state[:] = (*(camera + rotation[:, 0]), *(sign * speed * rotation[:, 2]))
-        assert (env._observer.observe() is not None) == healthy, (speed, sign)
+        target = (*(camera + rotation[:, 0]), *(sign * speed * rotation[:, 2]))
+        assert _healthy(env, target) == healthy, (speed, sign)
 
 
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_a_velocity_of_exactly_the_limit_is_healthy(sign):
-    from f3r_env.env import Floating3REnv
-    from f3r_env.observation import VELOCITY_LIMIT
-
     env = Floating3REnv()
     env.reset(seed=0, options={"initial_state": np.zeros(18)})
     env.data.qvel[6] = sign * VELOCITY_LIMIT  # "beyond this" is unhealthy: the limit itself is not
-    assert env._observer.observe() is not None
+    assert _healthy(env)
     env.data.qvel[6] = sign * np.nextafter(VELOCITY_LIMIT, math.inf)
-    assert env._observer.observe() is None
+    assert not _healthy(env)
 
 def test_divergence_names_mujocos_warnings_or_the_health_limits():
+    """``info["divergence"]`` of the diverging step: the health limits, or MuJoCo's warnings by
+    name when it raised any (here set by hand before the step that diverges)."""
     import mujoco
 
-    from f3r_env.env import RATE_LIMIT, VELOCITY_LIMIT
+    from f3r_env.env import RATE_LIMIT
 
+    flying = np.zeros(18)
+    flying[9] = 2e6  # the base drifting at 2e6 m/s, beyond VELOCITY_LIMIT: no force, so no MuJoCo warning
+    drifting = {"initial_state": flying}
     env = _env()
-    env.reset(seed=0)
-    assert env._divergence() == (f"a velocity beyond {VELOCITY_LIMIT:g}, a line-of-sight rate of {RATE_LIMIT:g} or "
-                                 "more (|r1| + |r2| + |r3|), or a non-finite state")
+    env.reset(seed=0, options=drifting)
+    *_, info = env.step(np.zeros(3))
+    assert info["diverged"] and not env.data.warning.number.any()
+    assert info["divergence"] == (f"a velocity beyond {VELOCITY_LIMIT:g}, a line-of-sight rate of {RATE_LIMIT:g} or "
+                                  "more (|r1| + |r2| + |r3|), or a non-finite state")
+    env.reset(seed=0, options=drifting)
     env.data.warning.number[int(mujoco.mjtWarning.mjWARN_BADQACC)] = 1
     env.data.warning.number[int(mujoco.mjtWarning.mjWARN_BADCTRL)] = 2
-    assert env._divergence() == "MuJoCo warning: mjWARN_BADQACC, mjWARN_BADCTRL"
+    *_, info = env.step(np.zeros(3))
+    assert info["diverged"] and info["divergence"] == "MuJoCo warning: mjWARN_BADQACC, mjWARN_BADCTRL"
 
 
 def test_a_diverged_step_earns_the_worst_reward_of_the_weights():
