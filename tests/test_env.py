@@ -16,6 +16,7 @@ from _state import full_state  # tests/_state.py: pytest puts tests/ on sys.path
 import f3r_env
 from f3r_env import Params, geometry
 from f3r_env.env import OBSERVATION_NAMES, Floating3REnv
+from f3r_env.observation import Observer
 
 
 def make(**kwargs):
@@ -155,9 +156,10 @@ def test_observation_is_fresh_float32_and_no_element_is_constant():
     data = env.unwrapped.data
     assert not np.shares_memory(obs, data.qpos) and not np.shares_memory(obs, data.qvel)
     before = obs.copy()
-    obs[:] = 99.0  # writing into the returned array changes nothing the env keeps
-    assert np.array_equal(env.unwrapped._observation, before)
-    assert not np.shares_memory(env.step(np.zeros(3))[0], obs)
+    obs[:] = 99.0  # writing into the returned array changes nothing the env keeps:
+    data.qvel[0] = 2e6  # the next step diverges and returns the env's last healthy observation again
+    again = env.step(np.zeros(3))[0]
+    assert np.array_equal(again, before) and not np.shares_memory(again, obs)
 
 
 def test_observation_matches_its_definition():
@@ -477,24 +479,31 @@ def test_edge_case_targets_give_their_defined_values_and_finite_steps(name):
 
 @pytest.mark.parametrize("state", ["huge joint rate", "NaN joint angle"])
 def test_an_unhealthy_state_keeps_the_last_healthy_observation(state):
-    """The Observer says an unhealthy state is one (None), keeps the last healthy observation in
-    the env's buffer, and observe_any returns what it saw."""
+    """The Observer (f3r_env.observation) says an unhealthy state is one (None) and leaves its
+    observation buffer as it was, observe_any returns what it saw, and the env's step from that
+    state ends the episode returning the last healthy observation."""
     env = Floating3REnv()
     env.reset(seed=1)
     kept = env.step(np.zeros(3))[0]
+    buffer = kept.copy()
+    observer = Observer(env.model, env.data, env.camera_site_id, np.array([*env.target_position, 0.0, 0.0, 0.0]),
+                        buffer)
     if state == "huge joint rate":
         env.data.qvel[6] = 1e7
     else:
         env.data.qpos[8] = np.nan
-    assert env._observer.observe() is None
-    np.testing.assert_array_equal(env._observation, kept)
-    healthy, seen, quantities = env._observer.observe_any()
+    assert observer.observe() is None
+    np.testing.assert_array_equal(buffer, kept)
+    healthy, seen, quantities = observer.observe_any()
     assert not healthy and len(quantities) == 10
-    np.testing.assert_array_equal(env._observation, kept)
+    np.testing.assert_array_equal(buffer, kept)
     if state == "huge joint rate":
         assert seen[12] == np.float32(1e7) and np.isfinite(seen).all()
     else:
-        assert np.isnan(seen[7]) and np.isnan(seen[10]) and not math.isfinite(quantities[0])
+        assert np.isnan(seen[7]) and np.isnan(seen[10]) and not math.isfinite(quantities.e1)
+    observation, _, terminated, _, info = env.step(np.zeros(3))
+    assert terminated and info["diverged"]
+    np.testing.assert_array_equal(observation, kept)
 
 
 def test_a_deep_copy_has_its_own_buffers_and_outlives_the_original():
@@ -689,7 +698,6 @@ def test_actions_as_object_arrays_of_numbers_are_taken_and_booleans_refused():
     env = _env()
     env.reset(seed=0)
     as_objects = np.array([0.5, 0, np.float32(-0.25)], dtype=object)
-    assert env._check_action(as_objects) == [0.5, 0.0, -0.25]
     env.step(as_objects)
     np.testing.assert_array_equal(env.data.ctrl, [0.5, 0.0, -0.25])
     for refused in (np.array([True, 0.0, 0.0], dtype=object), np.array([True, False, True])):
@@ -716,8 +724,8 @@ def test_reset_model_gives_the_observation_of_the_envs_kind(sensing):
     observation = env.reset_model()
     assert observation.shape == env.observation_space.shape == ((18,) if sensing is None else (17,))
     assert np.all(np.isfinite(observation)) and env.observation_space.contains(observation)
-    if sensing is not None:
-        np.testing.assert_array_equal(observation, env._sensed)
+    env.data.qvel[0] = 2e6  # the next step diverges and returns the last healthy observation: reset_model's
+    np.testing.assert_array_equal(env.step(np.zeros(3))[0], observation)
 
 
 def test_target_in_camera_is_the_target_seen_from_the_camera_site():
@@ -744,7 +752,6 @@ def test_a_deep_copy_keeps_the_keywords_shared_objects_and_the_sensed_observatio
     twin, generator = copy.deepcopy([env, env.np_random])
     assert twin.precision_weight == 0.5 and twin.target_motion == "linear"
     assert twin.np_random is generator and generator is not env.np_random  # one copy of a shared object
-    np.testing.assert_array_equal(twin._sensed, env._sensed)
     for _ in range(3):
         a, b = env.step(np.array([0.1, 0.0, -0.1])), twin.step(np.array([0.1, 0.0, -0.1]))
         np.testing.assert_array_equal(a[0], b[0])
@@ -785,10 +792,10 @@ def test_the_marker_is_drawn_on_the_line_of_sight_to_the_target():
 def test_a_target_at_the_camera_stays_put_and_its_marker_is_on_the_optical_axis():
     env = _env(target_motion="linear")
     env.reset(seed=0)
-    camera = env._camera_pos.copy()  # the same start again: the same seed
+    camera = env.data.site_xpos[env.camera_site_id].copy()  # the same start again: the same seed
     observation, _ = env.reset(seed=0, options={"target": tuple(camera)})
     assert np.all(np.isfinite(observation)) and np.all(env.target_velocity() == 0.0)
-    axis = env._camera_rot.reshape(3, 3)[:, 2]
+    axis = env.data.site_xmat[env.camera_site_id].reshape(3, 3)[:, 2]
     marker = env.model.body_mocapid[env.model.body("target_marker").id]
     np.testing.assert_allclose(env.data.mocap_pos[marker], camera + env.marker_distance * axis, rtol=0, atol=1e-12)
     env.step(np.zeros(3))
@@ -799,7 +806,7 @@ def test_a_target_at_the_camera_stays_put_and_its_marker_is_on_the_optical_axis(
 def test_a_linear_target_moves_across_the_line_of_sight_at_the_stated_rate_also_along_the_x_axis(direction):
     env = _env(target_motion="linear")
     env.reset(seed=0)
-    camera = env._camera_pos.copy()
+    camera = env.data.site_xpos[env.camera_site_id].copy()
     env.reset(seed=0, options={"target": tuple(camera + 2.0 * np.array(direction))})
     velocity = env.target_velocity()
     assert np.all(np.isfinite(velocity))
