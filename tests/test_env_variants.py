@@ -122,7 +122,8 @@ def _env_with_target(direction, sensing):
     env.reset(seed=0)
     unwrapped = env.unwrapped
     direction = np.asarray(direction, dtype=float)
-    target = unwrapped._camera_pos + 5.0 * unwrapped._camera_rot.reshape(3, 3) @ (direction / np.linalg.norm(direction))
+    camera, rotation = unwrapped.data.site_xpos[unwrapped.camera_site_id], unwrapped.data.site_xmat[unwrapped.camera_site_id]
+    target = camera + 5.0 * rotation.reshape(3, 3) @ (direction / np.linalg.norm(direction))
     obs, info = env.reset(seed=0, options={"target": target})  # the same state, this target
     return env, obs, info
 

@@ -19,8 +19,9 @@ REST = np.zeros(18)  # seed state: base at the origin, level, joints at 0, at re
 
 
 def camera_frame(env):
+    """The camera's position [m] and orientation (columns: x4, y4, z4 in the earth frame): its MuJoCo site."""
     u = env.unwrapped
-    return u._camera_pos.copy(), u._camera_rot.reshape(3, 3).copy()
+    return u.data.site_xpos[u.camera_site_id].copy(), u.data.site_xmat[u.camera_site_id].reshape(3, 3).copy()
 
 
 def reset_with_target_in_camera(env, e_desired, initial_state=REST):
