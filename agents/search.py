@@ -32,45 +32,12 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent
-from f3r_env.camera_rate import CameraRateLayer
+from f3r_env.camera_rate import IDEAL_SIZE, SENSED_SIZE, CameraRateLayer, sensed_as_ideal  # re-exported
 from f3r_env.checks import scalar
 from f3r_env.geometry import rotation_vector_to_matrix as _rotation
 
 __all__ = ["IDEAL_SIZE", "SENSED_SIZE", "sensed_as_ideal", "SweepSearch", "Searching", "OUTSIDE_VIEW_MIN_DEG",
            "outside_view_target"]
-
-IDEAL_SIZE = 18
-"""Length of the ideal env's observation (``f3r_env.OBSERVATION_NAMES``)."""
-SENSED_SIZE = 17
-"""Length of the sensed observation (``f3r_env.sensing.SENSED_OBSERVATION_NAMES``)."""
-
-
-def sensed_as_ideal(observation: np.ndarray, camera_omega: np.ndarray | None = None) -> np.ndarray:
-    """A sensed observation (17,) or batch (n, 17) in the ideal 18-value layout (float64):
-    the line of sight ``s = p / |p|``, ``p = (x, y, 1)`` from the measured image point, its rate
-    ``(dp - s (s . dp)) / |p|`` with ``dp = (dx, dy, 0)`` the image point's rate estimate (the
-    camera-frame derivative, as the ideal observation's), the encoders' sin/cos and rates, the gyro.
-    Meaningful only where the visibility flag is 1 (elsewhere the image point reads zeros, i.e. a
-    centred target).
-
-    With ``camera_omega`` (the camera's angular velocity in {4} [rad/s], (3,) or (n, 3), e.g.
-    :meth:`agents.pointing.CameraRateLayer.camera_angular_velocity` of the encoders and gyro) the
-    rate is instead ``s x camera_omega``, the line of sight's rate for a target fixed in space:
-    then a camera-rate layer's line-of-sight feed-forward, ``s x (ds/dt + w_c x s)``, is zero (the
-    camera's frame-difference rate is one to two frames late, and fed forward it returns the
-    camera's own past rotation as a command)."""
-    obs = np.asarray(observation, dtype=np.float64)
-    if obs.shape[-1] != SENSED_SIZE:
-        raise ValueError(f"observation must have {SENSED_SIZE} values (the sensed layout), got shape {obs.shape}")
-    x, y, dx, dy = obs[..., 1], obs[..., 2], obs[..., 3], obs[..., 4]
-    norm = np.sqrt(1.0 + x * x + y * y)
-    s = np.stack([x, y, np.ones_like(x)], axis=-1) / norm[..., None]
-    dp = np.stack([dx, dy, np.zeros_like(dx)], axis=-1)
-    along = np.sum(s * dp, axis=-1, keepdims=True)
-    ds = (dp - s * along) / norm[..., None]
-    if camera_omega is not None:
-        ds = np.cross(s, np.broadcast_to(np.asarray(camera_omega, dtype=np.float64), s.shape))
-    return np.concatenate([s, ds, obs[..., 5:17]], axis=-1)
 
 
 class SweepSearch:
