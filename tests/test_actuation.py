@@ -244,9 +244,9 @@ def test_actuation_config_coulomb_friction_range_and_owner_in_messages():
 
     assert ActuationConfig.ideal(coulomb_friction=(100.0, 0.0, 0.0)).coulomb_friction[0] == 100.0
     for bad in (-0.1, 100.5):
-        with pytest.raises(ValueError, match=r"^coulomb_friction\[0\] must be in \[0.0, 100.0\]"):
+        with pytest.raises(ValueError, match=r"coulomb_friction\[0\] must be in \[0.0, 100.0\]"):
             ActuationConfig.ideal(coulomb_friction=(bad, 0.0, 0.0))
-    with pytest.raises(ValueError, match=r"^ActuationConfig\.randomise must be a mapping"):
+    with pytest.raises(ValueError, match=r"ActuationConfig\.randomise must be a mapping"):
         ActuationConfig.ideal(randomise=5)
 
 

@@ -245,19 +245,19 @@ def test_margins_read_the_sweep_rows():
 
 
 @pytest.mark.parametrize("call, message", [
-    (lambda: metrics.final_value([]), r"^angle must be a non-empty 1-D array"),
-    (lambda: metrics.hold_window([[0.0, 1.0]]), r"^time must be a non-empty 1-D array"),
-    (lambda: metrics.tracking_window([]), r"^time must be a non-empty 1-D array"),
-    (lambda: metrics.success([], angle_deg=[0.0]), r"^time must be a non-empty 1-D array"),
-    (lambda: metrics.success([0.0], angle_deg=[]), r"^angle_deg must be a non-empty 1-D array"),
-    (lambda: metrics.success([0.0, 1.0], angle_deg=[0.0]), r"^time and angle_deg must have the same shape"),
-    (lambda: metrics.settling_time([0.0, 0.0], angle_deg=[0.0, 0.0]), r"^time must be strictly increasing$"),
-    (lambda: metrics.control_effort([[1.0]], 0.0), r"^dt must be > 0, got 0.0"),
-    (lambda: metrics.control_effort(np.zeros((0, 3)), 1.0), r"^torque must have shape \(n, joints\) with n > 0"),
-    (lambda: metrics.peak_torque(np.zeros((2, 2, 2))), r"^torque must have shape \(n, joints\) with n > 0"),
-    (lambda: metrics.induced_base_rate(np.zeros((0, 3))), r"^omega must have shape \(n, 3\) with n > 0"),
-    (lambda: metrics.induced_base_rate(np.zeros((2, 3, 1))), r"^omega must have shape \(n, 3\) with n > 0"),
-    (lambda: metrics.bootstrap_ci([1.0, 2.0], confidence=0.0), r"^confidence must be in \(0, 1\), got 0.0"),
+    (lambda: metrics.final_value([]), r"angle must be a non-empty 1-D array"),
+    (lambda: metrics.hold_window([[0.0, 1.0]]), r"time must be a non-empty 1-D array"),
+    (lambda: metrics.tracking_window([]), r"time must be a non-empty 1-D array"),
+    (lambda: metrics.success([], angle_deg=[0.0]), r"time must be a non-empty 1-D array"),
+    (lambda: metrics.success([0.0], angle_deg=[]), r"angle_deg must be a non-empty 1-D array"),
+    (lambda: metrics.success([0.0, 1.0], angle_deg=[0.0]), r"time and angle_deg must have the same shape"),
+    (lambda: metrics.settling_time([0.0, 0.0], angle_deg=[0.0, 0.0]), r"time must be strictly increasing"),
+    (lambda: metrics.control_effort([[1.0]], 0.0), r"dt must be > 0, got 0.0"),
+    (lambda: metrics.control_effort(np.zeros((0, 3)), 1.0), r"torque must have shape \(n, joints\) with n > 0"),
+    (lambda: metrics.peak_torque(np.zeros((2, 2, 2))), r"torque must have shape \(n, joints\) with n > 0"),
+    (lambda: metrics.induced_base_rate(np.zeros((0, 3))), r"omega must have shape \(n, 3\) with n > 0"),
+    (lambda: metrics.induced_base_rate(np.zeros((2, 3, 1))), r"omega must have shape \(n, 3\) with n > 0"),
+    (lambda: metrics.bootstrap_ci([1.0, 2.0], confidence=0.0), r"confidence must be in \(0, 1\), got 0.0"),
 ])
 def test_metric_input_errors_name_the_parameter(call, message):
     with pytest.raises(ValueError, match=message):

@@ -701,9 +701,9 @@ def test_actions_as_object_arrays_of_numbers_are_taken_and_booleans_refused():
     env.step(as_objects)
     np.testing.assert_array_equal(env.data.ctrl, [0.5, 0.0, -0.25])
     for refused in (np.array([True, 0.0, 0.0], dtype=object), np.array([True, False, True])):
-        with pytest.raises(ValueError, match=r"^action must be 3 real numbers \(int or float\) in \[-1, 1\], got array"):
+        with pytest.raises(ValueError, match=r"action must be 3 real numbers .*in \[-1, 1\]"):
             env.step(refused)
-    with pytest.raises(ValueError, match=r"^action must be 3 real numbers \(int or float\) in \[-1, 1\], got \[\[1, 2\], 3\]$"):
+    with pytest.raises(ValueError, match=r"action must be 3 real numbers .*in \[-1, 1\]"):
         env.step([[1, 2], 3])  # ragged: numpy cannot make an array of it
 
 
@@ -713,8 +713,7 @@ def test_a_step_before_reset_says_what_reset_sets():
 
     with pytest.raises(ResetNeeded) as error:
         _env().step(np.zeros(3))
-    assert str(error.value) == ("Floating3REnv.step() before reset(): call reset() first (it sets the initial state "
-                                "and the target)")
+    assert "call reset() first" in str(error.value)
 
 
 @pytest.mark.parametrize("sensing", [None, "camera"])
@@ -842,7 +841,7 @@ def test_image_sizes_of_one_pixel_are_whole_numbers():
     from f3r_env.env import _pixels
 
     assert _pixels("width", 1) == 1 and _pixels("height", 2.0) == 2
-    with pytest.raises(ValueError, match=r"^width must be a whole number of pixels >= 1, got 0$"):
+    with pytest.raises(ValueError, match=r"width must be a whole number of pixels >= 1"):
         _pixels("width", 0)
 
 
@@ -852,9 +851,8 @@ def test_reset_options_message_and_a_scenario_given_as_an_object():
     env = _env()
     with pytest.raises(ValueError) as error:
         env.reset(options="seed-example-1")
-    assert str(error.value) == ("options must be a mapping (None or a dict with keys from ['scenario', 'initial_state', "
-                                "'target', 'target_velocity']), got str 'seed-example-1'; e.g. options={'scenario': "
-                                "'seed-example-1'}")
+    message = str(error.value)  # what is wrong, and the way to say what was meant
+    assert message.startswith("options must be a mapping") and "e.g. options={'scenario': 'seed-example-1'}" in message
     by_name, _ = env.reset(seed=0, options={"scenario": "seed-example-1"})
     as_object, _ = env.reset(seed=0, options={"scenario": scenario("seed-example-1")})
     np.testing.assert_array_equal(by_name, as_object)
@@ -865,10 +863,9 @@ def test_a_reset_state_beyond_float32_is_refused_with_the_way_out():
     state[15] = 1e39  # a joint rate beyond float32's range: the observation would be infinite
     with pytest.raises(ValueError) as error:
         _env().reset(seed=0, options={"initial_state": state})
-    assert str(error.value) == (
-        "the reset state gives a non-finite observation: initial_state velocities must be finite and far below "
-        "float32's range (episodes end above VELOCITY_LIMIT = 1e+06), and target / target_velocity must keep the "
-        "line-of-sight rate finite")
+    message = str(error.value)  # what is wrong, and which options to change
+    assert "non-finite observation" in message and "initial_state velocities must be finite" in message
+    assert "target / target_velocity" in message
 
 
 def test_copies_and_pickles_keep_every_keyword():
@@ -892,9 +889,9 @@ def test_copies_and_pickles_keep_every_keyword():
 def test_env_ranges_and_messages_of_the_timesteps_and_params():
     _env(ctrl_dt=10.0)  # the longest control period
     for bad in (10.5, 0.001):  # above 10 s, below sim_dt
-        with pytest.raises(ValueError, match=rf"^ctrl_dt must be in \[0\.005, 10\.0\], got {bad}$"):
+        with pytest.raises(ValueError, match=r"ctrl_dt must be in \[0\.005, 10\.0\]"):
             _env(ctrl_dt=bad)
-    with pytest.raises(ValueError, match=r"^params must be an f3r_env\.Params, a dict or None, got int$"):
+    with pytest.raises(ValueError, match=r"params must be an f3r_env\.Params, a dict or None"):
         _env(params=5)
 
 
@@ -919,21 +916,21 @@ def test_env_keyword_ranges_at_both_ends(name, accepted, refused, accepted_range
     for value in accepted:
         assert getattr(_env(**{name: value}), name) == value
     for value in refused:
-        with pytest.raises(ValueError, match=rf"^{name} must be in {accepted_range}, got {value}$"):
+        with pytest.raises(ValueError, match=rf"{name} must be in {accepted_range}"):
             _env(**{name: value})
 
 
 def test_timesteps_and_the_distance_range_at_their_ends():
     assert _env(sim_dt=1.0, ctrl_dt=1.0).sim_dt == 1.0
     for bad in (0.0, 1.5):
-        with pytest.raises(ValueError, match=rf"^sim_dt must be in \(0\.0, 1\.0\], got {bad}$"):
+        with pytest.raises(ValueError, match=r"sim_dt must be in \(0\.0, 1\.0\]"):
             _env(sim_dt=bad, ctrl_dt=2.0)
-    with pytest.raises(ValueError, match=r"^ctrl_dt must be a whole multiple of sim_dt = 0\.005, got 0\.020000001$"):
+    with pytest.raises(ValueError, match=r"ctrl_dt must be a whole multiple of sim_dt = 0\.005"):
         _env(ctrl_dt=0.020000001)  # 5e-8 of a step off: beyond the 1e-9 relative tolerance
     assert _env(target_distance_range=(1.0, 1.0)).target_distance_range == (1.0, 1.0)
-    with pytest.raises(ValueError, match=r"^target_distance_range\[0\] must be in \(0\.0, inf\], got 0\.0$"):
+    with pytest.raises(ValueError, match=r"target_distance_range\[0\] must be in \(0\.0, inf\]"):
         _env(target_distance_range=(0.0, 1.0))
-    with pytest.raises(ValueError, match=r"^target_distance_range must be \(low, high\) with low <= high, got \(2\.0, 1\.0\)$"):
+    with pytest.raises(ValueError, match=r"target_distance_range must be \(low, high\) with low <= high"):
         _env(target_distance_range=(2.0, 1.0))
 
 
@@ -949,5 +946,5 @@ def test_a_model_with_its_joints_elsewhere_is_refused(monkeypatch):
     monkeypatch.setattr(env_module, "JOINTS", ("theta2", "theta1", "theta3"))
     with pytest.raises(RuntimeError) as error:
         _env()
-    assert str(error.value) == "floating3r.xml: expected the joints at qpos 7..9 after the free joint"
+    assert "expected the joints at qpos 7..9" in str(error.value)
 

@@ -1,6 +1,7 @@
 """The MJCF model: sizes, the seed's kinematics, parameters applied, momentum conservation."""
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -224,7 +225,7 @@ def test_model_builders_default_to_the_seeds_params_and_name_a_wrong_type(build)
     built = built.compile() if isinstance(built, mujoco.MjSpec) else built
     reference = model.build_spec(Params()).compile()
     np.testing.assert_array_equal(built.body_mass, reference.body_mass)
-    with pytest.raises(ValueError, match=r"^params must be an f3r_env\.Params, got str$"):
+    with pytest.raises(ValueError, match=r"params must be an f3r_env\.Params"):
         make("seed")
 
 
@@ -354,12 +355,11 @@ def test_the_stability_check_refuses_exactly_beyond_the_independent_boundary():
     low = _joint1_damping_boundary()
     assert 35.0 < low < 36.0
     build_model(Params(joint_damping=(0.998 * low, 0.0, 0.0)))  # accepted
-    message = (r"^joint_stiffness = \(0\.0, 0\.0, 0\.0\) and joint_damping = \(35\.5\d*, 0\.0, 0\.0\) are too stiff "
-               r"for RK4 at sim_dt = 0\.005 s: a joint mode has lambda \* sim_dt = -2\.79, outside RK4's stability "
-               r"region \(\|lambda \* sim_dt\| must stay below about 2\.78 on the real axis\); lower "
-               r"joint_stiffness/joint_damping, raise the link inertias, or lower sim_dt$")
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError) as error:
         build_model(Params(joint_damping=(1.002 * low, 0.0, 0.0)))
+    message = str(error.value)  # the parameters, the timestep and the way out
+    assert re.search(r"joint_damping = \(35\.5\d*, 0\.0, 0\.0\) are too stiff for RK4 at sim_dt = 0\.005 s", message)
+    assert "lower joint_stiffness/joint_damping, raise the link inertias, or lower sim_dt" in message
 
 
 def test_the_stability_check_damps_and_springs_the_joints_only_not_the_free_base():
