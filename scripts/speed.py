@@ -140,7 +140,7 @@ def step_parts(repeats: int) -> dict[str, float]:
              "the 4 MuJoCo calls through the Python bindings":
                  lambda: _observation_mujoco_calls(model, data, unwrapped.camera_site_id, velocity),
              "info dict": lambda: unwrapped._info(quantities),
-             "reward": lambda: unwrapped._get_rew(quantities[9], quantities[8], 0.1)}
+             "reward": lambda: unwrapped._get_rew(quantities.pointing_cost, quantities.pointing_angle, 0.1)}
     result = {}
     for name, part in parts.items():
         samples = []
