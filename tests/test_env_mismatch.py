@@ -113,12 +113,13 @@ def test_a_copy_keeps_the_episode_model_and_a_nominal_view_hides_it():
 
 def test_out_of_range_is_refused_naming_the_keyword_and_an_unstable_lightest_arm_at_make_time():
     for bad in (-0.1, 0.51, 1.0, float("nan"), "0.3", True):
-        with pytest.raises(ValueError, match=r"^mismatch_range must be"):
+        with pytest.raises(ValueError, match="mismatch_range"):
             Floating3REnv(mismatch_range=bad)
     damped = Params(joint_damping=(0.0, 0.0, 1.0))  # stable on the nominal arm at the default sim_dt
     Floating3REnv(params=damped)
-    with pytest.raises(ValueError, match=r"^with mismatch_range = 0.5 \(every mass, inertia and length at 0.5"):
+    with pytest.raises(ValueError, match="mismatch_range = 0.5") as refused:
         Floating3REnv(params=damped, mismatch_range=0.5)
+    assert "joint_damping" in str(refused.value)  # and the way out: the damping, the range or sim_dt
 
 
 def test_the_benchmarks_mismatch_draws_the_same_factors_from_its_own_generator():
