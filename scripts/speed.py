@@ -8,6 +8,7 @@ Usage::
     python scripts/speed.py                 # prints a table, writes runs/speed/speed.json and .md
     python scripts/speed.py --reference     # the same into results/ (the committed reference figures)
     python scripts/speed.py --quick         # fewer repetitions (what the tests run)
+    python scripts/speed.py --interfaces --reference   # only the action interfaces: results/speed_interfaces.*
 
 Everything is measured in one run, side by side. The step overhead is the env's ``step`` (as
 ``gymnasium.make`` returns it, wrappers included) minus a raw ``mujoco.mj_step(m, d, frame_skip)``
@@ -24,7 +25,8 @@ The action interfaces are timed side by side too (:func:`interface_steps`: each 
 ``env.step``, the realistic camera arm on torques and on camera rates), and the camera-rate step
 once more with the layer as it was before its speed-up (``f3r_env/camera_rate.py`` at
 :data:`LAYER_BEFORE`, read from git, in today's servo), interleaved with it on the same seeds and
-actions: the "before" and "now" columns of one run.
+actions: the "before" and "now" columns of one run (``--interfaces``, written to
+speed_interfaces.json and .md).
 Single-process timings use this process's CPU time
 (``time.process_time``), so other jobs on a shared machine do not inflate them; the vector-env
 throughputs, which span processes, are wall-clock. Absolute times are for the machine the script
@@ -424,9 +426,33 @@ def _interface_lines(figures: dict) -> list[str]:
     return lines
 
 
+def interfaces_main(out: Path, blocks: int, block_steps: int, quick: bool) -> dict:
+    """``--interfaces``: :func:`interface_steps` alone, its tables printed and written to
+    ``out``/speed_interfaces.json and .md."""
+    results: dict = {"machine": machine_info(), "python": platform.python_version(), "mujoco": mujoco.__version__,
+                     "gymnasium": gymnasium.__version__, "quick": quick, "blocks": blocks, "block_steps": block_steps,
+                     "load_average_before": os.getloadavg()[0]}
+    results["interfaces"] = interface_steps(blocks, block_steps)
+    results["load_average_after"] = os.getloadavg()[0]
+    machine = results["machine"]
+    lines = [f"Machine: {machine['cpu']}, {machine['cores']} CPUs, {machine['platform']}; Python {results['python']}, "
+             f"MuJoCo {results['mujoco']}, Gymnasium {results['gymnasium']}. Load average (1 min) "
+             f"{results['load_average_before']:.2f} before the run, {results['load_average_after']:.2f} after. CPU time "
+             f"of this process, medians of {blocks} interleaved blocks of {block_steps} steps (random actions from "
+             "seeded resets)."]
+    table = "\n".join(lines + _interface_lines(results["interfaces"]))
+    print(table)
+    atomic_write_text(out / "speed_interfaces.json", json.dumps(results, indent=2))
+    atomic_write_text(out / "speed_interfaces.md", table + "\n")
+    return results
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (for tests)")
+    parser.add_argument("--interfaces", action="store_true",
+                        help="only the action interfaces' steps, the camera-rate layer now and before its speed-up "
+                             f"(at {LAYER_BEFORE}), into speed_interfaces.json and .md")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--out", type=Path, default=ROOT / "runs" / "speed",
                        help="folder for speed.json and speed.md (default: the repository's runs/speed)")
@@ -437,6 +463,8 @@ def main(argv=None) -> dict:
     blocks, block_steps = (6, 100) if args.quick else (40, 400)
     repeats = 10 if args.quick else 100
     vector_steps = 100 if args.quick else 1500
+    if args.interfaces:
+        return interfaces_main(out, blocks, block_steps, args.quick)
 
     results: dict = {"machine": machine_info(),
                      "python": platform.python_version(), "mujoco": mujoco.__version__,
@@ -448,7 +476,6 @@ def main(argv=None) -> dict:
     results["step"] = {"Floating3R-v0": floating, f3r_env.CAMERA_ENV_ID: camera, "Reacher-v5": reacher,
                        "overhead_ratio_vs_reacher": floating["overhead_us"] / reacher["overhead_us"],
                        "camera_step_ratio_vs_floating3r": camera["env_step_us"] / floating["env_step_us"]}
-    results["interfaces"] = interface_steps(blocks, block_steps)
     results["reset_us"] = reset_cost(repeats)
     results["step_parts_us"] = step_parts(max(5, repeats // 5))
     results["step_attribution_us"] = step_attribution(blocks, block_steps)
@@ -475,7 +502,6 @@ def main(argv=None) -> dict:
         lines.append(f"| {label} | {floating[key]:.2f} | {camera[key]:.2f} | {reacher[key]:.2f} |")
     lines.append(f"| overhead ratio (Floating3R / Reacher) | {results['step']['overhead_ratio_vs_reacher']:.2f} | | 1 |")
     lines.append(f"| env.step over Floating3R-v0's | 1 | {results['step']['camera_step_ratio_vs_floating3r']:.2f} | |")
-    lines += _interface_lines(results["interfaces"])
     for title, key in (("step part (each timed alone)", "step_parts_us"),
                        ("overhead inside the step (interleaved blocks)", "step_attribution_us")):
         lines += ["", f"| {title} | µs |", "|---|---|"]

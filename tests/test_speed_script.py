@@ -33,14 +33,6 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
     assert step["overhead_ratio_vs_reacher"] == pytest.approx(
         step["Floating3R-v0"]["overhead_us"] / step["Reacher-v5"]["overhead_us"])
     assert figures["load_average_before"] >= 0 and figures["load_average_after"] >= 0
-    interfaces = figures["interfaces"]
-    assert interfaces["before_revision"] == "955b6e3"  # the layer before its speed-up, from git
-    assert set(interfaces["env_step_us"]) == {"Floating3R-v1", "Floating3RJointRate-v1", "Floating3RCameraRate-v1",
-                                              "Floating3RCamera-v1", "Floating3RCameraCameraRate-v1",
-                                              "Floating3RCameraRate-v1, layer before"}
-    assert all(v > 0 for v in interfaces["env_step_us"].values())
-    assert set(interfaces["servo_action_us"]) == {"after", "before"}
-    assert all(v > 0 for v in interfaces["servo_action_us"].values())
     assert figures["reset_us"] > 0 and set(figures["render_us"]) == {"eye 84x84", "eye 480x480", "eye 84x84, shadows on", "eye 480x480, shadows on"}
     parts = figures["step_parts_us"]
     assert set(parts) == {"observation (Observer.observe: MuJoCo calls + the rest)",
@@ -62,6 +54,26 @@ def test_speed_script_writes_its_table_and_json(tmp_path):
     table = (tmp_path / "speed.md").read_text()
     assert "overhead per step" in table and "kernel" not in table and table.strip() in result.stdout
     assert "| measurement | Floating3R-v0 | Floating3RCamera-v0 | Reacher-v5 |" in table
+    assert "interfaces" not in figures and "layer now" not in table  # --interfaces writes those (below)
+
+
+def test_the_interfaces_run_writes_each_interfaces_step_now_and_before(tmp_path):
+    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "speed.py"), "--quick", "--interfaces", "--out",
+                             str(tmp_path)], capture_output=True, text=True, timeout=HANG_GUARD)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["speed_interfaces.json", "speed_interfaces.md"]
+    figures = json.loads((tmp_path / "speed_interfaces.json").read_text())
+    interfaces = figures["interfaces"]
+    assert interfaces["before_revision"] == "955b6e3"  # the layer before its speed-up, from git
+    assert set(interfaces["env_step_us"]) == {"Floating3R-v1", "Floating3RJointRate-v1", "Floating3RCameraRate-v1",
+                                              "Floating3RCamera-v1", "Floating3RCameraCameraRate-v1",
+                                              "Floating3RCameraRate-v1, layer before"}
+    assert all(v > 0 for v in interfaces["env_step_us"].values())
+    assert set(interfaces["servo_action_us"]) == {"after", "before"}
+    assert all(v > 0 for v in interfaces["servo_action_us"].values())
+    assert figures["load_average_before"] >= 0 and figures["blocks"] == 6 and figures["block_steps"] == 100
+    table = (tmp_path / "speed_interfaces.md").read_text()
+    assert table.strip() in result.stdout
     assert "| Floating3RCameraRate-v1 | layer now | layer of 955b6e3 | before / now |" in table
     assert "| Floating3RCameraCameraRate-v1 | camera rate, realistic camera arm |" in table
 
