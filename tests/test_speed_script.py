@@ -118,3 +118,12 @@ def test_speed_script_defaults_to_runs_and_refuses_two_destinations():
     result = subprocess.run([sys.executable, str(ROOT / "scripts" / "speed.py"), "--help"],
                             capture_output=True, text=True, timeout=HANG_GUARD)
     assert result.returncode == 0 and "runs/speed" in result.stdout and "--reference" in result.stdout
+
+
+def test_the_docs_interfaces_block_is_the_committed_file_verbatim():
+    page = (ROOT / "docs" / "speed.md").read_text()
+    block = page.split("<!-- speed-interfaces:start -->")[1].split("<!-- speed-interfaces:end -->")[0]
+    committed = subprocess.run(["git", "show", "HEAD:results/speed_interfaces.md"], cwd=ROOT, capture_output=True,
+                               text=True)
+    text = committed.stdout if committed.returncode == 0 else (ROOT / "results" / "speed_interfaces.md").read_text()
+    assert block.strip() == text.strip()
