@@ -147,8 +147,7 @@ class PointingController(Agent, ComputedTorque):
         data.qpos[:] = qpos
         data.qvel[:] = qvel
         data.ctrl[:] = 0.0
-        mujoco.mj_forward(model, data)
-        mujoco.mj_fullM(model, data, self._M)
+        mujoco.mj_forward(model, data)  # what _realise reads: the factorised inertia, bias and passive forces
         mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self._site)
         qv = np.asarray(qvel, dtype=float)
 

@@ -114,7 +114,6 @@ class ComputedTorque:
             self._model = model
             self._data = mujoco.MjData(model)
             nv = model.nv
-            self._M = np.zeros((nv, nv))  # for callers that read the full inertia (mj_fullM); _realise does not
             self._jacp = np.zeros((3, nv))
             self._jacr = np.zeros((3, nv))
             self._rows = np.zeros((4, nv))  # mj_solveM's right-hand sides: the arm's unit vectors, then c
