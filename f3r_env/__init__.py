@@ -6,7 +6,8 @@ and moved as a real camera arm: ``sensing="camera", actuation="realistic"``, see
 and registers them in one go. It also registers the action-interface variants of
 :mod:`f3r_env.interfaces` (``Floating3RJointRate-v0``, ``Floating3RCameraRate-v0``) and the v1 ids
 (``Floating3R-v1``, ``Floating3RJointRate-v1``, ``Floating3RCameraRate-v1``, ``Floating3RCamera-v1``:
-the same envs with the reward and observation of :data:`V1_DEFAULTS`, the ones to learn on). This
+the same envs with the reward and observation of :data:`V1_DEFAULTS`, the ones to learn on), and
+``Floating3RCameraCameraRate-v1`` (``Floating3RCamera-v1`` on the camera-rate interface). This
 package never imports torch.
 """
 
