@@ -7,15 +7,19 @@ and whether every action was finite, and, where asked for, the applied joint tor
 angular velocity, the seed's errors, eye-camera frames and the agent's compute time. The metrics
 taken from a result are :mod:`f3r_env.metrics`' with its constants, one definition for all.
 
-:class:`EpisodeRecorder` does the recording. Two drivers step the env through it:
+:class:`EpisodeRecorder` does the recording, and one driver steps the envs through it:
+:func:`run_lockstep`, an agent (:class:`agents.base.Agent`) on one env per episode, the episodes
+in lockstep (one ``predict`` call per step for all of them, for a ``batched`` agent) or a single
+episode (a batch of one, the agent called with one observation). Everything else calls it:
 
-- :func:`record_episode`: one agent (:class:`agents.base.Agent`) in one env, one episode. The
-  benchmark (:mod:`f3r_bench`, with torques, base rate, frames and timing, and its failures
-  recorded instead of raised) and the classical evaluation (:func:`run_episodes`,
-  :func:`evaluate_agent`) use it.
+- :func:`record_episode`: one episode of one agent in one env: the classical evaluation
+  (:func:`run_episodes`, :func:`evaluate_agent`), the tuning scripts, ``python -m agents.pd``.
 - :func:`rollout`: one batched policy (``predict``-shaped, e.g. ``PPOAgent.predict``) on one env
-  per seed in lockstep, one policy call per step for all running episodes: the PPO evaluation
-  (``python -m agents.ppo --evaluate``) and training's periodic evaluation.
+  per seed in lockstep: the PPO evaluation (``python -m agents.ppo --evaluate``) and training's
+  periodic evaluation.
+- the benchmark (:mod:`f3r_bench.runner`): a batched agent's chunk of episodes in lockstep, any
+  other agent's episodes one at a time, with torques, base rate, frames and timing, and its
+  failures recorded instead of raised.
 
 Both return :class:`EvaluationSummary` (:func:`summarize_episodes`) where a summary is wanted:
 per-episode arrays (final error, success, settling time, steady error, ...) and the statistics
@@ -37,7 +41,8 @@ import numpy as np
 from agents.base import Agent
 from f3r_env import metrics
 
-__all__ = ["EpisodeResult", "EpisodeRecorder", "record_episode", "run_episodes", "rollout", "EvaluationSummary",
+__all__ = ["EpisodeResult", "EpisodeRecorder", "run_lockstep", "record_episode", "run_episodes", "rollout",
+           "EvaluationSummary",
            "summarize_episodes", "evaluate_agent", "make_env", "FAILED_ANGLE_DEG"]
 
 FAILED_ANGLE_DEG = 180.0
@@ -49,7 +54,8 @@ class EpisodeResult:
     """One recorded episode.
 
     Attributes:
-        seed: the ``reset(seed=...)`` the episode was run from.
+        seed: the ``reset(seed=...)`` the episode was run from (None: reset unseeded, e.g. a seed
+            example, whose state the reset options fix).
         time: sample times [s], t = 0 at the reset (one more than the steps that did not diverge).
         angle: the pointing angle [rad] at each time.
         status: ``"ok"`` (ran to its end), ``"diverged"`` (the env reported divergence; the
@@ -72,7 +78,7 @@ class EpisodeResult:
             (``frame_times=...``).
     """
 
-    seed: int
+    seed: int | None
     time: np.ndarray
     angle: np.ndarray
     status: str = "ok"
@@ -116,7 +122,7 @@ class EpisodeRecorder:
     """Records one episode from the reset's ``info`` and each step's action, reward and ``info``.
 
     Args:
-        seed: the episode's seed (recorded as given).
+        seed: the episode's seed (recorded as given; None for an unseeded reset).
         env: the env (wrapped or not); read only for the optional records, from ``env.unwrapped``'s
             MuJoCo ``model`` and ``data``.
         torques: record ``data.qfrc_actuator`` of the arm's joints after each step [N m].
@@ -124,9 +130,9 @@ class EpisodeRecorder:
         seed_errors: record ``info["error1"]``, ``info["error2"]`` at each sample.
     """
 
-    def __init__(self, seed: int, env: Any = None, *, torques: bool = False, base_rate: bool = False,
+    def __init__(self, seed: int | None, env: Any = None, *, torques: bool = False, base_rate: bool = False,
                  seed_errors: bool = False):
-        self.seed = int(seed)
+        self.seed = None if seed is None else int(seed)
         self.times: list[float] = []
         self.angles: list[float] = []
         self.total_return = 0.0
@@ -228,69 +234,163 @@ class _FrameGrabber:
             self._outside.close()
 
 
-def record_episode(agent: Agent, env: Any, seed: int, *, options: dict[str, Any] | None = None,
-                   shown: Any = None, torques: bool = False, base_rate: bool = False, seed_errors: bool = False,
-                   frame_times: Sequence[float] | None = None, frame_size: int = 160, timed: bool = False,
-                   catch: bool = False) -> EpisodeResult:
-    """One episode of ``env`` from ``reset(seed=seed, options=options)`` with ``agent``'s
-    deterministic actions, recorded (:class:`EpisodeRecorder`) until the env terminates,
-    truncates or diverges.
+class _Policy(Agent):
+    """A ``policy(observations, state, episode_start) -> (actions, state)`` callable (SB3's
+    ``predict`` shape without ``deterministic``) as a batched agent, for :func:`rollout`."""
+
+    batched = True
+
+    def __init__(self, policy: Callable[..., tuple[np.ndarray, Any]]):
+        self.policy = policy
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.policy(observation, state, episode_start)
+
+
+def run_lockstep(agent: Agent, envs: Sequence[Any], seeds: Sequence[int | None], *,
+                 options: Sequence[dict[str, Any] | None] | None = None, shown: Sequence[Any] | None = None,
+                 batch: bool | None = None, torques: bool = False, base_rate: bool = False, seed_errors: bool = False,
+                 frame_times: Sequence[float] | None = None, frame_size: int = 160, timed: bool = False,
+                 catch: bool = False, max_steps: int | None = None) -> list[EpisodeResult]:
+    """The one episode driver: one episode per env, ``envs[i].reset(seed=seeds[i],
+    options=options[i])``, then ``agent``'s deterministic actions, each episode recorded
+    (:class:`EpisodeRecorder`) until its env terminates, truncates or diverges (or after
+    ``max_steps`` steps).
+
+    With ``batch`` (default: ``agent.batched`` and more than one env) the episodes run in lockstep:
+    one ``agent.predict(observations (n, ...), state, episode_start (n,))`` call per step for all of
+    them (the n episodes whose env was reset), returning actions (n, 3). An episode that ends
+    early keeps its row with its last observation and its actions are ignored; the observations
+    are one array, updated in place.
+    Without it there must be one env, and ``predict`` gets its observation as the env returned it
+    and ``episode_start`` True, then False.
 
     Args:
-        agent: reset with ``shown`` (default ``env``) after the env's reset.
-        env: the env (left open).
-        seed, options: the reset's.
-        shown: what the agent is shown of the env (e.g. :class:`f3r_env.wrappers.NominalModelView`).
+        agent: reset with ``shown[i]`` (default ``envs[i]``) for each episode, after the envs' resets.
+        envs: the envs (left open).
+        seeds, options: the resets' (``options`` None: none for any).
+        shown: what the agent is shown of each env (e.g. :class:`f3r_env.wrappers.NominalModelView`).
+        batch: step the episodes in lockstep with batched ``predict`` calls (module docstring).
         torques, base_rate, seed_errors: the optional records of :class:`EpisodeRecorder`.
-        frame_times: episode times [s] at which to grab eye-camera and external frames (the env
+        frame_times: episode times [s] at which to grab eye-camera and external frames (the envs
             must render ``rgb_array`` from the eye camera).
         frame_size: the external frames' width and height [px].
-        timed: measure the wall time of the agent's ``predict`` calls.
-        catch: record an exception of the env's reset (stage ``"reset"``), or of the agent or the
-            env during the episode (stage ``"episode"``), as a ``"failed"`` result instead of
-            raising it (KeyboardInterrupt is always raised).
+        timed: measure the wall time of the agent's ``predict`` calls (in lockstep, shared evenly
+            among the episodes that were reset).
+        catch: record an exception of an env's reset (that episode, stage ``"reset"``), or of the
+            agent or an env during the episodes (every episode still running, stage
+            ``"episode"``), as a ``"failed"`` result instead of raising it (KeyboardInterrupt is
+            always raised).
+        max_steps: stop each episode after this many steps (None: when its env ends it).
+
+    Returns:
+        The episodes, in the order of ``envs``.
+
+    Raises:
+        ValueError: more than one env without ``batch``, ``seeds``, ``options`` or ``shown`` not
+            one per env, or ``max_steps`` below 1.
     """
-    recorder = EpisodeRecorder(seed, env, torques=torques, base_rate=base_rate, seed_errors=seed_errors)
-    grab = _FrameGrabber(env, frame_times, frame_size) if frame_times is not None else None
+    n = len(envs)
+    batch = (agent.batched and n > 1) if batch is None else bool(batch)
+    options = [None] * n if options is None else list(options)
+    shown = list(envs) if shown is None else list(shown)
+    if not (len(seeds) == len(options) == len(shown) == n):
+        raise ValueError(f"seeds, options and shown must have one entry per env ({n}), got {len(seeds)}, "
+                         f"{len(options)} and {len(shown)}")
+    if n > 1 and not batch:
+        raise ValueError(f"{n} envs without batch: an agent that does not take batches runs one episode at a time")
+    if max_steps is not None and max_steps < 1:
+        raise ValueError(f"max_steps must be at least 1 (or None), got {max_steps}")
+    recorders = [EpisodeRecorder(seed, env, torques=torques, base_rate=base_rate, seed_errors=seed_errors)
+                 for seed, env in zip(seeds, envs)]
+    grabs = [_FrameGrabber(env, frame_times, frame_size) if frame_times is not None else None for env in envs]
+    failed: dict[int, tuple[str, str]] = {}  # row -> (error, stage)
     clock = _time.perf_counter
     agent_seconds = 0.0
-    stage = "reset"
     try:
-        observation, info = env.reset(seed=int(seed), options=options)
-        recorder.start(info)
-        stage = "episode"
-        if grab is not None:
-            grab(info)
-        agent.reset(env if shown is None else shown)
-        state, episode_start = None, True
-        while True:
-            if timed:
-                started = clock()
-                action, state = agent.predict(observation, state, episode_start, deterministic=True)
-                agent_seconds += clock() - started
+        rows, first = [], []  # the episodes that were reset, and their first observations
+        for i, (env, seed, option) in enumerate(zip(envs, seeds, options)):
+            try:
+                observation, info = env.reset(seed=None if seed is None else int(seed), options=option)
+            except BaseException as error:  # an env may fail any way it likes (SystemExit included)
+                if not catch or isinstance(error, KeyboardInterrupt):
+                    raise
+                failed[i] = (describe(error), "reset")
+                continue
+            recorders[i].start(info)
+            rows.append(i)
+            first.append((observation, info))
+        active = np.ones(len(rows), dtype=bool)  # per episode that was reset (its row k is env rows[k])
+        try:
+            for i, (_, info) in zip(rows, first):
+                if grabs[i] is not None:
+                    grabs[i](info)
+                agent.reset(shown[i])
+            first = [observation for observation, _ in first]
+            if batch and rows:
+                observations = np.stack(first)
+                start, ongoing = np.ones(len(rows), dtype=bool), np.zeros(len(rows), dtype=bool)
             else:
-                action, state = agent.predict(observation, state, episode_start, deterministic=True)
-            episode_start = False
-            recorder.action(action)
-            observation, reward, terminated, truncated, info = env.step(action)
-            recorder.step(reward, info)
-            if recorder.diverged is not None:
-                break
-            if grab is not None:
-                grab(info)
-            if terminated or truncated:
-                break
-        status = error = failed_stage = None
-    except BaseException as exc:  # an agent may fail any way it likes (SystemExit included)
-        if not catch or isinstance(exc, KeyboardInterrupt):
-            raise
-        status, error, failed_stage = "failed", describe(exc), stage
+                observations, start = (first[0] if rows else None), True
+            state = None
+            while active.any():
+                if timed:
+                    started = clock()
+                    actions, state = agent.predict(observations, state, start, deterministic=True)
+                    agent_seconds += clock() - started
+                else:
+                    actions, state = agent.predict(observations, state, start, deterministic=True)
+                if batch:
+                    start = ongoing
+                    actions = np.asarray(actions)
+                else:
+                    start = False
+                for k in np.flatnonzero(active):
+                    i = rows[k]
+                    recorder = recorders[i]
+                    action = actions[k] if batch else actions
+                    recorder.action(action)
+                    observation, reward, terminated, truncated, info = envs[i].step(action)
+                    recorder.step(reward, info)
+                    if recorder.diverged is not None:
+                        active[k] = False
+                        continue
+                    if batch:
+                        observations[k] = observation
+                    else:
+                        observations = observation
+                    if grabs[i] is not None:
+                        grabs[i](info)
+                    if terminated or truncated or (max_steps is not None and recorder.steps >= max_steps):
+                        active[k] = False
+        except BaseException as error:  # an agent may fail any way it likes (SystemExit included)
+            if not catch or isinstance(error, KeyboardInterrupt):
+                raise
+            for k in np.flatnonzero(active):
+                failed[rows[k]] = (describe(error), "episode")
+        share = agent_seconds / max(len(rows), 1) if timed else math.nan
     finally:
-        if grab is not None:
-            grab.close()
-    return recorder.result(status=status, error=error, stage=failed_stage,
-                           agent_seconds=agent_seconds if timed else math.nan,
-                           frames=None if grab is None else grab.frames)
+        for grab in grabs:
+            if grab is not None:
+                grab.close()
+    results = []
+    for i, recorder in enumerate(recorders):
+        error, stage = failed.get(i, (None, None))
+        results.append(recorder.result(status=None if stage is None else "failed", error=error, stage=stage,
+                                       agent_seconds=share, frames=None if grabs[i] is None else grabs[i].frames))
+    return results
+
+
+def record_episode(agent: Agent, env: Any, seed: int | None, *, options: dict[str, Any] | None = None,
+                   shown: Any = None, torques: bool = False, base_rate: bool = False, seed_errors: bool = False,
+                   frame_times: Sequence[float] | None = None, frame_size: int = 160, timed: bool = False,
+                   catch: bool = False, max_steps: int | None = None) -> EpisodeResult:
+    """One episode of ``env`` from ``reset(seed=seed, options=options)`` with ``agent``'s
+    deterministic actions: :func:`run_lockstep` with one env and no batch (the agent gets one
+    observation per call), its arguments as there (``shown``: what the agent is shown of ``env``)."""
+    return run_lockstep(agent, [env], [seed], options=[options], shown=[env if shown is None else shown], batch=False,
+                        torques=torques, base_rate=base_rate, seed_errors=seed_errors, frame_times=frame_times,
+                        frame_size=frame_size, timed=timed, catch=catch, max_steps=max_steps)[0]
 
 
 def make_env(env_id: str = "Floating3R-v0", env_kwargs: dict[str, Any] | None = None):
@@ -314,48 +414,22 @@ def run_episodes(agent: Agent, seeds: Sequence[int], env_id: str = "Floating3R-v
 
 def rollout(policy: Callable[..., tuple[np.ndarray, Any]], seeds: Sequence[int], env_id: str = "Floating3R-v0",
             env_kwargs: dict[str, Any] | None = None, envs: list | None = None) -> EvaluationSummary:
-    """One episode per seed, all in lockstep, with ``policy(observations, state, episode_start)
-    -> (actions, state)`` shaped like SB3's ``predict`` (e.g. ``PPOAgent.predict``): a batch of
-    observations (n, 18), the running episodes' recurrent state (None, or an array with a row per
-    episode) and a bool per episode, to a batch of actions (n, 3) and the next state (one policy
-    call per step for all running episodes). Each episode is recorded by an
-    :class:`EpisodeRecorder`. ``envs`` may pass ready-made envs to reuse (one per seed, left
-    open); envs made here are closed at the end."""
+    """One episode per seed, all in lockstep (:func:`run_lockstep` with ``batch``), with
+    ``policy(observations, state, episode_start) -> (actions, state)`` shaped like SB3's
+    ``predict`` (e.g. ``PPOAgent.predict``): a batch of observations (n, size), the recurrent
+    state (None, or what the policy returned) and a bool per episode, to a batch of actions (n, 3)
+    and the next state; an episode that ended keeps its row, its actions ignored. ``envs`` may
+    pass ready-made envs to reuse (one per seed, left open); envs made here are closed at the end."""
     seeds = [int(s) for s in seeds]
     own = envs is None
     envs = [make_env(env_id, env_kwargs) for _ in seeds] if own else envs
     try:
-        n = len(seeds)
-        recorders = [EpisodeRecorder(seed, env) for seed, env in zip(seeds, envs)]
-        first = []
-        for env, seed, recorder in zip(envs, seeds, recorders):
-            observation, info = env.reset(seed=seed)
-            first.append(observation)
-            recorder.start(info)
-        observations = np.stack(first)
-        active = np.ones(n, dtype=bool)
-        state, start = None, True
-        while active.any():
-            running = np.flatnonzero(active)
-            actions, new_state = policy(observations[running], None if state is None else state[running],
-                                        np.full(len(running), start))
-            start = False
-            if new_state is not None:
-                state = np.zeros((n, *np.shape(new_state)[1:])) if state is None else state
-                state[running] = new_state
-            actions = np.asarray(actions)
-            for k, i in enumerate(running):
-                recorders[i].action(actions[k])
-                observation, reward, terminated, truncated, info = envs[i].step(actions[k])
-                observations[i] = observation
-                recorders[i].step(reward, info)
-                if terminated or truncated or recorders[i].diverged is not None:
-                    active[i] = False
+        episodes = run_lockstep(_Policy(policy), envs, seeds, batch=True)
     finally:
         if own:
             for env in envs:
                 env.close()
-    return summarize_episodes([recorder.result() for recorder in recorders])
+    return summarize_episodes(episodes)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -57,9 +57,11 @@ from typing import Any
 import numpy as np
 
 from agents.base import Agent
+from agents.evaluation import record_episode
 from agents.search import IDEAL_SIZE, SENSED_SIZE, Searching
 from f3r_env import Params, geometry
 from f3r_env.checks import scalar, vector
+from f3r_env.env import Floating3REnv
 
 __all__ = ["SeedPD", "searching_pd", "SETTLING_TIME", "GAIN_GRID", "run_seed_example", "error_settle_time"]
 
@@ -153,31 +155,17 @@ def searching_pd() -> Searching:
 
 
 def run_seed_example(name: str, agent: SeedPD | None = None, duration: float = 10.0) -> dict[str, np.ndarray]:
-    """Run the PD law on a seed scenario; returns time [s], error1, error2, pointing angle [rad]
-    and applied torques [N m] (rows: steps after each action)."""
-    from f3r_env.env import Floating3REnv
-
+    """Run the PD law on a seed scenario for ``duration`` [s] (:func:`agents.evaluation.record_episode`);
+    returns time [s], error1, error2, pointing angle [rad] at each sample and the applied joint
+    torques [N m] (row k: applied from time[k] to time[k + 1])."""
     env = Floating3REnv()
-    agent = SeedPD() if agent is None else agent
-    observation, info = env.reset(options={"scenario": name})
-    agent.reset(env)
-    limits = np.asarray(env.params.torque_limits)
-    rows = {"time": [0.0], "error1": [info["error1"]], "error2": [info["error2"]],
-            "pointing_angle": [info["pointing_angle"]], "torque": [np.zeros(3)]}
-    for _ in range(int(round(duration / env.ctrl_dt))):
-        action, _ = agent.predict(observation)
-        observation, _, terminated, _, info = env.step(action)
-        rows["time"].append(info["time"])
-        rows["error1"].append(info["error1"])
-        rows["error2"].append(info["error2"])
-        rows["pointing_angle"].append(info["pointing_angle"])
-        rows["torque"].append(np.asarray(action, dtype=float) * limits)
-        if terminated:
-            break
-    env.close()
-    out = {key: np.asarray(value) for key, value in rows.items()}
-    out["torque"] = out["torque"][1:]  # torque k is applied from time[k] to time[k + 1]
-    return out
+    try:
+        episode = record_episode(SeedPD() if agent is None else agent, env, None, options={"scenario": name},
+                                 torques=True, seed_errors=True, max_steps=int(round(duration / env.ctrl_dt)))
+    finally:
+        env.close()
+    return {"time": episode.time, "error1": episode.error1, "error2": episode.error2, "pointing_angle": episode.angle,
+            "torque": episode.torque}
 
 
 def error_settle_time(run: dict[str, np.ndarray], tol: float = 1e-3) -> float:

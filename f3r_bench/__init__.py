@@ -8,8 +8,8 @@ Modules, in the order the data flows:
   :data:`~f3r_bench.scenarios.REALISTIC_SCENARIOS`), the margin sweeps, their seeds, the outside-view
   starts and the mismatch scenarios' perturbed parameters;
 - :mod:`f3r_bench.config`: a run's configuration and the default agents;
-- :mod:`f3r_bench.runner`: one episode (through :func:`agents.evaluation.record_episode`), a
-  batched agent's episodes in lockstep, the tasks (a margin sweep is one) and their worker processes;
+- :mod:`f3r_bench.runner`: one episode, or a batched agent's episodes in lockstep (both through
+  the one episode driver, :func:`agents.evaluation.run_lockstep`), the tasks (a margin sweep is one) and their worker processes;
   :mod:`f3r_bench.ray_pool`: the same tasks on a Ray cluster (``--ray``, the ``cluster`` extra);
 - :mod:`f3r_bench.aggregate`: statistics over episodes and the fairness check;
 - :mod:`f3r_bench.compare`: the paired comparisons of agents (McNemar, paired bootstrap) and the margins;

@@ -1,12 +1,12 @@
 """The benchmark's episodes: one episode of one agent, the tasks, and the worker processes.
 
 A task is a chunk of episodes of one agent on one scenario (or the frame strip's one episode).
-Tasks run in worker processes (``spawn``: no GL context or torch state shared), each episode
-recorded by :func:`agents.evaluation.record_episode` as an
-:class:`agents.evaluation.EpisodeResult`; an agent that takes batches of observations (its
-attribute ``batched``, e.g. the PPO agent) runs a chunk's episodes in lockstep instead
-(:func:`run_batch`: one forward pass per step for all of them, each episode recorded by an
-:class:`agents.evaluation.EpisodeRecorder` with the same records). An agent that cannot be built, raises, or returns an
+Tasks run in worker processes (``spawn``: no GL context or torch state shared), every episode
+run by the one episode driver, :func:`agents.evaluation.run_lockstep`, as an
+:class:`agents.evaluation.EpisodeResult`: an agent that takes batches of observations (its
+attribute ``batched``, e.g. the PPO agent) runs a chunk's episodes in lockstep (:func:`run_batch`:
+one forward pass per step for all of them), any other one episode at a time (:func:`run_episode`),
+with the same records. An agent that cannot be built, raises, or returns an
 action the env refuses fails only the episodes concerned; a worker that dies fails only its task
 (the tasks in flight beside it are run again, each in a process of its own). The workers ignore
 SIGINT: a run is stopped by its main process (Ctrl-C, or the signals :mod:`f3r_bench.cli` turns
@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.evaluation import EpisodeRecorder, EpisodeResult, describe, record_episode
+from agents.evaluation import EpisodeResult, describe, run_lockstep
 from f3r_bench.config import Config
 from f3r_bench.scenarios import (
     BENCHMARK_SCENARIOS,
@@ -100,50 +100,36 @@ def failed_episode(seed: int, message: str, stage: str) -> EpisodeResult:
 
 
 def run_episode(agent: Any, spec: ScenarioSpec, seed: int, frame_times=None, frame_size: int = 160) -> EpisodeResult:
-    """One episode of ``agent`` on ``spec`` from ``seed``: the pointing angle, torques and the base's
-    rate recorded (the seed's errors too for ``spec.full_traces``), the agent's compute time
+    """One episode of ``agent`` on ``spec`` from ``seed`` (:func:`agents.evaluation.run_lockstep`,
+    a batch of one: the agent gets one observation per call): the pointing angle, torques and the
+    base's rate recorded (the seed's errors too for ``spec.full_traces``), the agent's compute time
     measured; with ``frame_times``, eye-camera frames at those times. A failure of the scenario's
     set-up (stage ``"scenario"``) or during the episode (stage ``"episode"``) is recorded, not
     raised."""
-    try:
-        env, shown = _make_env(spec, seed, render=frame_times is not None, size=frame_size)
-    except BaseException as error:  # noqa: BLE001
-        if isinstance(error, KeyboardInterrupt):
-            raise
-        return failed_episode(seed, f"scenario set-up: {describe(error)}", "scenario")
-    try:
-        try:
-            options = reset_options(spec, env, seed)
-        except BaseException as error:  # noqa: BLE001
-            if isinstance(error, KeyboardInterrupt):
-                raise
-            return failed_episode(seed, f"scenario set-up: {describe(error)}", "scenario")
-        episode = record_episode(agent, env, seed, options=options, shown=shown, torques=True,
-                                 base_rate=True, seed_errors=spec.full_traces, frame_times=frame_times,
-                                 frame_size=frame_size, timed=True, catch=True)
-    finally:
-        env.close()
-    if episode.stage == "reset":
-        episode.error, episode.stage = f"scenario set-up: {episode.error}", "scenario"
-    return episode
+    return _run_episodes(agent, spec, [seed], batch=False, frame_times=frame_times, frame_size=frame_size)[0]
 
 
 def run_batch(agent: Any, spec: ScenarioSpec, seeds: list[int]) -> list[EpisodeResult]:
     """The episodes of ``seeds`` on ``spec`` in lockstep with a batched ``agent`` (its ``predict``
-    takes observations (n, ...), a state and ``episode_start`` (n,), and returns actions (n, 3)):
-    the same records as :func:`run_episode` (torques, base rate, the seed's errors for
-    ``spec.full_traces``), the agent's time per step shared evenly among the episodes. An episode
-    that ends early (it diverged) keeps its row in the batch with its last observation and its
-    actions ignored. A scenario set-up that fails fails its episode; an agent that raises fails
-    the episodes still running."""
-    import time as _time
+    takes observations (n, ...), a state and ``episode_start`` (n,), and returns actions (n, 3);
+    :func:`agents.evaluation.run_lockstep`): the same records as :func:`run_episode`, the agent's
+    time per step shared evenly among the episodes. An episode that ends early (it diverged) keeps
+    its row in the batch with its last observation and its actions ignored. A scenario set-up that
+    fails fails its episode; an agent that raises fails the episodes still running."""
+    return _run_episodes(agent, spec, seeds, batch=True)
 
+
+def _run_episodes(agent: Any, spec: ScenarioSpec, seeds: list[int], batch: bool, frame_times=None,
+                  frame_size: int = 160) -> list[EpisodeResult]:
+    """The episodes of ``seeds`` on ``spec``: each one's env and reset options made (a failure
+    there fails that episode, stage ``"scenario"``), then :func:`agents.evaluation.run_lockstep`
+    on those that were made, failures recorded; the envs closed at the end."""
     results: dict[int, EpisodeResult] = {}
-    envs, shown, recorders, observations, rows = [], [], [], [], []
+    envs, made = [], []  # every env made (to close), and (seed, env, view, options) of the ready ones
     try:
         for seed in seeds:
             try:
-                env, view = _make_env(spec, seed)
+                env, view = _make_env(spec, seed, render=frame_times is not None, size=frame_size)
             except BaseException as error:  # noqa: BLE001
                 if isinstance(error, KeyboardInterrupt):
                     raise
@@ -152,55 +138,21 @@ def run_batch(agent: Any, spec: ScenarioSpec, seeds: list[int]) -> list[EpisodeR
             envs.append(env)
             try:
                 options = reset_options(spec, env, seed)
-                observation, info = env.reset(seed=int(seed), options=options)
             except BaseException as error:  # noqa: BLE001
                 if isinstance(error, KeyboardInterrupt):
                     raise
                 results[seed] = failed_episode(seed, f"scenario set-up: {describe(error)}", "scenario")
                 continue
-            recorder = EpisodeRecorder(seed, env, torques=True, base_rate=True, seed_errors=spec.full_traces)
-            recorder.start(info)
-            shown.append(view)
-            recorders.append(recorder)
-            observations.append(observation)
-            rows.append((seed, env))
-        if not rows:
-            return [results[seed] for seed in seeds]
-        n = len(rows)
-        failure = None
-        agent_seconds = 0.0
-        active = np.ones(n, dtype=bool)  # the episodes still running
-        try:
-            for view in shown:
-                agent.reset(view)
-            batch = np.stack(observations)
-            state, start, ongoing = None, np.ones(n, dtype=bool), np.zeros(n, dtype=bool)
-            clock = _time.perf_counter
-            while active.any():
-                started = clock()
-                actions, state = agent.predict(batch, state, start, deterministic=True)
-                agent_seconds += clock() - started
-                start = ongoing
-                actions = np.asarray(actions)
-                for i in np.flatnonzero(active):
-                    recorder, env = recorders[i], rows[i][1]
-                    recorder.action(actions[i])
-                    observation, reward, terminated, truncated, info = env.step(actions[i])
-                    recorder.step(reward, info)
-                    if recorder.diverged is not None or terminated or truncated:
-                        active[i] = False
-                    if recorder.diverged is None:
-                        batch[i] = observation
-        except BaseException as error:  # noqa: BLE001  (an agent may fail any way it likes)
-            if isinstance(error, KeyboardInterrupt):
-                raise
-            failure = describe(error)
-        share = agent_seconds / n
-        for (seed, _), recorder, running in zip(rows, recorders, active):
-            if failure is not None and running:
-                results[seed] = recorder.result(status="failed", error=failure, stage="episode")
-            else:
-                results[seed] = recorder.result(agent_seconds=share)
+            made.append((seed, env, view, options))
+        if made:
+            seeds_made, envs_made, views, options = zip(*made)
+            episodes = run_lockstep(agent, envs_made, seeds_made, options=options, shown=views, batch=batch,
+                                    torques=True, base_rate=True, seed_errors=spec.full_traces,
+                                    frame_times=frame_times, frame_size=frame_size, timed=True, catch=True)
+            for seed, episode in zip(seeds_made, episodes):
+                if episode.stage == "reset":
+                    episode.error, episode.stage = f"scenario set-up: {episode.error}", "scenario"
+                results[seed] = episode
     finally:
         for env in envs:
             env.close()

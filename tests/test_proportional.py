@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import f3r_env  # noqa: F401  (registers the envs)
+from agents.base import Agent
 from agents.evaluation import record_episode
 from agents.pd import SeedPD
 from agents.pointing import CameraRateLayer
@@ -104,7 +105,7 @@ def test_the_layer_without_sight_feedforward_turns_at_the_command_and_its_camera
     assert not np.allclose(plain.action(observation, command)[0], with_ff.action(observation, command)[0])
 
 
-class _Recording:
+class _Recording(Agent):
     """A tracker that records what it is given."""
 
     name, privileged = "recording", False
