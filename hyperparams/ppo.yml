@@ -55,6 +55,10 @@ Floating3R-v1: &v1
   policy: 'MlpPolicy'
   n_timesteps: !!float 3e5
 
-Floating3RJointRate-v1: *v1
+Floating3RJointRate-v1:
+  <<: *v1
+  # Observations only: reward normalization measured worse here (seeds.EVALUATION, 50 episodes, training seed 1,
+  # 300k steps; results/zoo_recipe_tuning.json).
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
 
 Floating3RCameraRate-v1: *v1

@@ -102,30 +102,38 @@ def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None =
     return policy, int(model.num_timesteps)
 
 
-def _zoo(env_id: str, steps: int, seed: int, keep: Path | None = None) -> tuple[Policy, int]:
-    """rl-zoo3 with the shipped ``hyperparams/ppo.yml`` (a subprocess; its run in a temporary folder, or
-    under ``keep`` as the zoo lays it out: ``keep/ppo/<env id>_<n>/``), and its final model acting
-    through the run's ``VecNormalize`` statistics."""
-    import pickle
+def _zoo(env_id: str, steps: int, seed: int, keep: Path | None = None,
+         conf: Path = ROOT / "hyperparams" / "ppo.yml") -> tuple[Policy, int]:
+    """rl-zoo3 with the shipped ``hyperparams/ppo.yml`` (or ``conf``; a subprocess; its run in a
+    temporary folder, or under ``keep`` as the zoo lays it out: ``keep/ppo/<env id>_<n>/``), and its
+    final model acting through the run's ``VecNormalize`` statistics."""
     import subprocess
     import tempfile
-
-    from stable_baselines3 import PPO
 
     with tempfile.TemporaryDirectory() as scratch:
         folder = str(keep) if keep is not None else scratch
         subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id, "--gym-packages",
-                        "f3r_env", "--conf-file", str(ROOT / "hyperparams" / "ppo.yml"), "-n", str(steps),
+                        "f3r_env", "--conf-file", str(conf), "-n", str(steps),
                         "--seed", str(seed), "--num-threads", "1", "--eval-freq", "-1", "-f", folder, "--verbose", "0"],
                        check=True, capture_output=True)
         run = max((Path(folder) / "ppo").glob(f"{env_id}_*"), key=lambda path: int(path.name.rsplit("_", 1)[1]))
-        model = PPO.load(run / f"{env_id}.zip", device="cpu", custom_objects={"learning_rate": 0.0,
-                                                                              "lr_schedule": lambda _: 0.0})
-        normalizer = None
-        if (run / env_id / "vecnormalize.pkl").exists():
-            with open(run / env_id / "vecnormalize.pkl", "rb") as handle:
-                normalizer = pickle.load(handle)  # noqa: S301  (the run's own statistics)
-            normalizer.training = False
+        return zoo_policy(run, env_id)
+
+
+def zoo_policy(run: Path, env_id: str) -> tuple[Policy, int]:
+    """A finished zoo PPO run (``run/<env id>.zip``, ``run/<env id>/vecnormalize.pkl`` if it normalized) as a
+    deterministic policy of the env's observations, and the steps it trained for."""
+    import pickle
+
+    from stable_baselines3 import PPO
+
+    model = PPO.load(run / f"{env_id}.zip", device="cpu", custom_objects={"learning_rate": 0.0,
+                                                                          "lr_schedule": lambda _: 0.0})
+    normalizer = None
+    if (run / env_id / "vecnormalize.pkl").exists():
+        with open(run / env_id / "vecnormalize.pkl", "rb") as handle:
+            normalizer = pickle.load(handle)  # noqa: S301  (the run's own statistics)
+        normalizer.training = False
 
     def policy(observations, state, episode_start):
         seen = observations if normalizer is None else normalizer.normalize_obs(observations)
