@@ -6,6 +6,8 @@ The agents are imported on first use (``agents.SeedPD``, ``from agents import PP
 ``agents.pointing``, ``agents.cost``, ``agents.ppo``) runs its module without importing it twice.
 """
 
+import importlib
+
 from agents.base import Agent, load_agent
 
 __all__ = ["Agent", "load_agent", "SeedPD", "PointingController", "ProportionalPointing", "PredictivePointing",
@@ -18,8 +20,6 @@ _LAZY = {"SeedPD": "agents.pd", "PointingController": "agents.pointing", "Propor
 def __getattr__(name):
     """The agents of :data:`_LAZY`, imported on first use (torch only for ``PPOAgent`` and ``ZooAgent``)."""
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'agents' has no attribute {name!r}")
 

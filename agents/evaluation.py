@@ -36,10 +36,13 @@ import time as _time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import gymnasium
+import mujoco
 import numpy as np
 
 from agents.base import Agent
 from f3r_env import metrics
+from f3r_env.model import BASE_BODY, JOINTS
 
 __all__ = ["EpisodeResult", "EpisodeRecorder", "run_lockstep", "record_episode", "run_episodes", "rollout",
            "EvaluationSummary",
@@ -145,8 +148,6 @@ class EpisodeRecorder:
         self._omegas = [] if base_rate else None
         self._errors = ([], []) if seed_errors else None
         if torques or base_rate:
-            from f3r_env.model import BASE_BODY, JOINTS
-
             base = env.unwrapped
             self._data = base.data
             self._dofs = [base.model.joint(name).dofadr[0] for name in JOINTS]
@@ -222,8 +223,6 @@ class _FrameGrabber:
             base = self.env.unwrapped
             eye = self.env.render()
             if self._outside is None:
-                import mujoco
-
                 self._outside = mujoco.Renderer(base.model, self.size, self.size)
             self._outside.update_scene(base.data, camera="external")
             self.frames.append((float(info["time"]), math.degrees(info["pointing_angle"]), eye,
@@ -394,11 +393,7 @@ def record_episode(agent: Agent, env: Any, seed: int | None, *, options: dict[st
 
 
 def make_env(env_id: str = "Floating3R-v0", env_kwargs: dict[str, Any] | None = None):
-    """``gymnasium.make(env_id, **env_kwargs)`` with Floating3R registered."""
-    import gymnasium
-
-    import f3r_env  # noqa: F401  (registers the env)
-
+    """``gymnasium.make(env_id, **env_kwargs)`` with Floating3R registered (by ``import f3r_env``)."""
     return gymnasium.make(env_id, **(env_kwargs or {}))
 
 

@@ -61,7 +61,9 @@ from agents.evaluation import record_episode
 from agents.search import IDEAL_SIZE, SENSED_SIZE, Searching
 from f3r_env import Params, geometry
 from f3r_env.checks import scalar, vector
+from f3r_env.cli import ArgumentParser, fail
 from f3r_env.env import Floating3REnv
+from f3r_env.files import atomic_write
 
 __all__ = ["SeedPD", "searching_pd", "SETTLING_TIME", "GAIN_GRID", "run_seed_example", "error_settle_time"]
 
@@ -209,9 +211,6 @@ def main(argv=None) -> int:
     """``python -m agents.pd``: write the seed's closed-loop figures (errors and torques vs time)
     into ``--out`` (default ``runs/classical``) and print settling times; ``--plain`` prints the
     plain pairing's residual, ``--grid`` the gain grid. Returns the exit status."""
-    from f3r_env.cli import ArgumentParser, fail
-    from f3r_env.files import atomic_write
-
     parser = ArgumentParser(prog="python -m agents.pd",
                             description="The seed's PD law in closed loop on the two seed examples.")
     parser.add_argument("--plain", action="store_true",

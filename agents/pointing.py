@@ -60,9 +60,11 @@ import mujoco
 import numpy as np
 
 from agents.base import Agent
+from agents.evaluation import evaluate_agent
 from f3r_env import geometry, metrics
 from f3r_env.camera_rate import CameraRateLayer, ComputedTorque
 from f3r_env.checks import scalar
+from f3r_env.cli import ArgumentParser, int_in
 from f3r_env.seeds import TUNING
 
 __all__ = ["PointingController", "CameraRateLayer", "TRACKING_ERROR_DEG", "STATIC_SEEDS", "MOVING_SEEDS", "tune",
@@ -208,8 +210,6 @@ def _first_below_s(episode) -> float:
 
 def tune() -> tuple[float, float]:
     """The documented grid search (module docstring); prints each row, returns (k_p, k_v)."""
-    from agents.evaluation import evaluate_agent
-
     best, best_score = None, None
     for k_p in (2.0, 4.0, 6.0):
         for k_v in (10.0, 15.0, 25.0):
@@ -231,9 +231,6 @@ def tune() -> tuple[float, float]:
 def main(argv=None) -> int:
     """``python -m agents.pointing [--episodes N] [--tune]``: the evaluation on the tuning seeds
     (or the grid search); returns the exit status."""
-    from agents.evaluation import evaluate_agent
-    from f3r_env.cli import ArgumentParser, int_in
-
     parser = ArgumentParser(prog="python -m agents.pointing",
                             description="Evaluate (or --tune) the model-based pointing controller "
                             "on seeds 10_000+ (f3r_env.seeds.TUNING, the classical agents' range).")

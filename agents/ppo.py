@@ -49,11 +49,15 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from agents.base import Agent
+from agents.base import Agent, load_agent
 from agents.evaluation import EvaluationSummary, evaluate_agent, rollout
+from agents.pointing import PointingController
 from agents.search import Searching
 from f3r_env import metrics, seeds
+from f3r_env.camera_rate import CameraRateLayer
 from f3r_env.checks import scalar, vector
+from f3r_env.cli import ArgumentParser, check_output_file, fail, int_in
+from f3r_env.files import atomic_write_text
 from f3r_env.interfaces import BASE_ID, CAMERA_RATE_ID, JOINT_RATE_ID, joint_servo_torque
 
 __all__ = ["PPOAgent", "DEFAULT_POLICY", "EVAL_SEED_START", "HELD_OUT_SEED_START", "TORQUE_MODE", "INTERFACE_MODES",
@@ -158,8 +162,6 @@ def _camera_layer():
     layer, at the same defaults, is what ``Floating3RCameraRate-v0`` acts through."""
     layer = getattr(_THREAD, "camera_layer", None)
     if layer is None:
-        from f3r_env.camera_rate import CameraRateLayer
-
         layer = _THREAD.camera_layer = CameraRateLayer()
     return layer
 
@@ -458,8 +460,6 @@ MAX_EPISODES = len(seeds.HELD_OUT)
 
 
 def build_parser():
-    from f3r_env.cli import ArgumentParser, int_in
-
     parser = ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
                             formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--evaluate", action="store_true", help="evaluate the policy on held-out seeds")
@@ -483,8 +483,6 @@ def build_parser():
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line (module docstring); returns the exit status (2, with one line on stderr,
     for a refused option, policy file, agent or output file: checked before any episode runs)."""
-    from f3r_env.cli import check_output_file, fail
-
     parser = build_parser()
     args = parser.parse_args(argv)
     if not (args.evaluate or args.document):
@@ -494,8 +492,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         json_path = check_output_file("--json", args.json) if args.json else None
         other = None
         if args.compare and not args.document:
-            from agents.base import load_agent
-
             try:
                 other = load_agent(args.compare)
             except Exception as error:  # noqa: BLE001  (an agent's import or constructor may fail any way)
@@ -532,9 +528,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _write_json(path: Path, data: dict[str, Any]) -> int:
     """``data`` to ``path`` atomically; 2 with one line if it cannot be written."""
-    from f3r_env.cli import fail
-    from f3r_env.files import atomic_write_text
-
     try:
         atomic_write_text(path, json.dumps(data, indent=2) + "\n")
     except OSError as error:
@@ -545,8 +538,6 @@ def _write_json(path: Path, data: dict[str, Any]) -> int:
 
 def _document(args, agent: PPOAgent, meta: dict[str, Any], meta_path: Path) -> int:
     """The documented evaluation (``--document``), written into the policy's record ``meta_path``."""
-    from agents.pointing import PointingController
-
     seeds_run = list(range(args.seed_start, args.seed_start + args.episodes))
     results: dict[str, Any] = {
         "seeds": [seeds_run[0], seeds_run[-1]],

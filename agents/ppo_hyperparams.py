@@ -11,6 +11,7 @@ This module imports nothing heavy (no torch), so tools may read it freely.
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 __all__ = ["HYPERPARAMS", "hyperparams_for"]
@@ -62,8 +63,6 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
 
 def hyperparams_for(env_id: str) -> dict[str, Any]:
     """A deep copy of the entry for ``env_id``; ``KeyError`` naming the known ids if none."""
-    import copy
-
     if env_id not in HYPERPARAMS:
         raise KeyError(f"no PPO hyperparameters for {env_id!r}; known: {sorted(HYPERPARAMS)}")
     return copy.deepcopy(HYPERPARAMS[env_id])

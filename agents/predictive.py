@@ -90,9 +90,13 @@ import mujoco
 import numpy as np
 
 from agents.base import Agent
+from agents.proportional import ProportionalPointing
 from agents.search import IDEAL_SIZE, SENSED_SIZE, SweepSearch, sensed_as_ideal
+from f3r_env.camera_rate import CameraRateLayer
 from f3r_env.checks import count, scalar
 from f3r_env.geometry import rotation_vector_to_matrix as _rotation
+from f3r_env.model import CAMERA_SITE, EYE_CAMERA, build_model
+from f3r_env.sensing import CameraConfig, EncoderConfig
 
 __all__ = ["PredictivePointing", "TargetFilter", "ManoeuvreFilter", "MODELS", "measurement_std", "frame_steps", "TUNED",
            "COAST_S", "GATE_SIGMA", "GATE_RAD", "I_MAX", "searching_predictive"]
@@ -425,9 +429,6 @@ class PredictivePointing(Agent):
                  model: str | None = None, q_turn: float | None = None, switch: float = 0.05,
                  feedforward: bool = True, smith: bool = True, layer_accel_feedforward: bool = False,
                  coast_s: float = COAST_S, params=None, ctrl_dt: float = 0.02):
-        from f3r_env.model import CAMERA_SITE, EYE_CAMERA, build_model
-        from f3r_env.sensing import CameraConfig, EncoderConfig
-
         self.k = scalar("k", TUNED["k"] if k is None else k, low=0.0)
         self.k_i = scalar("k_i", TUNED["k_i"] if k_i is None else k_i, low=0.0)
         self.q = scalar("q", TUNED["q"] if q is None else q, low=0.0)
@@ -451,9 +452,6 @@ class PredictivePointing(Agent):
 
     def _configure(self, camera, encoders, delay_steps: int, ctrl_dt: float) -> None:
         """The nominal camera, encoders, command delay and control period the law predicts with."""
-        from agents.proportional import ProportionalPointing
-        from f3r_env.camera_rate import CameraRateLayer
-
         ctrl_dt = scalar("ctrl_dt", ctrl_dt, low=0.0, low_inclusive=False)
         if self._layer is None or ctrl_dt != self.ctrl_dt:
             self._layer = CameraRateLayer(self.params, ctrl_dt, sight_feedforward=False,
@@ -474,8 +472,6 @@ class PredictivePointing(Agent):
         """Read the nominal configs the env exposes (``env.unwrapped``'s ``sensing``, ``actuation``,
         ``ctrl_dt``; their per-episode randomisation is not read); without an env, or for a part it
         does not have, the realistic camera arm's defaults (camera, encoders; one step of delay)."""
-        from f3r_env.sensing import CameraConfig, EncoderConfig
-
         if env is None:
             return
         base = env.unwrapped

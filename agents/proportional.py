@@ -23,14 +23,21 @@ seeds of :data:`f3r_env.seeds.TUNING` only, by :func:`tune` (``python -m agents.
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
+import gymnasium
 import numpy as np
 
+import f3r_env  # noqa: F401  (registers the envs the tuning runs)
 from agents.base import Agent
+from agents.evaluation import record_episode
 from agents.search import IDEAL_SIZE, SENSED_SIZE, Searching, outside_view_target, sensed_as_ideal
+from f3r_env.camera_rate import CameraRateLayer
 from f3r_env.checks import scalar
+from f3r_env.cli import ArgumentParser, check_output_file
+from f3r_env.files import atomic_write_text
 from f3r_env.seeds import TUNING
 
 __all__ = ["ProportionalPointing", "TUNED_GAINS", "GAIN_GRID", "TUNING_SEEDS", "TUNING_TASKS", "searching_proportional", "tune",
@@ -66,8 +73,6 @@ class ProportionalPointing(Agent):
 
     def __init__(self, k: float | None = None, params=None, ctrl_dt: float = 0.02,
                  sight_feedforward: bool | None = None):
-        from agents.pointing import CameraRateLayer
-
         self.k = None if k is None else scalar("k", k, low=0.0)
         self.sight_feedforward = sight_feedforward
         self._layers = {on: CameraRateLayer(params, ctrl_dt, sight_feedforward=on) for on in (True, False)}
@@ -130,11 +135,6 @@ def tune(kind: str, gains=GAIN_GRID, seeds=TUNING_SEEDS, verbose: bool = True) -
     being :func:`searching_proportional` (the benchmark's). Score: (1) the number of episodes that
     succeed (:func:`f3r_env.metrics.success`), (2) the median final pointing error, smaller is
     better. Returns the table and the choice."""
-    import gymnasium
-
-    import f3r_env  # noqa: F401  (registers the envs)
-    from agents.evaluation import record_episode
-
     if kind not in TUNING_TASKS:
         raise ValueError(f"kind must be one of {sorted(TUNING_TASKS)}, got {kind!r}")
     env_id = "Floating3R-v0" if kind == "ideal" else "Floating3RCamera-v0"
@@ -170,10 +170,6 @@ def tune(kind: str, gains=GAIN_GRID, seeds=TUNING_SEEDS, verbose: bool = True) -
 
 def main(argv=None) -> int:
     """``python -m agents.proportional --tune [--kind ideal|camera] [--json PATH]``."""
-    import json
-
-    from f3r_env.cli import ArgumentParser, check_output_file
-
     parser = ArgumentParser(prog="python -m agents.proportional",
                             description="Tune the proportional law's gain on the tuning seeds (f3r_env.seeds.TUNING).")
     parser.add_argument("--tune", action="store_true", help="run the gain search")
@@ -187,8 +183,6 @@ def main(argv=None) -> int:
     kinds = ("ideal", "camera") if args.kind == "both" else (args.kind,)
     results = {kind: tune(kind) for kind in kinds}
     if path is not None:
-        from f3r_env.files import atomic_write_text
-
         atomic_write_text(path, json.dumps(results, indent=1) + "\n")
     return 0 if all(math.isfinite(r["chosen_k"]) for r in results.values()) else 1
 

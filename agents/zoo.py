@@ -37,6 +37,7 @@ Torch, Stable-Baselines3 and sb3-contrib are imported only when a :class:`ZooAge
 
 from __future__ import annotations
 
+import importlib
 import pickle
 import zipfile
 from pathlib import Path
@@ -235,8 +236,6 @@ def _wrappers(config: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
 
 
 def _algorithm_class(name: str):
-    import importlib
-
     if name not in ALGORITHMS:
         raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {name!r}")
     package, attribute = ALGORITHMS[name]

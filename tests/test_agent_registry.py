@@ -1,9 +1,11 @@
 """The agents' declared protocol (the attributes of agents.base.Agent the benchmark reads) and the
 one registry of named agents (agents.registry), with the import paths users already use."""
 
+import ast
 import importlib
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -98,3 +100,24 @@ def test_the_registry_refuses_an_unknown_name_and_a_malformed_entry():
         registry.Named("a:b", "extra", "x", tracks=("moon",))
     with pytest.raises(ValueError, match="factory must be 'module:Factory'"):
         registry.Named("a.b", "extra", "x")
+
+
+def test_agents_import_at_module_top_but_the_optional_dependencies():
+    """A function-local import in agents/ only for an optional dependency (torch and the RL
+    libraries, matplotlib): every other dependency is at the module's top, where it can be seen."""
+    optional = {"torch", "stable_baselines3", "sb3_contrib", "rl_zoo3", "matplotlib"}
+    local = []
+    for path in sorted((Path(__file__).resolve().parent.parent / "agents").glob("*.py")):
+        tree = ast.parse(path.read_text())
+        for function in ast.walk(tree):
+            if not isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(function):
+                if isinstance(node, ast.Import):
+                    modules = [alias.name for alias in node.names]
+                elif isinstance(node, ast.ImportFrom):
+                    modules = [node.module or ""]
+                else:
+                    continue
+                local += [f"{path.name}:{node.lineno} {m}" for m in modules if m.partition(".")[0] not in optional]
+    assert local == []
