@@ -20,7 +20,8 @@ import numpy as np
 from f3r_bench.config import REFERENCE_EPISODES
 from f3r_env import metrics
 
-__all__ = ["definitions", "render_json", "render_markdown", "agent_labels", "seed_range", "pixels"]
+__all__ = ["definitions", "render_json", "render_markdown", "agent_labels", "agent_kind", "seed_range",
+           "pixels"]
 
 
 def definitions(bootstrap: int) -> dict[str, str]:
@@ -129,6 +130,14 @@ def agent_labels(report: dict[str, Any]) -> dict[str, str]:
     return labels
 
 
+def agent_kind(info: dict[str, Any]) -> str:
+    """An agent's marks in words: "learned" or "classical", "privileged" or "observation-only"
+    (the JSON's ``learned`` and ``privileged``; "—" for a mark not known, the agent not built)."""
+    learned, privileged = info.get("learned"), info.get("privileged")
+    return ", ".join(("—" if learned is None else "learned" if learned else "classical",
+                      "—" if privileged is None else "privileged" if privileged else "observation-only"))
+
+
 def pixels(x: float | None) -> str:
     """An error in pixels: ``"< 0.1"`` below a tenth of a pixel, else three digits."""
     if x is None or (isinstance(x, float) and math.isnan(x)):
@@ -159,12 +168,12 @@ def render_markdown(report: dict[str, Any]) -> str:
     lines.append(f"`{meta['command']}` · {meta['date']} · {meta['machine']} · {meta['workers']} worker(s) · "
                  f"wall time **{meta.get('wall_s', meta['episodes_wall_s'])} s**"
                  + (f" · commit `{meta['git_commit']}`" if meta.get("git_commit") else ""))
-    lines += ["", "## Agents", "", "| Agent | Reads | Model | Import path |", "|---|---|---|---|"]
+    lines += ["", "## Agents", "", "| Agent | Kind | Reads | Model | Import path |", "|---|---|---|---|---|"]
     for label, info in report["agents"].items():
         state = "" if info["loaded"] else " — **not available**" + (f": {info['load_error']}" if info["load_error"] else "")
         reads = info.get("reads") or ("privileged (simulator state)" if info.get("privileged") else "observation only")
-        lines.append(f"| **{labels[label]}** | {_md_escape(reads)} | {_md_escape(info.get('model') or '—')} | "
-                     f"`{info['spec']}`{_md_escape(state)} |")
+        lines.append(f"| **{labels[label]}** | {agent_kind(info)} | {_md_escape(reads)} | "
+                     f"{_md_escape(info.get('model') or '—')} | `{info['spec']}`{_md_escape(state)} |")
     lines.append("")
     if any(info.get("privileged") for info in report["agents"].values()):
         lines.append("† privileged: reads the simulator's state (true target position and velocities, the "

@@ -131,6 +131,9 @@ def test_the_json_marks_each_agent_learned_or_classical_and_privileged_or_observ
     agents = json.loads((tmp_path / "benchmark.json").read_text())["agents"]
     marks = {label: (info["learned"], info["privileged"]) for label, info in agents.items()}
     assert marks == {"zero": (False, False), "priv": (False, True), "learned": (True, False), "broken": (None, None)}
+    markdown = (tmp_path / "benchmark.md").read_text()  # and the report's agents table says so in words
+    assert "| **learned-zero** | learned, observation-only |" in markdown
+    assert "| **privileged-zero †** | classical, privileged |" in markdown and "| **broken** | —, — |" in markdown
 
 
 @pytest.mark.slow  # the tiny run: ~8 s
