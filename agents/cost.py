@@ -19,7 +19,7 @@ from agents.evaluation import record_episode
 from agents.pd import SeedPD
 from agents.pointing import PointingController
 from f3r_env.cli import ArgumentParser, int_in
-from f3r_env.seeds import TUNING
+from f3r_eval.seeds import TUNING
 
 
 class _TimedAgent(Agent):

@@ -41,8 +41,8 @@ import mujoco
 import numpy as np
 
 from agents.base import Agent
-from f3r_env import metrics
 from f3r_env.model import BASE_BODY, JOINTS
+from f3r_eval import metrics
 
 __all__ = ["EpisodeResult", "EpisodeRecorder", "run_lockstep", "record_episode", "run_episodes", "rollout",
            "EvaluationSummary",

@@ -16,7 +16,7 @@ import numpy as np
 
 from agents.evaluation import EpisodeResult
 from f3r_bench.scenarios import PIXELS_PER_RAD, ScenarioSpec, perturbed_params
-from f3r_env import metrics
+from f3r_eval import metrics
 
 __all__ = ["STATISTICS", "episode_metrics", "error_in_pixels", "aggregate", "unequal_episodes"]
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from agents import registry
 from f3r_bench.scenarios import ScenarioSpec, margin_scenarios
-from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
+from f3r_eval.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 
 __all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "EXTRA_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS",
            "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES", "DEFAULT_MARGIN_EPISODES", "REFERENCE_EPISODES",

@@ -13,7 +13,7 @@ from agents.evaluation import describe
 from f3r_bench.config import Config
 from f3r_bench.report import agent_labels
 from f3r_bench.scenarios import FRAME_SCENARIO
-from f3r_env import metrics
+from f3r_eval import metrics
 
 __all__ = ["draw_figures", "FIGURE_FOLDER"]
 

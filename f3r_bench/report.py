@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from f3r_bench.config import REFERENCE_EPISODES
-from f3r_env import metrics
+from f3r_eval import metrics
 
 __all__ = ["definitions", "render_json", "render_markdown", "agent_labels", "agent_kind", "seed_range",
            "pixels"]

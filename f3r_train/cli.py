@@ -11,7 +11,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from f3r_env import seeds
+from f3r_eval import seeds
 from f3r_train.config import SEED_RULE, Config, UsageError, build_parser
 
 __all__ = ["main", "DESCRIPTION"]

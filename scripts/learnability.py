@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 import f3r_env  # noqa: F401  (registers the env)
-from f3r_env import seeds as seed_ranges
+from f3r_eval import seeds as seed_ranges
 
 MEASUREMENT_SEEDS = range(seed_ranges.TRAINING.start + 200_000, seed_ranges.TRAINING.start + 201_000)
 """Inside TRAINING's span, away from training's default seeds (1 .. n_envs) and TUNING."""
@@ -174,8 +174,8 @@ def evaluate(run: str, episodes: int = 100, seeds: str = "evaluation", env_kwarg
 
     from stable_baselines3 import PPO, SAC
 
-    from f3r_env import metrics
     from f3r_env.interfaces import register_variants
+    from f3r_eval import metrics
 
     register_variants()
     folder = Path(run)

@@ -22,7 +22,7 @@ import numpy as np
 from agents.evaluation import evaluate_agent
 from agents.pointing import PointingController
 from agents.ppo import DEFAULT_POLICY
-from f3r_env.seeds import HELD_OUT
+from f3r_eval.seeds import HELD_OUT
 
 
 def controller_floor(episodes: int) -> None:

@@ -29,7 +29,7 @@ from agents.ppo import PPOAgent
 from f3r_env.cli import ArgumentParser, int_in
 from f3r_env.files import atomic_write_text
 from f3r_env.machine import machine_info
-from f3r_env.seeds import HELD_OUT
+from f3r_eval.seeds import HELD_OUT
 from f3r_train.config import UsageError, check_output_path
 
 SETTINGS = ("action_mode", "rate_max", "fine_scale", "normalize_obs", "log_std_init", "total_timesteps", "env_kwargs")

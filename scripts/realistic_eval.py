@@ -25,7 +25,7 @@ from agents.zoo import ZooAgent
 from f3r_bench.compare import compare_pair
 from f3r_bench.runner import run_batch, run_episode
 from f3r_bench.scenarios import REALISTIC_SCENARIOS
-from f3r_env.seeds import HELD_OUT
+from f3r_eval.seeds import HELD_OUT
 
 SCENARIO = "cam-mixed"
 BATCH = 25

@@ -55,7 +55,7 @@ from agents.proportional import TUNING_TASKS, searching_proportional
 from f3r_bench.compare import compare_pair, holm_adjusted, mcnemar_p
 from f3r_bench.runner import run_episode
 from f3r_bench.scenarios import CAMERA_ENV, IN_VIEW_DEG, ScenarioSpec
-from f3r_env.seeds import HELD_OUT, TUNING
+from f3r_eval.seeds import HELD_OUT, TUNING
 
 DEFAULT_JSON = Path("results") / "classical" / "predictive_tuning.json"
 TUNING_START = 700

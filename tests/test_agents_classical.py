@@ -13,7 +13,7 @@ from agents.pd import SETTLING_TIME, error_settle_time, run_seed_example
 from agents.pointing import MOVING_SEEDS, STATIC_SEEDS, TRACKING_ERROR_DEG
 from f3r_env import Params
 from f3r_env.env import Floating3REnv
-from f3r_env.seeds import TUNING
+from f3r_eval.seeds import TUNING
 
 LIMITS = np.asarray(Params().torque_limits, dtype=float)
 

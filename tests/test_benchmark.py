@@ -26,7 +26,7 @@ from f3r_bench.config import DEFAULT_AGENTS, LEARNED_AGENTS, REFERENCE_EPISODES,
 from f3r_bench.run import run_benchmark
 from f3r_bench.scenarios import BENCHMARK_SCENARIOS, episode_seeds, parse_scenarios, perturbed_params
 from f3r_env import Params
-from f3r_env.wrappers import BaseImpulse, NominalModelView
+from f3r_eval.wrappers import BaseImpulse, NominalModelView
 
 ROOT = Path(__file__).resolve().parent.parent
 HERE = Path(__file__).resolve().parent

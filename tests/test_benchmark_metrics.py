@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from f3r_env import metrics
+from f3r_eval import metrics
 
 DT = 0.02
 T = np.round(np.arange(501) * DT, 10)  # 0, 0.02, ..., 10 s: an episode's sample times

@@ -17,7 +17,7 @@ from agents.base import Agent
 from agents.evaluation import run_episodes
 from agents.pointing import CameraRateLayer, PointingController
 from agents.ppo import CAMERA_RATE_INPUTS, camera_rate_mode, make_training_env, policy_observation, to_env_action
-from f3r_env.seeds import HELD_OUT
+from f3r_eval.seeds import HELD_OUT
 
 
 def _observed_law(observation: np.ndarray, k_p: float = 6.0, max_rate: float = 2.5) -> np.ndarray:

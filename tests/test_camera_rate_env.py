@@ -312,7 +312,7 @@ def test_the_proportional_law_on_the_image_point_points_the_realistic_camera_arm
     u = clip(k (-image_y, image_x)) through the registered id ends the episode pointing (the
     project's success: below 0.5 degrees over the final second), with the agent's tuned gain."""
     from agents.proportional import TUNED_GAINS
-    from f3r_env.metrics import success
+    from f3r_eval.metrics import success
 
     env = gymnasium.make(CAMERA_ARM_CAMERA_RATE_ID, max_initial_pointing_error_deg=25.0)
     obs, info = env.reset(seed=seed)

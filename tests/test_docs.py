@@ -17,7 +17,7 @@ from _timing import HANG_GUARD  # tests/ is on sys.path
 
 import f3r_env
 from f3r_bench.config import AGENT_SETS, REFERENCE_EPISODES
-from f3r_env import seeds
+from f3r_eval import seeds
 
 try:
     import tomllib

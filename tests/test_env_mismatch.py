@@ -14,7 +14,7 @@ import f3r_env  # noqa: F401  (registers the ids)
 from f3r_env import InitialState, Params
 from f3r_env.env import Floating3REnv
 from f3r_env.model import build_model
-from f3r_env.wrappers import NominalModelView
+from f3r_eval.wrappers import NominalModelView
 
 FACTORS = ("base_mass", "base_inertia", "link_masses", "link_inertias", "link_lengths")
 

@@ -1,5 +1,7 @@
-"""The layout shows the data flow params -> model -> env -> agents -> benchmark / training: no
-module imports a package above its own, and the env installs without the extras' packages."""
+"""The layout shows the data flow params -> model -> env -> evaluation -> agents -> benchmark /
+training: no module imports a package above its own, and the env installs without the extras'
+packages. The modules moved out of ``f3r_env`` leave aliases at their old paths; those aliases are
+the only modules of ``f3r_env`` that name a package above it, and nothing of the env imports them."""
 
 import ast
 import subprocess
@@ -9,8 +11,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-LAYER = {"f3r_env": 0, "agents": 1, "f3r_bench": 2, "f3r_train": 2}
+LAYER = {"f3r_env": 0, "f3r_eval": 1, "agents": 2, "f3r_bench": 3, "f3r_train": 3}
 """Each package may import its own layer and those below; the benchmark and training are siblings."""
+
+MOVED = {"f3r_env/metrics.py": "f3r_eval.metrics", "f3r_env/seeds.py": "f3r_eval.seeds",
+         "f3r_env/wrappers.py": "f3r_eval.wrappers"}
+"""The aliases left at the old paths (each *is* its new module once imported), and where each went."""
 
 
 def _imported_packages(path: Path) -> set[str]:
@@ -28,6 +34,8 @@ def _upward_imports(package_dir: Path) -> list[str]:
     own = package_dir.name
     found = []
     for path in sorted(package_dir.rglob("*.py")):
+        if str(path.relative_to(ROOT)) in MOVED:
+            continue  # an alias of a moved module: checked by test_moved_modules_are_aliases
         for name in _imported_packages(path):
             if name in LAYER and name != own and LAYER[name] >= LAYER[own]:
                 found.append(f"{path.relative_to(ROOT)} imports {name}")
@@ -48,6 +56,52 @@ def test_the_check_sees_an_upward_import(tmp_path):
         assert _upward_imports(tmp_path / "f3r_env") == ["f3r_env/bad.py imports agents"]
     finally:
         ROOT = saved
+
+
+@pytest.mark.parametrize("old", sorted(MOVED))
+def test_moved_modules_are_aliases(old):
+    """An alias module is a docstring and the one import that puts the new module under the old name:
+    nothing else (no code that could drift from the new module's)."""
+    tree = ast.parse((ROOT / old).read_text())
+    body = tree.body[1:] if isinstance(tree.body[0], ast.Expr) else tree.body
+    new = MOVED[old]
+    assert [ast.unparse(node) for node in body] == ["import sys", f"import {new}", f"sys.modules[__name__] = {new}"]
+    name = old.removesuffix(".py").replace("/", ".")
+    code = f"import importlib; assert importlib.import_module({name!r}) is importlib.import_module({new!r})"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+
+
+def test_nothing_in_the_env_imports_a_moved_module():
+    aliases = {old.removesuffix(".py").replace("/", ".") for old in MOVED}
+    found = []
+    for path in sorted((ROOT / "f3r_env").rglob("*.py")):
+        if str(path.relative_to(ROOT)) in MOVED:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                named = {node.module} | {f"{node.module}.{alias.name}" for alias in node.names}
+            elif isinstance(node, ast.Import):
+                named = {alias.name for alias in node.names}
+            else:
+                continue
+            found += [f"{path.relative_to(ROOT)} imports {name}" for name in sorted(named & aliases)]
+    assert found == []
+
+
+def test_the_env_does_not_load_the_packages_above_it():
+    """Making, resetting and stepping every registered id loads no module of the evaluation package
+    (or any package above the env)."""
+    code = (
+        "import sys, gymnasium, f3r_env\n"
+        "for env_id in sorted(i for i in gymnasium.registry if i.startswith('Floating3R')):\n"
+        "    env = gymnasium.make(env_id); env.reset(seed=0); env.step(env.action_space.sample()); env.close()\n"
+        f"print(sorted(m for m in sys.modules if m.split('.')[0] in {sorted(set(LAYER) - {'f3r_env'})!r}))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                            env={"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin"})
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]"
 
 
 def test_the_env_runs_without_the_extras_packages():

@@ -6,7 +6,7 @@
 import numpy as np
 import pytest
 
-from f3r_env import metrics
+from f3r_eval import metrics
 
 T = np.arange(501) * 0.02
 ANGLE_RAD = np.full(T.shape, np.radians(2.0))  # 2 deg off axis throughout: not a success

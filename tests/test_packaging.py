@@ -20,7 +20,7 @@ def wheel(tmp_path_factory):
     source = tmp_path_factory.mktemp("source")
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, source / name)
-    for name in ("f3r_env", "agents", "assets", "f3r_bench", "f3r_train"):  # without the editable install's in-place build
+    for name in ("f3r_env", "f3r_eval", "agents", "assets", "f3r_bench", "f3r_train"):  # without the editable install's in-place build
         shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.pyd"))
     dist = tmp_path_factory.mktemp("dist")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
@@ -34,6 +34,10 @@ def test_wheel_contains_the_model_xml(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     assert "f3r_env/assets/floating3r.xml" in names
     assert "f3r_env/env.py" in names and "agents/base.py" in names
+    for package in ("f3r_eval",):  # the packages moved out of f3r_env, and the aliases at the old paths
+        sources = {str(path.relative_to(ROOT)) for path in (ROOT / package).glob("*.py")}
+        assert f"{package}/__init__.py" in sources and sources <= set(names), sorted(sources - set(names))
+    assert {"f3r_env/metrics.py", "f3r_env/seeds.py", "f3r_env/wrappers.py"} <= set(names)
     shipped = {str(path.relative_to(ROOT)) for path in (ROOT / "agents" / "policies").rglob("*") if path.is_file()}
     assert "agents/policies/realistic_ppo/Floating3RCamera-v0/config.yml" in shipped
     assert shipped <= set(names), sorted(shipped - set(names))  # every shipped policy file, the zoo runs' folders too
@@ -62,6 +66,8 @@ def test_wheel_in_a_fresh_venv_makes_and_steps_the_env_from_outside_the_repo(whe
     code = textwrap.dedent(f"""
         import gymnasium, f3r_env, agents, sys
         assert f3r_env.__file__.startswith({str(site)!r}), f3r_env.__file__
+        from f3r_env import metrics
+        assert metrics.__name__ == "f3r_eval.metrics" and metrics.__file__.startswith({str(site)!r}), metrics
         from f3r_env.model import XML_PATH
         assert str(XML_PATH).startswith({str(site)!r}), XML_PATH
         env = gymnasium.make("Floating3R-v0", render_mode="rgb_array", width=64, height=64)

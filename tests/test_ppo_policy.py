@@ -18,7 +18,7 @@ pytest.importorskip("stable_baselines3")
 
 from agents.evaluation import rollout  # noqa: E402
 from agents.ppo import DEFAULT_POLICY, vecnormalize_path  # noqa: E402
-from f3r_env.seeds import HELD_OUT  # noqa: E402
+from f3r_eval.seeds import HELD_OUT  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 META = DEFAULT_POLICY.with_suffix(".json")
@@ -104,7 +104,7 @@ def test_evaluation_summary_and_metrics_agree_on_one_trace():
 
     from agents import SeedPD
     from agents.evaluation import evaluate_agent, run_episodes, summarize_episodes
-    from f3r_env import metrics
+    from f3r_eval import metrics
 
     t = np.round(np.arange(501) * 0.02, 10)
     for bad_time, held in ((9.0, True), (9.02, False)):  # above 0.5 deg only at t_end - 1 s / the next sample

@@ -18,7 +18,7 @@ from _timing import HANG_GUARD  # tests/ is on sys.path
 
 pytest.importorskip("stable_baselines3")
 
-from f3r_env.seeds import HELD_OUT  # noqa: E402
+from f3r_eval.seeds import HELD_OUT  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -27,7 +27,7 @@ from _crash import killed_at_move  # noqa: E402  (tests/ is on sys.path)
 from _timing import HANG_GUARD  # noqa: E402  (tests/ is on sys.path)
 from _train_cli import refused_in_process  # noqa: E402  (tests/ is on sys.path)
 
-from f3r_env import seeds  # noqa: E402
+from f3r_eval import seeds  # noqa: E402
 from f3r_train.config import SEED_RULE, Config, UsageError, option_name, resolve  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

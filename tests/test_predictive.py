@@ -10,7 +10,7 @@ import pytest
 
 import f3r_env  # noqa: F401  (registers the envs)
 from agents.predictive import PredictivePointing, TargetFilter, frame_steps
-from f3r_env.seeds import TUNING
+from f3r_eval.seeds import TUNING
 
 RATE = np.array([0.05, -0.03])  # the synthetic image point's constant rate [1/s]
 START = np.array([0.02, 0.01])
@@ -265,7 +265,7 @@ def test_the_default_settings_are_the_committed_tuning_choice():
     from pathlib import Path
 
     from f3r_bench.compare import mcnemar_p
-    from f3r_env.seeds import HELD_OUT
+    from f3r_eval.seeds import HELD_OUT
 
     data = json.loads((Path(__file__).resolve().parent.parent / "results" / "classical" /
                        "predictive_tuning.json").read_text())

@@ -24,8 +24,9 @@ from agents.search import (
     outside_view_target,
     sensed_as_ideal,
 )
-from f3r_env import geometry, metrics
-from f3r_env.seeds import TUNING
+from f3r_env import geometry
+from f3r_eval import metrics
+from f3r_eval.seeds import TUNING
 
 
 def _ideal_observation(seed: int = 3, **kwargs) -> tuple[np.ndarray, object]:

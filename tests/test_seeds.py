@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from f3r_bench import scenarios
-from f3r_env import seeds
+from f3r_eval import seeds
 
 
 def _overlap(a: range, b: range) -> bool:

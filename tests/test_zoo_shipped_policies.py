@@ -27,8 +27,8 @@ from agents.zoo import (
     servo_torque,
     torque_agent,
 )
-from f3r_env import seeds
 from f3r_env.interfaces import JOINT_RATE_ID, MAX_JOINT_RATE, SERVO_GAIN, FineSight, JointRateServo
+from f3r_eval import seeds
 
 pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
 
