@@ -516,7 +516,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if other is not None:
         start = time.perf_counter()
         other_summary = evaluate_agent(other, seeds_run, env_kwargs=env_kwargs)
-        label = getattr(other, "name", args.compare)
+        label = other.name
         print(_report(label[:16], other_summary) + f"  ({time.perf_counter() - start:.1f} s)")
         results["compare"] = {"agent": args.compare, **other_summary.as_dict()}
         ratio = summary.median_final_error_deg / max(other_summary.median_final_error_deg, 1e-12)

@@ -47,7 +47,7 @@ def _row(name: str, episodes) -> dict:
 
 def _run(agent, spec, seeds) -> tuple[list, float]:
     start = time.perf_counter()
-    if getattr(agent, "batched", False):
+    if agent.batched:
         episodes = [e for i in range(0, len(seeds), BATCH) for e in run_batch(agent, spec, seeds[i:i + BATCH])]
     else:
         episodes = [run_episode(agent, spec, seed) for seed in seeds]
