@@ -18,7 +18,7 @@ from agents.base import Agent
 from agents.evaluation import record_episode
 from agents.pd import SeedPD
 from agents.pointing import PointingController
-from f3r_env.cli import ArgumentParser, int_in
+from f3r_eval.cli import ArgumentParser, int_in
 from f3r_eval.seeds import TUNING
 
 

@@ -61,9 +61,9 @@ from agents.evaluation import record_episode
 from agents.search import IDEAL_SIZE, SENSED_SIZE, Searching
 from f3r_env import Params, geometry
 from f3r_env.checks import scalar, vector
-from f3r_env.cli import ArgumentParser, fail
 from f3r_env.env import Floating3REnv
-from f3r_env.files import atomic_write
+from f3r_eval.cli import ArgumentParser, fail
+from f3r_eval.files import atomic_write
 
 __all__ = ["SeedPD", "searching_pd", "SETTLING_TIME", "GAIN_GRID", "run_seed_example", "error_settle_time"]
 

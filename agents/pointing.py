@@ -64,8 +64,8 @@ from agents.evaluation import evaluate_agent
 from f3r_env import geometry
 from f3r_env.camera_rate import CameraRateLayer, ComputedTorque
 from f3r_env.checks import scalar
-from f3r_env.cli import ArgumentParser, int_in
 from f3r_eval import metrics
+from f3r_eval.cli import ArgumentParser, int_in
 from f3r_eval.seeds import TUNING
 
 __all__ = ["PointingController", "CameraRateLayer", "TRACKING_ERROR_DEG", "STATIC_SEEDS", "MOVING_SEEDS", "tune",

@@ -55,10 +55,10 @@ from agents.pointing import PointingController
 from agents.search import Searching
 from f3r_env.camera_rate import CameraRateLayer
 from f3r_env.checks import scalar, vector
-from f3r_env.cli import ArgumentParser, check_output_file, fail, int_in
-from f3r_env.files import atomic_write_text
 from f3r_env.interfaces import BASE_ID, CAMERA_RATE_ID, JOINT_RATE_ID, joint_servo_torque
 from f3r_eval import metrics, seeds
+from f3r_eval.cli import ArgumentParser, check_output_file, fail, int_in
+from f3r_eval.files import atomic_write_text
 
 __all__ = ["PPOAgent", "DEFAULT_POLICY", "EVAL_SEED_START", "HELD_OUT_SEED_START", "TORQUE_MODE", "INTERFACE_MODES",
            "camera_rate_mode", "rate_mode", "CAMERA_RATE_INPUTS", "check_interface", "policy_observation",

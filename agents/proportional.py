@@ -36,8 +36,8 @@ from agents.evaluation import record_episode
 from agents.search import IDEAL_SIZE, SENSED_SIZE, Searching, outside_view_target, sensed_as_ideal
 from f3r_env.camera_rate import CameraRateLayer
 from f3r_env.checks import scalar
-from f3r_env.cli import ArgumentParser, check_output_file
-from f3r_env.files import atomic_write_text
+from f3r_eval.cli import ArgumentParser, check_output_file
+from f3r_eval.files import atomic_write_text
 from f3r_eval.seeds import TUNING
 
 __all__ = ["ProportionalPointing", "TUNED_GAINS", "GAIN_GRID", "TUNING_SEEDS", "TUNING_TASKS", "searching_proportional", "tune",

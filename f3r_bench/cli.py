@@ -80,7 +80,7 @@ from f3r_bench.ray_pool import EXTRA_HINT
 from f3r_bench.ray_pool import LOCAL as LOCAL_RAY
 from f3r_bench.ray_pool import available as ray_available
 from f3r_bench.scenarios import BENCHMARK_SCENARIOS, margin_scenarios, parse_scenarios
-from f3r_env.cli import ArgumentParser, fail, int_in
+from f3r_eval.cli import ArgumentParser, fail, int_in
 from f3r_eval.seeds import BENCHMARK_START
 
 __all__ = ["main", "build_parser", "program"]

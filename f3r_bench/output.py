@@ -22,7 +22,7 @@ import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
-from f3r_env.files import LockHeld, release_lock, replacing, take_lock
+from f3r_eval.files import LockHeld, release_lock, replacing, take_lock
 
 try:
     import fcntl

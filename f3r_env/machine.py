@@ -1,22 +1,8 @@
-"""What machine a measurement ran on, for the records that scripts write beside their figures."""
+"""Moved to :mod:`f3r_eval.machine`; this alias stays for existing imports (``f3r_env.machine`` *is* that
+module: every name, the private ones included, and a monkeypatch of one reaches the other)."""
 
-from __future__ import annotations
+import sys
 
-import os
-import platform
-from pathlib import Path
+import f3r_eval.machine
 
-__all__ = ["machine_info"]
-
-
-def machine_info() -> dict[str, object]:
-    """CPU model, core count and platform string of this machine."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "platform": platform.platform()}
+sys.modules[__name__] = f3r_eval.machine

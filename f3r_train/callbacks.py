@@ -15,8 +15,8 @@ from stable_baselines3.common.callbacks import BaseCallback, ProgressBarCallback
 
 from agents.evaluation import rollout
 from agents.ppo import policy_action
-from f3r_env.files import atomic_write
 from f3r_eval import seeds as seed_ranges
+from f3r_eval.files import atomic_write
 from f3r_train.checkpoints import save_model
 from f3r_train.config import Config
 

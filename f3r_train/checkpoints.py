@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from agents.ppo import check_interface, vecnormalize_path
-from f3r_env.files import replacing_together, restore_interrupted
+from f3r_eval.files import replacing_together, restore_interrupted
 from f3r_train.config import MODEL_OPTIONS, Config, UsageError, option_name
 
 __all__ = ["save_model", "restore_model", "checkpoint_interface", "inspect_checkpoint", "load_statistics",

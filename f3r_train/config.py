@@ -22,8 +22,8 @@ from typing import Any
 
 from agents.ppo_hyperparams import hyperparams_for
 from f3r_env import checks
-from f3r_env.cli import ArgumentParser
 from f3r_eval import seeds
+from f3r_eval.cli import ArgumentParser
 
 __all__ = ["Config", "Bounds", "UsageError", "SEED_RULE", "MODEL_OPTIONS", "build_parser",
            "resolve", "option_name", "check_output_path"]

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.ppo import vecnormalize_path
-from f3r_env.files import replacing_together
+from f3r_eval.files import replacing_together
 
 __all__ = ["export_policy", "document_path"]
 

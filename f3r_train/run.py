@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from agents.ppo import TORQUE_MODE, camera_rate_mode, make_training_env, rate_mode, training_env_id
-from f3r_env.files import atomic_write_text
-from f3r_env.machine import machine_info
+from f3r_eval.files import atomic_write_text
+from f3r_eval.machine import machine_info
 from f3r_train.checkpoints import (
     check_resume_length,
     check_resume_options,

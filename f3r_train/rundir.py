@@ -18,7 +18,7 @@ import socket
 import sys
 from pathlib import Path
 
-from f3r_env.files import LockHeld, release_lock, take_lock
+from f3r_eval.files import LockHeld, release_lock, take_lock
 from f3r_train.config import UsageError
 
 __all__ = ["LOCK_NAME", "RunDirInUse", "RunDirClaim", "is_empty"]

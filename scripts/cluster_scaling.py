@@ -31,7 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from f3r_env.machine import machine_info
+from f3r_eval.machine import machine_info
 
 ROOT = Path(__file__).resolve().parent.parent
 RUN = ("--agents pd,pointing --scenarios ideal --episodes 10 --no-margins --no-frames --no-figures --quiet "

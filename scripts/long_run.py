@@ -42,8 +42,8 @@ import numpy as np
 import psutil
 
 import f3r_env  # noqa: F401  (registers Floating3R-v0)
-from f3r_env.files import atomic_write_text
-from f3r_env.machine import machine_info
+from f3r_eval.files import atomic_write_text
+from f3r_eval.machine import machine_info
 
 ROOT = Path(__file__).resolve().parent.parent
 

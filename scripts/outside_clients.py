@@ -37,8 +37,8 @@ import numpy as np
 
 import f3r_env  # registers the env ids
 from agents.evaluation import rollout
-from f3r_env.machine import machine_info
 from f3r_eval import seeds as seed_ranges
+from f3r_eval.machine import machine_info
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from f3r_env.cli import ArgumentParser
-from f3r_env.files import atomic_write
 from f3r_eval import metrics
+from f3r_eval.cli import ArgumentParser
+from f3r_eval.files import atomic_write
 from f3r_eval.seeds import EVALUATION
 from f3r_train.config import UsageError, check_output_path
 

@@ -23,8 +23,8 @@ import tempfile
 from pathlib import Path
 
 from agents.ppo_hyperparams import hyperparams_for
-from f3r_env.cli import ArgumentParser
-from f3r_env.files import atomic_write_text
+from f3r_eval.cli import ArgumentParser
+from f3r_eval.files import atomic_write_text
 from f3r_train.config import Config, UsageError, check_output_path, option_name
 
 SETTING_KEYS = ("n_envs", "vec_env", "torch_threads", "n_steps", "batch_size")

@@ -26,9 +26,9 @@ import numpy as np
 
 from agents.evaluation import rollout
 from agents.ppo import PPOAgent
-from f3r_env.cli import ArgumentParser, int_in
-from f3r_env.files import atomic_write_text
-from f3r_env.machine import machine_info
+from f3r_eval.cli import ArgumentParser, int_in
+from f3r_eval.files import atomic_write_text
+from f3r_eval.machine import machine_info
 from f3r_eval.seeds import HELD_OUT
 from f3r_train.config import UsageError, check_output_path
 

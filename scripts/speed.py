@@ -53,8 +53,8 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 
 import f3r_env  # noqa: E402  (registers the id; make_env)
-from f3r_env.files import atomic_write_text  # noqa: E402
-from f3r_env.machine import machine_info  # noqa: E402
+from f3r_eval.files import atomic_write_text  # noqa: E402
+from f3r_eval.machine import machine_info  # noqa: E402
 
 clock = time.process_time  # CPU time of this process: immune to other jobs taking the cores
 

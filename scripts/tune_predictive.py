@@ -232,9 +232,9 @@ def compare(chosen: dict[str, Any], retuned: dict[str, Any] | None, seeds) -> di
 
 
 def main(argv=None) -> int:
-    from f3r_env.cli import ArgumentParser, check_output_file, int_in
-    from f3r_env.files import atomic_write_text
-    from f3r_env.machine import machine_info
+    from f3r_eval.cli import ArgumentParser, check_output_file, int_in
+    from f3r_eval.files import atomic_write_text
+    from f3r_eval.machine import machine_info
 
     parser = ArgumentParser(prog="scripts/tune_predictive.py", description=__doc__.splitlines()[0])
     parser.add_argument("--json", default=str(DEFAULT_JSON), help=f"the results file (default {DEFAULT_JSON})")

@@ -30,8 +30,8 @@ import yaml
 
 import f3r_env  # registers the env ids
 from agents.evaluation import rollout
-from f3r_env.machine import machine_info
 from f3r_eval import seeds as seed_ranges
+from f3r_eval.machine import machine_info
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from outside_clients import ROOT, zoo_policy  # noqa: E402  (the script beside this one)

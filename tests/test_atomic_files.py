@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 from _crash import killed_at_move, killed_child  # noqa: E402  (tests/ is on sys.path)
 
-from f3r_env import files
-from f3r_env.files import (
+from f3r_eval import files
+from f3r_eval.files import (
     atomic_copy,
     atomic_write,
     atomic_write_text,

@@ -483,7 +483,7 @@ def _parser_of(command: str, monkeypatch) -> argparse.ArgumentParser:
     nothing runs)."""
     import importlib
 
-    from f3r_env import cli
+    from f3r_eval import cli
 
     def capture(self, *args, **kwargs):
         raise _Parser(self)

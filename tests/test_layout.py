@@ -11,11 +11,14 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-LAYER = {"f3r_env": 0, "f3r_eval": 1, "agents": 2, "f3r_bench": 3, "f3r_train": 3}
-"""Each package may import its own layer and those below; the benchmark and training are siblings."""
+LAYER = {"f3r_env": 0, "f3r_eval": 1, "agents": 2, "f3r_validate": 2, "f3r_bench": 3, "f3r_train": 3}
+"""Each package may import its own layer and those below; the agents and validation are siblings, so are the
+benchmark and training."""
 
 MOVED = {"f3r_env/metrics.py": "f3r_eval.metrics", "f3r_env/seeds.py": "f3r_eval.seeds",
-         "f3r_env/wrappers.py": "f3r_eval.wrappers"}
+         "f3r_env/files.py": "f3r_eval.files", "f3r_env/machine.py": "f3r_eval.machine", "f3r_env/cli.py": "f3r_eval.cli",
+         "f3r_env/wrappers.py": "f3r_eval.wrappers", "f3r_env/validate.py": "f3r_validate.run",
+         "f3r_env/validation_report.py": "f3r_validate.report", "f3r_env/reference.py": "f3r_validate.reference"}
 """The aliases left at the old paths (each *is* its new module once imported), and where each went."""
 
 
@@ -65,7 +68,10 @@ def test_moved_modules_are_aliases(old):
     tree = ast.parse((ROOT / old).read_text())
     body = tree.body[1:] if isinstance(tree.body[0], ast.Expr) else tree.body
     new = MOVED[old]
-    assert [ast.unparse(node) for node in body] == ["import sys", f"import {new}", f"sys.modules[__name__] = {new}"]
+    alias = ["import sys", f"import {new}", f"sys.modules[__name__] = {new}"]
+    if old == "f3r_env/validate.py":  # python -m f3r_env.validate: the command, under its old name
+        alias.insert(2, f"if __name__ == '__main__':\n    sys.exit({new}.main(prog='python -m f3r_env.validate'))")
+    assert [ast.unparse(node) for node in body] == alias
     name = old.removesuffix(".py").replace("/", ".")
     code = f"import importlib; assert importlib.import_module({name!r}) is importlib.import_module({new!r})"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)

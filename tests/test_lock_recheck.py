@@ -9,7 +9,7 @@ import os
 
 import pytest
 
-from f3r_env import files
+from f3r_eval import files
 
 
 def _open_fds() -> int:

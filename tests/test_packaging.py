@@ -20,7 +20,7 @@ def wheel(tmp_path_factory):
     source = tmp_path_factory.mktemp("source")
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, source / name)
-    for name in ("f3r_env", "f3r_eval", "agents", "assets", "f3r_bench", "f3r_train"):  # without the editable install's in-place build
+    for name in ("f3r_env", "f3r_eval", "f3r_validate", "agents", "assets", "f3r_bench", "f3r_train"):  # without the editable install's in-place build
         shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.pyd"))
     dist = tmp_path_factory.mktemp("dist")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
@@ -34,10 +34,11 @@ def test_wheel_contains_the_model_xml(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     assert "f3r_env/assets/floating3r.xml" in names
     assert "f3r_env/env.py" in names and "agents/base.py" in names
-    for package in ("f3r_eval",):  # the packages moved out of f3r_env, and the aliases at the old paths
+    for package in ("f3r_eval", "f3r_validate"):  # the packages moved out of f3r_env, and the aliases at the old paths
         sources = {str(path.relative_to(ROOT)) for path in (ROOT / package).glob("*.py")}
         assert f"{package}/__init__.py" in sources and sources <= set(names), sorted(sources - set(names))
-    assert {"f3r_env/metrics.py", "f3r_env/seeds.py", "f3r_env/wrappers.py"} <= set(names)
+    assert {f"f3r_env/{name}.py" for name in ("metrics", "seeds", "wrappers", "files", "machine", "cli", "validate",
+                                              "validation_report", "reference")} <= set(names)
     shipped = {str(path.relative_to(ROOT)) for path in (ROOT / "agents" / "policies").rglob("*") if path.is_file()}
     assert "agents/policies/realistic_ppo/Floating3RCamera-v0/config.yml" in shipped
     assert shipped <= set(names), sorted(shipped - set(names))  # every shipped policy file, the zoo runs' folders too
@@ -88,7 +89,7 @@ def test_wheel_carries_the_training_command_line_that_runs_outside_the_repo(whee
     names = set(zipfile.ZipFile(wheel).namelist())
     for module in ("__init__", "__main__", "cli", "config", "run", "rundir", "checkpoints", "callbacks", "export"):
         assert f"f3r_train/{module}.py" in names, module
-    assert "f3r_env/files.py" in names
+    assert "f3r_eval/files.py" in names
     python, site = _fresh_venv_with(wheel, tmp_path)
     code = textwrap.dedent(f"""
         import sys
@@ -144,6 +145,10 @@ def test_wheel_carries_the_benchmark_and_validation_commands_that_run_outside_th
     assert refused.returncode == 2 and "--bootstrap" in refused.stderr, refused.stderr
     shown = command("floating3r-validate", "--help")
     assert shown.returncode == 0 and "--states" in shown.stdout, shown.stderr
+    for module in ("f3r_validate", "f3r_env.validate"):  # the command's module, and its old name
+        refused = subprocess.run([str(python), "-m", module, "--states", "0"], capture_output=True, text=True,
+                                 cwd=tmp_path, env=env)
+        assert refused.returncode == 2 and f"python -m {module}: error:" in refused.stderr, refused.stderr
     one_case = command("floating3r-benchmark", "--scenarios", "seed-example-1", "--agents", "pd", "--no-figures",
                        "--no-frames", "--quiet", "--workers", "1")
     assert one_case.returncode == 0, one_case.stderr

@@ -474,7 +474,7 @@ def test_export_killed_half_way_leaves_the_previous_policy_or_the_new_one(tmp_pa
     """A kill (no clean-up) before each move of the export: the policy a loader finds is the
     previous one with its statistics and JSON, or the new one with its own, never a mixture."""
     from agents.ppo import vecnormalize_path
-    from f3r_env.files import restore_interrupted
+    from f3r_eval.files import restore_interrupted
     from f3r_train.export import export_policy
 
     run = tmp_path / "run"

@@ -1,6 +1,6 @@
-"""The seed's Lagrangian model (f3r_env.reference) against MuJoCo, and the conservation laws.
+"""The seed's Lagrangian model (f3r_validate.reference) against MuJoCo, and the conservation laws.
 
-Each check of ``python -m f3r_env.validate`` at a smaller size (fewer states, shorter horizons),
+Each check of ``python -m f3r_validate`` at a smaller size (fewer states, shorter horizons),
 and for each a deliberately wrong model or integrator that the same check must reject.
 """
 
@@ -16,10 +16,10 @@ import pytest
 from _timing import HANG_GUARD  # tests/ is on sys.path
 
 from f3r_env import geometry
-from f3r_env import reference as ref
-from f3r_env import validate as val
 from f3r_env.model import CAMERA_SITE, build_model
 from f3r_env.params import Params
+from f3r_validate import reference as ref
+from f3r_validate import run as val
 
 REFERENCE_PATH = Path(ref.__file__)
 
@@ -294,6 +294,17 @@ def test_validate_command_writes_table_json_and_figures(tmp_path):
         assert (tmp_path / name).stat().st_size > 1000
     assert {"mass_matrix.png", "trajectories.png", "convergence.png", "conservation.png", "example1.png",
             "example2.png", "integrators.png"} <= set(data["figures"])
+
+
+@pytest.mark.parametrize("module", ["f3r_validate", "f3r_env.validate"])
+def test_both_names_of_the_validate_command_run_it(module):
+    """``python -m f3r_validate`` and its old name ``python -m f3r_env.validate`` are one command;
+    each names itself in its one-line refusal."""
+    result = subprocess.run([sys.executable, "-m", module, "--states", "0"], capture_output=True, text=True,
+                            timeout=HANG_GUARD, cwd=Path(__file__).parent.parent)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.startswith(f"python -m {module}: error:") and "--states" in result.stderr, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
 
 
 def test_reference_defaults_are_the_packages_defaults():

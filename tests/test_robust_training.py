@@ -536,7 +536,7 @@ def test_a_run_starting_in_a_folder_with_a_killed_save_restores_it_first(tmp_pat
     """What a save killed between its moves left (no best_model.zip, the old pair aside) is put
     back when the next run claims the folder, before it writes anything."""
     from agents.ppo import vecnormalize_path
-    from f3r_env.files import previous_folder
+    from f3r_eval.files import previous_folder
     from f3r_train.checkpoints import save_model
     from f3r_train.run import _restore_interrupted_saves
 
