@@ -24,6 +24,14 @@ success tests of the run (many pairs and scenarios are tested at once).
 margin: the largest delay (smallest saturation) such that the agent succeeds in at least
 :data:`f3r_bench.scenarios.MARGIN_SUCCESS` of the episodes there and at every milder setting of
 the sweep (None if not even at the mildest).
+
+**Learned against the best observation-only classical law** (:func:`against_best_classical`). The
+agents declare themselves learned or classical and privileged or observation-only
+(:class:`agents.base.Agent`'s ``learned``, ``privileged``; the report's ``agents``). Per scenario of
+the realistic track and per margin setting, the best observation-only classical law is the one of
+highest success there (:func:`best_classical`), and each learned agent is compared with it on the
+same episodes: the exact McNemar test, with Holm's correction over that agent's tests on the
+track (or on one sweep's settings).
 """
 
 from __future__ import annotations
@@ -40,7 +48,8 @@ from agents.evaluation import FAILED_ANGLE_DEG
 from f3r_bench.scenarios import MARGIN_SUCCESS
 
 __all__ = ["CONFIDENCE", "MIN_ERROR_PAIRS", "ERROR_FLOOR_DEG", "mcnemar_p", "paired_bootstrap", "compare_pair", "paired_comparisons",
-           "holm", "holm_adjusted", "margins", "margin_of"]
+           "holm", "holm_adjusted", "margins", "margin_of", "observation_only_classical", "learned_agents",
+           "best_classical", "against_best_classical"]
 
 CONFIDENCE = 0.95
 MIN_ERROR_PAIRS = 10
@@ -205,3 +214,81 @@ def margins(rows: Sequence[dict[str, Any]], specs: Sequence[Any], agents: Sequen
             }
         sweeps[quantity] = result
     return sweeps
+
+
+def observation_only_classical(agents: dict[str, dict[str, Any]]) -> list[str]:
+    """The labels of ``agents`` (the report's ``agents``: each with ``learned`` and ``privileged``,
+    as :class:`agents.base.Agent` declares them) that are classical and read only the observation,
+    in their order; an agent that never loaded (its marks unknown) is not one."""
+    return [label for label, info in agents.items()
+            if info.get("learned") is False and info.get("privileged") is False]
+
+
+def learned_agents(agents: dict[str, dict[str, Any]]) -> list[str]:
+    """The labels of ``agents`` marked ``learned`` (privileged or not), in their order."""
+    return [label for label, info in agents.items() if info.get("learned") is True]
+
+
+def _success_rate(row: dict[str, Any] | None) -> float | None:
+    if not row or not row.get("metrics") or not row.get("per_episode"):
+        return None
+    return row["metrics"]["success_rate"]["value"]
+
+
+def best_classical(rows: Sequence[dict[str, Any]], agents: dict[str, dict[str, Any]],
+                   scenarios: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """Per scenario of ``scenarios``: the best observation-only classical law
+    (:func:`observation_only_classical`) by success rate on it, ties going to the smaller median
+    final error [deg], then to the earlier agent. ``{scenario: {"agent", "success_rate",
+    "candidates": {label: success rate}}}``; a scenario where none of them has a result is left out."""
+    by_key = {(row["scenario"], row["agent"]): row for row in rows}
+    classical = observation_only_classical(agents)
+    best: dict[str, dict[str, Any]] = {}
+    for scenario in scenarios:
+        rates = {label: _success_rate(by_key.get((scenario, label))) for label in classical}
+        rates = {label: rate for label, rate in rates.items() if rate is not None}
+        if not rates:
+            continue
+
+        def median_error(label: str, scenario: str = scenario) -> float:
+            error = (by_key[(scenario, label)]["metrics"].get("final_error_median_deg") or {}).get("value")
+            return math.inf if error is None or not math.isfinite(error) else float(error)
+
+        winner = min(rates, key=lambda label, rates=rates: (-rates[label], median_error(label), classical.index(label)))
+        best[scenario] = {"agent": winner, "success_rate": rates[winner], "candidates": rates}
+    return best
+
+
+def against_best_classical(rows: Sequence[dict[str, Any]], agents: dict[str, dict[str, Any]],
+                           families: dict[str, Sequence[str]], bootstrap: int = 2000) -> dict[str, Any]:
+    """Each learned agent (:func:`learned_agents`) against the best observation-only classical law
+    of each scenario (:func:`best_classical`), paired on the same episodes (:func:`compare_pair`,
+    A the learned agent, B the classical law: the exact McNemar test on success, the paired error
+    ratio). ``families``: name -> its scenarios (the realistic track's; each margin sweep's
+    settings); Holm's correction runs over one learned agent's tests within one family
+    (``success.decided_holm``, ``success.p_value_holm``).
+
+    Returns ``{"best": {family: best_classical(...)}, "comparisons": [compare_pair result with
+    "family" and "best_classical" added]}``; a scenario where the learned agent or every classical
+    law has no result has no comparison."""
+    by_key = {(row["scenario"], row["agent"]): row for row in rows if row.get("per_episode")}
+    best = {family: best_classical(rows, agents, scenarios) for family, scenarios in families.items()}
+    out: list[dict[str, Any]] = []
+    for family, scenarios in families.items():
+        for learned in learned_agents(agents):
+            tests = []
+            for scenario in scenarios:
+                chosen = best[family].get(scenario)
+                if chosen is None or (scenario, learned) not in by_key or learned == chosen["agent"]:
+                    continue
+                seed = zlib.crc32(f"learned-vs-classical/{scenario}".encode())
+                result = compare_pair(by_key[(scenario, learned)], by_key[(scenario, chosen["agent"])], bootstrap,
+                                      seed)
+                if result is not None:
+                    tests.append({"family": family, "best_classical": chosen["agent"], **result})
+            p_values = [t["success"]["p_value"] for t in tests]
+            for test, decided, adjusted in zip(tests, holm(p_values), holm_adjusted(p_values)):
+                test["success"]["decided_holm"] = decided
+                test["success"]["p_value_holm"] = adjusted
+            out.extend(tests)
+    return {"best": best, "comparisons": out}

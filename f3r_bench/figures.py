@@ -63,7 +63,8 @@ def draw_figures(config: Config, by_pair, frames, agent_info, notes: list[str],
                          "realistic_errors.png",
                          lambda: _figure_final_errors(plt, realistic, config, by_pair, labels, colors, pixels=True)))
         if report is not None and report.get("margins"):
-            jobs.append(("Margins: success rate against command delay and against torque saturation", "margins.png",
+            jobs.append(("Margins: success rate against each swept condition (command delay, torque saturation; the "
+                         "camera's latency and frame rate, the target's speed)", "margins.png",
                          lambda: _figure_margins(plt, report["margins"], config, labels, colors)))
     if config.frames and frames:
         jobs.append((f"{FRAME_SCENARIO}, one episode per agent: the eye camera (green cross: image centre; red: "
@@ -193,12 +194,27 @@ def _figure_success(plt, specs, config, report, labels, colors):
     return fig
 
 
+_SWEEP_AXES = {  # quantity: (x label, log scale and harder to the right as the value falls)
+    "delay": ("command delay (control steps of 20 ms)", False),
+    "saturation": ("torque saturation (fraction of the limit)", True),
+    "latency": ("camera latency (frames of 33.3 ms), camera arm", False),
+    "frame_rate": ("camera frame rate (frames/s), camera arm", True),
+    "target_speed": ("circular target's angular rate (rad/s), camera arm", False),
+}
+
+
 def _figure_margins(plt, margins, config, labels, colors):
-    sweeps = [q for q in ("delay", "saturation") if q in margins]
-    fig, axes = plt.subplots(1, len(sweeps), figsize=(5.2 * len(sweeps), 4), squeeze=False)
+    sweeps = [q for q in (*_SWEEP_AXES, *margins) if q in margins]
+    sweeps = list(dict.fromkeys(sweeps))
+    columns = min(3, len(sweeps))
+    rows = -(-len(sweeps) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(5.2 * columns, 4 * rows), squeeze=False)
+    for ax in axes.flat[len(sweeps):]:
+        ax.set_visible(False)
     markers, styles = "osD^vP", ("-", "--", "-.", ":")
     n_agents = len(config.agents)
-    for ax, quantity in zip(axes[0], sweeps):
+    for ax, quantity in zip(axes.flat, sweeps):
+        xlabel, falling = _SWEEP_AXES.get(quantity, (quantity, False))
         sweep = margins[quantity]
         values = np.asarray(sweep["values"], dtype=float)
         for a, (label, _) in enumerate(config.agents):
@@ -206,7 +222,8 @@ def _figure_margins(plt, margins, config, labels, colors):
             if entry is None:
                 continue
             shift = (a - (n_agents - 1) / 2) * 0.06  # side by side, so that equal curves stay visible
-            x = values + shift if quantity == "delay" else values * 10 ** (shift / 3)
+            step = float(np.min(np.diff(np.sort(values)))) if len(values) > 1 else 1.0
+            x = values * 10 ** (shift / 3) if falling else values + shift * step
             run = [i for i, r in enumerate(entry["success_rate"]) if r is not None]
             rates = 100 * np.asarray([entry["success_rate"][i] for i in run], dtype=float)
             ax.plot(x[run], rates, marker=markers[a % len(markers)], ls=styles[a % len(styles)], color=colors[label],
@@ -218,16 +235,13 @@ def _figure_margins(plt, margins, config, labels, colors):
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
         ax.set_ylabel("success rate (%)")
-        if quantity == "delay":
-            ax.set_xticks(values, [f"{v:g}" for v in values])
-            ax.set_xlabel("command delay (control steps of 20 ms)")
-        else:
+        if falling:
             ax.set_xscale("log")
             ax.minorticks_off()
             ax.invert_xaxis()
-            ax.set_xticks(values, [f"{v:g}" for v in values])
-            ax.set_xlabel("torque saturation (fraction of the limit)")
-        ax.set_title(f"{quantity} sweep: ring = margin; dotted: 90 %", fontsize=9)
+        ax.set_xticks(values, [f"{v:g}" for v in values])
+        ax.set_xlabel(xlabel)
+        ax.set_title(f"{quantity.replace('_', ' ')} sweep: ring = margin; dotted: 90 %", fontsize=9)
     axes[0, 0].legend(fontsize=8)
     fig.tight_layout()
     return fig

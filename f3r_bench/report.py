@@ -3,8 +3,9 @@
 :func:`render_json` and :func:`render_markdown` only make text; :mod:`f3r_bench.output` writes it.
 The Markdown has, for each track, a glance table (success rate and median final error in pixels),
 the pointing accuracy (success, final error in pixels and degrees, settling time, control effort)
-and the tracking table; then the margins of the sweeps, the paired comparisons (which claims are
-decided at 95 % and which are not), failures and notes, figures and definitions.
+and the tracking table; then the margins of the sweeps, each learned agent against the best
+observation-only classical law (per realistic scenario and margin setting), the paired comparisons
+(which claims are decided at 95 % and which are not), failures and notes, figures and definitions.
 """
 
 from __future__ import annotations
@@ -48,8 +49,16 @@ def definitions(bootstrap: int) -> dict[str, str]:
                           "below 0.1 px shown as '< 0.1'",
         "agent_ms_per_step": "mean wall time of one agent.predict call [ms] (a batched agent's call shared evenly "
                              "among the episodes it acts for)",
-        "margin": "the largest command delay (smallest torque saturation) of the sweep at which the agent succeeds "
-                  "in at least 90 % of the sweep's episodes, there and at every milder setting",
+        "margin": "the largest command delay, camera latency or target speed (smallest torque saturation or camera "
+                  "frame rate) of the sweep at which the agent succeeds in at least 90 % of the sweep's episodes, "
+                  "there and at every milder setting",
+        "best_classical": "per scenario of the realistic track and per margin setting, the classical observation-only "
+                          "agent (declared learned = False, privileged = False) of highest success there, ties to the "
+                          "smaller median final error, then to the earlier agent",
+        "learned_vs_classical": "each learned agent paired with the best observation-only classical law on the same "
+                                "episodes (the paired success test below, A the learned agent), with Holm's correction "
+                                "over that learned agent's tests on the realistic track, or on one margin sweep's "
+                                "settings",
         "paired_success": "exact McNemar test on the episodes where exactly one of the two agents succeeds "
                           "(scipy.stats.binomtest of the discordant counts, p = 0.5, two-sided); the difference of "
                           "the success rates with a paired-bootstrap interval; decided at 95 % if p < 0.05, also "
@@ -198,6 +207,7 @@ def render_markdown(report: dict[str, Any]) -> str:
         if names:
             lines += _track_tables(report, labels, track, names)
     lines += _margin_section(report, labels)
+    lines += _learned_section(report, labels)
     lines += _comparison_section(report, labels)
     lines += _failures_section(report, labels)
     if report.get("figures"):
@@ -278,30 +288,87 @@ def _track_tables(report: dict[str, Any], labels: dict[str, str], track: str, na
     return lines
 
 
+MARGIN_HEADINGS = {
+    "delay": ("Largest delay (steps of 20 ms)", "delay"),
+    "saturation": ("Smallest saturation (fraction of the limit)", "saturation"),
+    "latency": ("Largest camera latency (frames of 33.3 ms)", "latency"),
+    "frame_rate": ("Smallest frame rate (frames/s)", "frame rate"),
+    "target_speed": ("Largest circular target rate (rad/s)", "target speed"),
+}
+"""Each margin sweep's table: the margin column's heading and the settings' label."""
+
+
 def _margin_section(report: dict[str, Any], labels: dict[str, str]) -> list[str]:
     margins = report.get("margins") or {}
     if not margins:
         return []
-    units = {"delay": ("Largest delay (steps of 20 ms)", lambda v: f"{v:g}"),
-             "saturation": ("Smallest saturation (fraction of the limit)", lambda v: f"{v:g}")}
     episodes = report["meta"].get("episodes_per_margin_setting")
-    lines = ["", "## Margins: command delay and torque saturation", "",
-             f"The in-view starts (target <= 25° off axis, static) on the ideal sensors, {episodes} episodes per "
-             "setting; the actuators ideal but for the swept quantity. Margin: the largest delay (smallest "
-             "saturation) at which the agent still succeeds in >= 90 % of the episodes, there and at every milder "
-             "setting ('none': not even at the mildest). Then the success rate (%) at each setting ('—': not run, "
-             "the sweep stops after two settings in a row below 90 %).", ""]
+    lines = ["", "## Margins: command delay, torque saturation, camera latency and frame rate, target speed", "",
+             f"{episodes} episodes per setting, the target starting in view (<= 25° off axis), the same episodes at "
+             "every setting of a sweep. The delay and saturation sweeps: `Floating3R-v0` with the ideal sensors, "
+             "a static target, the actuators ideal but for the swept quantity. The latency, frame-rate and "
+             "target-speed sweeps: the realistic camera arm (`Floating3RCamera-v0`, every other imperfection at "
+             "its realistic default; a circular target in the target-speed sweep, a static one in the others); a "
+             "privileged agent, which does not read the camera, is not run on the latency and frame-rate sweeps. "
+             "Margin: the largest delay, latency or target speed (smallest saturation or frame rate) at which the "
+             "agent still succeeds in >= 90 % of the episodes, there and at every milder setting ('none': not even "
+             "at the mildest). Then the success rate (%) at each setting ('—': not run, the sweep stops after two "
+             "settings in a row below 90 %).", ""]
     for quantity, sweep in margins.items():
-        heading, fmt = units.get(quantity, (quantity, lambda v: f"{v:g}"))
+        heading, short = MARGIN_HEADINGS.get(quantity, (quantity, quantity))
         values = sweep["values"]
-        lines += [f"| Agent | {heading} | " + " | ".join(f"{quantity} {fmt(v)}" for v in values) + " |",
+        if not sweep["agents"]:
+            continue
+        lines += [f"| Agent | {heading} | " + " | ".join(f"{short} {v:g}" for v in values) + " |",
                   "|---|---|" + "---|" * len(values)]
         for agent, entry in sweep["agents"].items():
-            margin = "none" if entry["margin"] is None else fmt(entry["margin"])
+            margin = "none" if entry["margin"] is None else f"{entry['margin']:g}"
             rates = " | ".join("—" if r is None else f"{100 * r:.0f}" for r in entry["success_rate"])
             lines.append(f"| {labels.get(agent, agent)} | **{margin}** | {rates} |")
         lines.append("")
     return lines[:-1]
+
+
+def _family_title(family: str) -> str:
+    if family == "realistic":
+        return "realistic track"
+    quantity = family.partition("/")[2]
+    return f"{MARGIN_HEADINGS.get(quantity, (quantity, quantity))[1]} sweep"
+
+
+def _learned_section(report: dict[str, Any], labels: dict[str, str]) -> list[str]:
+    """Each learned agent against the best observation-only classical law, per scenario of the
+    realistic track and per margin setting (``learned_vs_classical``)."""
+    found = report.get("learned_vs_classical") or {}
+    best = found.get("best") or {}
+    if not any(best.values()):
+        return []
+    lines = ["", "## Learned agents against the best observation-only classical law", "",
+             "Per scenario of the realistic track and per margin setting, the best observation-only classical law "
+             "is the classical, non-privileged agent of highest success there (ties: the smaller median final "
+             "error); each learned agent is paired with it on the same episodes: exact McNemar test on success, "
+             "Holm's correction over that learned agent's tests on the track (or on one sweep's settings). "
+             "Computed from the marks of the Agents table (`learned_vs_classical` in the JSON).", ""]
+    comparisons = found.get("comparisons") or []
+    if not comparisons:
+        learned = [labels.get(a, a) for a, info in report["agents"].items() if info.get("learned")]
+        lines.append("No comparison: " + ("no learned agent ran beside them." if not learned else
+                                          f"{', '.join(learned)} ran on none of these scenarios."))
+        return lines
+    lines += ["| Track or sweep | Scenario | Best classical | Learned | Success learned / classical (%) | "
+              "Only learned / only classical | McNemar p | Holm p | Decided (Holm) |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for c in comparisons:
+        s = c["success"]
+        if s.get("decided_holm") and s["better"]:
+            verdict = f"**{labels.get(s['better'], s['better'])}**"
+        else:
+            verdict = "no"
+        lines.append(f"| {_family_title(c['family'])} | {c['scenario']} | {labels.get(c['b'], c['b'])} | "
+                     f"{labels.get(c['a'], c['a'])} | {100 * s['a_rate']:.0f} / {100 * s['b_rate']:.0f} | "
+                     f"{s['a_only']} / {s['b_only']} | {s['p_value']:.2g} | {s.get('p_value_holm', 1.0):.2g} | "
+                     f"{verdict} |")
+    return lines
 
 
 def _percent(x: float) -> str:

@@ -14,7 +14,7 @@ from agents.evaluation import describe
 from f3r_bench import aggregate as _aggregate
 from f3r_bench import compare, figures, output, report, runner
 from f3r_bench.config import Config
-from f3r_bench.scenarios import episode_seeds
+from f3r_bench.scenarios import acting_track, episode_seeds
 from f3r_env.machine import machine_info
 from f3r_env.seeds import BENCHMARK_BLOCK
 
@@ -97,7 +97,7 @@ def _run(config: Config, out: Path, ray: str | None = None) -> dict[str, Any]:
     specs = config.all_scenarios()
     for spec in specs:  # grouped by scenario: the agents side by side
         for label, agent_spec in config.agents:
-            if not config.acts_on(agent_spec, spec.track):
+            if not config.acts_on(agent_spec, acting_track(spec)):
                 continue  # an agent of other tracks: no row
             if spec.track == "margins" and (label, spec.name) not in by_pair:
                 continue  # a sweep that stopped before this setting
@@ -127,11 +127,19 @@ def _run(config: Config, out: Path, ray: str | None = None) -> dict[str, Any]:
         notes.append(f"the paired comparisons failed: {describe(error)}")
         comparisons = []
     try:
-        swept = [label for label, agent_spec in config.agents if config.acts_on(agent_spec, "margins")]
-        margins = compare.margins(rows, margin_specs, swept) if margin_specs else {}
+        margins = compare.margins(rows, margin_specs, labels) if margin_specs else {}  # only the agents that ran
     except Exception as error:  # noqa: BLE001
         notes.append(f"the margins failed: {describe(error)}")
         margins = {}
+    try:
+        families = {"realistic": [spec.name for spec in specs if spec.track == "realistic"],
+                    **{f"margins/{quantity}": [spec.name for spec in margin_specs if spec.sweep[0] == quantity]
+                       for quantity in dict.fromkeys(spec.sweep[0] for spec in margin_specs)}}
+        learned_vs_classical = compare.against_best_classical(rows, agent_info, families, config.bootstrap)
+    except Exception as error:  # noqa: BLE001
+        notes.append(f"the learned agents' comparison with the best observation-only classical law failed: "
+                     f"{describe(error)}")
+        learned_vs_classical = {"best": {}, "comparisons": []}
     result = {
         "meta": {
             "command": config.command,
@@ -155,6 +163,7 @@ def _run(config: Config, out: Path, ray: str | None = None) -> dict[str, Any]:
         "results": rows,
         "comparisons": comparisons,
         "margins": margins,
+        "learned_vs_classical": learned_vs_classical,
         "figures": {},
         "notes": notes,
     }

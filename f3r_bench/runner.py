@@ -30,9 +30,11 @@ from agents.evaluation import EpisodeResult, describe, run_lockstep
 from f3r_bench.config import Config
 from f3r_bench.scenarios import (
     BENCHMARK_SCENARIOS,
+    CAMERA_PROPERTY_SWEEPS,
     FRAME_SCENARIO,
     FRAME_TIMES,
     ScenarioSpec,
+    acting_track,
     episode_seeds,
     perturbed_params,
     reset_options,
@@ -178,6 +180,8 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
         episodes = [run_episode(agent, task["scenario"], seeds[0], frame_times=task["frame_times"],
                                 frame_size=task.get("frame_size", 160))]
     elif task["kind"] == "sweep":
+        if agent.privileged and task["sweep"] in CAMERA_PROPERTY_SWEEPS:  # it does not read the camera: not run
+            return {**task, **about, "sweep_episodes": []}
         return {**task, **about, "sweep_episodes": _run_sweep(agent, task["scenarios"], seeds)}
     else:
         episodes = _run_seeds(agent, task["scenario"], seeds)
@@ -224,7 +228,9 @@ def build_tasks(config: Config) -> list[dict[str, Any]]:
         if spec.track == "margins":
             sweeps.setdefault(spec.sweep[0], []).append(spec)
     for label, agent_spec in config.agents:  # the sweeps first: the longest tasks
-        for quantity, specs in sweeps.items() if config.acts_on(agent_spec, "margins") else ():
+        for quantity, specs in sweeps.items():
+            if not config.acts_on(agent_spec, acting_track(specs[0])):  # the camera's sweeps: the realistic track's
+                continue
             tasks.append({"kind": "sweep", "agent": label, "agent_spec": agent_spec, "sweep": quantity,
                           "scenarios": specs, "seeds": seeds_of[specs[0].name]})
     for label, agent_spec in config.agents:

@@ -9,15 +9,19 @@ scenarios' perturbed parameters.
   30 fps, one frame late, 0.25 px centroid noise, whole-pixel centroids, the target measured only
   inside the image; 14-bit encoders with noise; a MEMS gyro with bias; one control step of command
   delay, torques saturating at 90 % of the limit, joint friction).
-- **Margin sweeps** (:func:`margin_scenarios`): the command delay and the torque saturation swept,
-  one at a time, on the in-view starts with ideal sensors and otherwise ideal actuators.
+- **Margin sweeps** (:func:`margin_scenarios`): on the ideal arm, the command delay and the torque
+  saturation swept, one at a time, on the in-view starts with ideal sensors and otherwise ideal
+  actuators; on the realistic camera arm (``Floating3RCamera-v0``, every other imperfection at its
+  default), the camera's latency, the camera's frame rate and the circular target's angular rate.
 
 Seeds: episode ``i`` of the scenario whose seed block is ``k`` (:data:`SEED_BLOCKS`, keyed by
 the scenario's name, not its place in a list) uses seed ``base_seed + BENCHMARK_BLOCK k + i``,
 ``base_seed`` = :data:`f3r_env.seeds.BENCHMARK_START` (1_000_000): disjoint from PPO training, its
 periodic and held-out evaluations and the classical controllers' tuning seeds
-(:mod:`f3r_env.seeds`). Every setting of the margin sweeps uses the same seeds, those of block
-:data:`MARGIN_INDEX`. Every agent sees the same episodes. A new scenario needs a new entry in
+(:mod:`f3r_env.seeds`). Every setting of the delay and saturation sweeps uses the same seeds, those
+of block :data:`MARGIN_INDEX`; each sweep of the camera arm has a block of its own, named
+``"sweep-<quantity>"`` in :data:`SEED_BLOCKS`, the same at each of its settings. Every agent sees
+the same episodes. A new scenario needs a new entry in
 :data:`SEED_BLOCKS` (the next unused block; the module refuses at import a suite scenario without
 one or two names sharing a block), so adding one anywhere in the suite moves no other's seeds.
 
@@ -38,7 +42,8 @@ from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 from f3r_env.sensing import EPISODE_S
 
 __all__ = ["ScenarioSpec", "TRACKS", "IDEAL_SCENARIOS", "REALISTIC_SCENARIOS", "BENCHMARK_SCENARIOS",
-           "MARGIN_DELAYS", "MARGIN_SATURATIONS", "SEED_BLOCKS", "MARGIN_INDEX", "OUTSIDE_INDEX",
+           "MARGIN_DELAYS", "MARGIN_SATURATIONS", "MARGIN_LATENCIES", "MARGIN_FRAME_RATES",
+           "MARGIN_TARGET_SPEEDS", "CAMERA_SWEEPS", "CAMERA_PROPERTY_SWEEPS", "SWEEPS", "sweep_block", "acting_track", "SEED_BLOCKS", "MARGIN_INDEX", "OUTSIDE_INDEX",
            "check_seed_blocks", "MARGIN_SUCCESS", "margin_scenarios",
            "FRAME_SCENARIO", "FRAME_TIMES", "IN_VIEW_DEG", "episode_seeds", "reset_options", "perturbed_params",
            "parse_scenarios", "PIXELS_PER_RAD", "linear_apparent_rate", "CIRCLE_ANGLE"]
@@ -64,8 +69,9 @@ class ScenarioSpec:
         env_id: the registered env (``Floating3R-v0``; the realistic track ``Floating3RCamera-v0``).
         start: ``"outside-view"``: each episode's target is drawn outside the camera's view
             (:func:`agents.search.outside_view_target`, from the episode seed); None: the env's own.
-        sweep: for a margin setting, ``(quantity, value)``: ``("delay", steps)`` or
-            ``("saturation", fraction of the limit)``.
+        sweep: for a margin setting, ``(quantity, value)``: ``("delay", steps)``,
+            ``("saturation", fraction of the limit)``, ``("latency", frames)``, ``("frame_rate", Hz)``
+            or ``("target_speed", rad/s)`` (:data:`SWEEPS`).
     """
 
     name: str
@@ -184,9 +190,33 @@ MARGIN_DELAYS = (0, 1, 2, 3, 4, 6, 8)
 """The command delays of the delay sweep [control steps of 20 ms]."""
 MARGIN_SATURATIONS = (1.0, 0.7, 0.5, 0.35, 0.25, 0.15, 0.1)
 """The torque saturations of the saturation sweep [fraction of each joint's torque limit]."""
+MARGIN_LATENCIES = (1, 2, 3, 4, 6)
+"""The camera latencies of the latency sweep [frames at the realistic 30 frames/s: 33.3 ms each];
+1 is the realistic camera's own."""
+MARGIN_FRAME_RATES = (30.0, 20.0, 15.0, 10.0, 5.0)
+"""The camera frame rates of the frame-rate sweep [frames/s], one frame late; 30 is the realistic
+camera's own."""
+MARGIN_TARGET_SPEEDS = (0.1, 0.2, 0.3, 0.4, 0.5)
+"""The circular target's angular rates of the target-speed sweep [rad/s] (``target_angular_speed``,
+the apparent rate, within 2 % throughout: :data:`CIRCLE_ANGLE`)."""
+SWEEPS: dict[str, str] = {
+    "delay": "the command delay [control steps of 20 ms]; the margin is the largest that holds",
+    "saturation": "the torque saturation [fraction of each joint's limit]; the margin is the smallest that holds",
+    "latency": "the camera's latency [frames of 33.3 ms]; the margin is the largest that holds",
+    "frame_rate": "the camera's frame rate [frames/s]; the margin is the smallest that holds",
+    "target_speed": "the circular target's angular rate [rad/s]; the margin is the largest that holds",
+}
+"""The margin sweeps by quantity (the ``sweep`` of their settings), in the report's order: what
+is swept, in which unit, and which way is harder."""
+CAMERA_SWEEPS = ("latency", "frame_rate", "target_speed")
+"""The sweeps on the realistic camera arm (``Floating3RCamera-v0``); the others are on the ideal arm."""
+CAMERA_PROPERTY_SWEEPS = ("latency", "frame_rate")
+"""The sweeps of a property of the camera: a privileged agent (``Agent.privileged``: it reads the
+simulator's state, not the camera) is not run on them, since what they change it does not read."""
 MARGIN_SUCCESS = 0.9
-"""A margin is the largest delay / smallest saturation at which an agent still succeeds in at
-least this fraction of the sweep's episodes (and at every milder setting)."""
+"""A margin is the largest delay, latency or target speed / smallest saturation or frame rate at
+which an agent still succeeds in at least this fraction of the sweep's episodes (and at every
+milder setting)."""
 SEED_BLOCKS: dict[str, int] = {
     # the ideal track
     "seed-example-1": 0, "seed-example-2": 1, "acquisition": 2, "moving-linear": 3, "moving-circular": 4,
@@ -194,12 +224,15 @@ SEED_BLOCKS: dict[str, int] = {
     # the realistic track
     "cam-in-view": 8, "cam-outside-view": 9, "cam-linear-0.1": 10, "cam-linear-0.3": 11, "cam-circular-0.1": 12,
     "cam-circular-0.3": 13, "cam-tumbling": 14, "cam-mismatch": 15, "cam-mixed": 16,
+    # the margin sweeps of the camera arm, one block per sweep (every setting of a sweep the same seeds)
+    "sweep-latency": 19, "sweep-frame_rate": 20, "sweep-target_speed": 21,
 }
-"""Each suite scenario's seed block, by name: its episodes use seeds from
+"""Each suite scenario's seed block, by name, and each camera-arm margin sweep's
+(``"sweep-<quantity>"``, :func:`sweep_block`): its episodes use seeds from
 ``BENCHMARK_START + BENCHMARK_BLOCK * block``. Blocks are never reused: a new scenario takes the
-next unused block (19 onward), a retired one keeps its entry."""
+next unused block (22 onward), a retired one keeps its entry."""
 MARGIN_INDEX = 17
-"""The seed block of the margin sweeps, every setting the same."""
+"""The seed block of the delay and saturation sweeps, every setting of both the same."""
 OUTSIDE_INDEX = 18
 """The seed block of a scenario outside the suite (a user's own :class:`ScenarioSpec`)."""
 
@@ -227,17 +260,49 @@ def check_seed_blocks(scenarios: Iterable[ScenarioSpec], blocks: dict[str, int] 
         raise ValueError(f"SEED_BLOCKS gives one block to several scenarios: {shared}; each needs its own")
     reserved = {name: block for name, block in blocks.items() if block in (MARGIN_INDEX, OUTSIDE_INDEX)}
     if reserved:
-        raise ValueError(f"SEED_BLOCKS {reserved}: blocks {MARGIN_INDEX} (the margin sweeps) and {OUTSIDE_INDEX} "
+        raise ValueError(f"SEED_BLOCKS {reserved}: blocks {MARGIN_INDEX} (the delay and saturation sweeps) and {OUTSIDE_INDEX} "
                          "(scenarios outside the suite) are taken")
 
 
 check_seed_blocks(BENCHMARK_SCENARIOS)
+if any(f"sweep-{quantity}" not in SEED_BLOCKS for quantity in CAMERA_SWEEPS):
+    raise ValueError(f"every camera-arm sweep needs its own seed block in SEED_BLOCKS ('sweep-<quantity>' for each of "
+                     f"{CAMERA_SWEEPS})")
+
+
+def sweep_block(quantity: str) -> int:
+    """The seed block of the margin sweep of ``quantity``: :data:`MARGIN_INDEX` for the delay and
+    saturation sweeps, ``SEED_BLOCKS["sweep-<quantity>"]`` for a camera-arm sweep."""
+    if quantity not in SWEEPS:
+        raise ValueError(f"unknown margin sweep {quantity!r}; known: {', '.join(SWEEPS)}")
+    return SEED_BLOCKS.get(f"sweep-{quantity}", MARGIN_INDEX)
+
+
+def acting_track(spec: ScenarioSpec) -> str:
+    """The track whose agents act on ``spec``: its own, but a margin setting on the camera arm is
+    the realistic track's (its agents read the camera sensor, as there; the delay and saturation
+    sweeps' ideal sensors are the ``"margins"`` track's)."""
+    if spec.track == "margins" and spec.env_id == CAMERA_ENV:
+        return "realistic"
+    return spec.track
+
+
+def _camera_setting(quantity: str, value: float, name: str, description: str, **env_kwargs: Any) -> ScenarioSpec:
+    return ScenarioSpec(name, description, env_kwargs={**env_kwargs, **_CAMERA_IN_VIEW}, track="margins",
+                        env_id=CAMERA_ENV, sweep=(quantity, float(value)))
 
 
 def margin_scenarios() -> tuple[ScenarioSpec, ...]:
-    """The margin sweeps' settings: ``Floating3R-v0`` with the ideal sensors, the target starting
-    inside the view (<= 25 deg), static; the actuators ideal (no friction, no scale error) but for
-    the swept quantity: the command delay (torques at their full limit) or the saturation (no delay)."""
+    """The margin sweeps' settings, each sweep mildest first, the target starting inside the view
+    (<= 25 deg):
+
+    - ``delay``, ``saturation``: ``Floating3R-v0`` with the ideal sensors, the target static; the
+      actuators ideal (no friction, no scale error) but for the swept quantity: the command delay
+      (torques at their full limit) or the saturation (no delay);
+    - ``latency``, ``frame_rate``, ``target_speed``: the realistic camera arm
+      (``Floating3RCamera-v0``, every sensor and actuator at its realistic default) but for the
+      swept quantity: the camera's latency (at 30 frames/s), its frame rate (one frame late), or
+      the angular rate of a circular target (:data:`CIRCLE_ANGLE`)."""
     specs = []
     for delay in MARGIN_DELAYS:
         specs.append(ScenarioSpec(
@@ -253,6 +318,17 @@ def margin_scenarios() -> tuple[ScenarioSpec, ...]:
                                                           "torque_scale": (1.0,) * 3, "viscous_friction": (0.0,) * 3,
                                                           "coulomb_friction": (0.0,) * 3}},
             track="margins", sweep=("saturation", float(saturation))))
+    for latency in MARGIN_LATENCIES:
+        specs.append(_camera_setting("latency", latency, f"latency-{latency}",
+                                     f"camera {latency} frame(s) late at 30 frames/s ({1000 * latency / 30:.0f} ms)",
+                                     sensing={"camera": {"latency_frames": latency}}))
+    for rate in MARGIN_FRAME_RATES:
+        specs.append(_camera_setting("frame_rate", rate, f"frame-rate-{rate:g}",
+                                     f"camera at {rate:g} frames/s, one frame late ({1000 / rate:.0f} ms)",
+                                     sensing={"camera": {"frame_rate": float(rate)}}))
+    for speed in MARGIN_TARGET_SPEEDS:
+        specs.append(_camera_setting("target_speed", speed, f"target-speed-{speed:g}", _motion("circular", speed),
+                                     target_motion="circular", target_angular_speed=float(speed)))
     return tuple(specs)
 
 
@@ -268,10 +344,13 @@ pointing error of ``angle`` is ``PIXELS_PER_RAD tan(angle)`` px from the image c
 
 def episode_seeds(spec: ScenarioSpec, episodes: int, base_seed: int = BENCHMARK_START) -> list[int]:
     """The seeds of ``spec``'s episodes (the module docstring): from its block in
-    :data:`SEED_BLOCKS`; a margin setting uses block :data:`MARGIN_INDEX`, a scenario outside the
-    suite :data:`OUTSIDE_INDEX`."""
+    :data:`SEED_BLOCKS`; a margin setting uses its sweep's block (:func:`sweep_block`), a scenario
+    outside the suite :data:`OUTSIDE_INDEX`."""
     count = spec.episodes if spec.episodes is not None else episodes
-    index = MARGIN_INDEX if spec.track == "margins" else SEED_BLOCKS.get(spec.name, OUTSIDE_INDEX)
+    if spec.track == "margins":
+        index = sweep_block(spec.sweep[0]) if spec.sweep is not None else MARGIN_INDEX
+    else:
+        index = SEED_BLOCKS.get(spec.name, OUTSIDE_INDEX)
     return [base_seed + BENCHMARK_BLOCK * index + i for i in range(count)]
 
 

@@ -303,8 +303,14 @@ def test_seeds_are_disjoint_and_in_the_benchmark_range():
         assert min(seeds) >= 1_000_000 and not seen.intersection(seeds)
         seen.update(seeds)
     assert episode_seeds(BENCHMARK_SCENARIOS[0], 50) == [1_000_000]  # seed examples: one episode
-    margins = [episode_seeds(spec, 40) for spec in bench_scenarios.margin_scenarios()]
-    assert all(seeds == margins[0] for seeds in margins) and not seen.intersection(margins[0])  # one block, its own
+    by_sweep = {}
+    for spec in bench_scenarios.margin_scenarios():
+        by_sweep.setdefault(spec.sweep[0], []).append(episode_seeds(spec, 40))
+    assert all(seeds == margins[0] for margins in by_sweep.values() for seeds in margins)  # a sweep: the same seeds
+    assert by_sweep["delay"][0] == by_sweep["saturation"][0]  # one block for the ideal arm's two
+    for quantity in ("delay", *bench_scenarios.CAMERA_SWEEPS):  # and one of its own for each camera sweep
+        assert not seen.intersection(by_sweep[quantity][0]), quantity
+        seen.update(by_sweep[quantity][0])
 
 
 def test_the_ideal_track_is_the_eight_original_scenarios_and_the_realistic_track_the_camera():
@@ -705,9 +711,13 @@ def test_an_agent_runs_only_on_the_tracks_it_acts_on(tmp_path, monkeypatch):
     assert status == 0
     data = json.loads((tmp_path / "benchmark.json").read_text())
     ran = {(row["agent"], data["scenarios"][row["scenario"]]["track"]) for row in data["results"]}
-    assert ran == {("zero", "ideal"), ("zero", "realistic"), ("zero", "margins"), ("los", "realistic")}
+    assert ran == {("zero", "ideal"), ("zero", "realistic"), ("zero", "margins"), ("los", "realistic"),
+                   ("los", "margins")}
     assert {(c["a"], c["b"], c["scenario"]) for c in data["comparisons"]} == {("zero", "los", "cam-in-view")}
-    assert all(set(sweep["agents"]) == {"zero"} for sweep in data["margins"].values())
+    # the ideal arm's sweeps are the margins track's; the camera arm's are the realistic track's agents'
+    assert {quantity: set(sweep["agents"]) for quantity, sweep in data["margins"].items()} == {
+        "delay": {"zero"}, "saturation": {"zero"}, "latency": {"zero", "los"}, "frame_rate": {"zero", "los"},
+        "target_speed": {"zero", "los"}}
     assert unequal_episodes(data["results"], data["scenarios"]) == []
     markdown = (tmp_path / "benchmark.md").read_text()
     assert "| seed-example-2 | 0 % · " in markdown and " | — |" in markdown.split("## Ideal track: at a glance")[1]
@@ -721,7 +731,7 @@ def test_an_agent_runs_only_on_the_tracks_it_acts_on(tmp_path, monkeypatch):
 # -- the margins and the default run ----------------------------------------------------------------
 
 
-@pytest.mark.slow  # ~15 s: 14 settings x 3 episodes
+@pytest.mark.slow  # ~25 s: up to 29 settings x 3 episodes
 def test_the_margin_sweep_finds_a_known_threshold(tmp_path):
     """A constructed agent that acts only while the delay is <= 2 steps and the saturation >= 0.35:
     the sweep finds exactly those margins, in the JSON and the Markdown."""
@@ -745,7 +755,7 @@ def test_the_margin_sweep_finds_a_known_threshold(tmp_path):
     assert "| zero | **none** | 0 | 0 | — |" in markdown
     assert (tmp_path / "figures" / "margins.png").exists()
     seeds = {(row["agent"], row["scenario"]): [e["seed"] for e in row["per_episode"]] for row in data["results"]
-             if data["scenarios"][row["scenario"]]["track"] == "margins"}
+             if data["scenarios"][row["scenario"]]["sweep"][0] in ("delay", "saturation")}
     assert len(seeds) == 5 + 6 + 2 + 2  # the settings each sweep ran
     assert len({tuple(v) for v in seeds.values()}) == 1  # every setting, every agent: the same episodes
 
@@ -793,8 +803,15 @@ def test_the_default_command_runs_both_tracks_and_the_margins(tmp_path, monkeypa
     assert set(data["agents"]) == set(DEFAULT_AGENTS) and all(info["loaded"] for info in data["agents"].values())
     assert all(row["status"] == "ok" for row in data["results"]), [row["errors"] for row in data["results"]]
     assert unequal_episodes(data["results"], data["scenarios"]) == []
-    assert len(data["comparisons"]) == 6 * 17 and set(data["margins"]) == {"delay", "saturation"}
+    assert len(data["comparisons"]) == 6 * 17
+    assert list(data["margins"]) == ["delay", "saturation", "latency", "frame_rate", "target_speed"]
+    # the default run's learned agent (PPO) against the best observation-only classical law: every realistic scenario
+    found = data["learned_vs_classical"]
+    assert set(found["best"]["realistic"]) == {s.name for s in bench_scenarios.REALISTIC_SCENARIOS}
+    learned = [label for label, info in data["agents"].items() if info["learned"]]
+    assert learned and {(c["a"], c["scenario"]) for c in found["comparisons"] if c["family"] == "realistic"} == {
+        (label, s.name) for label in learned for s in bench_scenarios.REALISTIC_SCENARIOS}
     markdown = (tmp_path / "runs" / "benchmark" / "benchmark.md").read_text()
     for heading in ("## Ideal track: at a glance", "## Realistic track: at a glance", "## Margins",
-                    "## Paired comparisons"):
+                    "## Learned agents against the best observation-only classical law", "## Paired comparisons"):
         assert heading in markdown

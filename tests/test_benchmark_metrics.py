@@ -240,6 +240,67 @@ def test_margins_read_the_sweep_rows():
     assert result["saturation"]["agents"]["A"]["margin"] == min(s.sweep[1] for s in specs if s.sweep[0] == "saturation")
 
 
+def _summarised(agent, successes, error, scenario):
+    """A result row with its per-episode outcomes and the two summaries best_classical reads."""
+    row = _row(agent, successes, [error] * len(successes), scenario)
+    row["metrics"] = {"success_rate": {"value": float(np.mean(successes))},
+                      "final_error_median_deg": {"value": error}}
+    return row
+
+
+MARKS = {"prop": {"learned": False, "privileged": False}, "pd": {"learned": False, "privileged": False},
+         "priv": {"learned": False, "privileged": True}, "ppo": {"learned": True, "privileged": False},
+         "gone": {"learned": None, "privileged": None}}
+
+
+def test_the_best_observation_only_classical_law_is_chosen_per_scenario_by_success():
+    """Among the classical, non-privileged agents (the privileged one is better, the learned one
+    too, an unloaded one has no marks): the highest success, ties to the smaller median error,
+    then to the earlier agent; a scenario none of them ran is left out."""
+    from f3r_bench.compare import best_classical, learned_agents, observation_only_classical
+
+    assert observation_only_classical(MARKS) == ["prop", "pd"] and learned_agents(MARKS) == ["ppo"]
+    rows = [_summarised("prop", [True] * 6 + [False] * 4, 0.2, "x"), _summarised("pd", [True] * 8 + [False] * 2, 0.3, "x"),
+            _summarised("priv", [True] * 10, 0.01, "x"), _summarised("ppo", [True] * 10, 0.01, "x"),
+            _summarised("prop", [True] * 5 + [False] * 5, 0.4, "y"), _summarised("pd", [True] * 5 + [False] * 5, 0.2, "y"),
+            _summarised("prop", [False] * 10, 5.0, "z"), _summarised("pd", [False] * 10, 5.0, "z"),
+            _summarised("ppo", [True] * 10, 0.01, "w")]
+    best = best_classical(rows, MARKS, ["x", "y", "z", "w"])
+    assert {name: entry["agent"] for name, entry in best.items()} == {"x": "pd", "y": "pd", "z": "prop"}
+    assert best["x"]["success_rate"] == 0.8 and best["x"]["candidates"] == {"prop": 0.6, "pd": 0.8}
+
+
+def test_each_learned_agent_is_paired_with_the_best_classical_law_and_holm_runs_per_family():
+    """The learned agent against each scenario's best classical law on the same episodes (McNemar
+    of the discordant episodes), Holm over that agent's tests within one family: the realistic
+    track's two scenarios together, the sweep's one setting alone."""
+    from f3r_bench.compare import against_best_classical
+
+    rows = [  # x: ppo wins 7 discordant episodes (p = 2/2^7); y: 5 (p = 2/2^5); s1: 7 again
+        _summarised("ppo", [True] * 20, 0.01, "x"), _summarised("prop", [True] * 13 + [False] * 7, 0.1, "x"),
+        _summarised("pd", [True] * 10 + [False] * 10, 0.1, "x"),
+        _summarised("ppo", [True] * 20, 0.01, "y"), _summarised("pd", [True] * 15 + [False] * 5, 0.1, "y"),
+        _summarised("ppo", [True] * 20, 0.01, "s1"), _summarised("prop", [True] * 13 + [False] * 7, 0.1, "s1"),
+    ]
+    found = against_best_classical(rows, MARKS, {"realistic": ["x", "y"], "margins/latency": ["s1", "s2"]},
+                                   bootstrap=200)
+    assert {family: {name: entry["agent"] for name, entry in best.items()} for family, best in found["best"].items()} \
+        == {"realistic": {"x": "prop", "y": "pd"}, "margins/latency": {"s1": "prop"}}
+    tests = {(c["family"], c["scenario"]): c for c in found["comparisons"]}
+    assert list(tests) == [("realistic", "x"), ("realistic", "y"), ("margins/latency", "s1")]
+    x, y, s1 = tests.values()
+    assert (x["a"], x["b"], x["best_classical"]) == ("ppo", "prop", "prop") and y["b"] == "pd"
+    assert (x["success"]["a_only"], x["success"]["b_only"]) == (7, 0) and x["success"]["p_value"] == pytest.approx(2 / 2 ** 7)
+    assert y["success"]["p_value"] == pytest.approx(2 / 2 ** 5)
+    # Holm over the realistic pair: 2/128 * 2 and max(that, 2/32 * 1) = 0.0625; the sweep's single test: unadjusted
+    assert x["success"]["p_value_holm"] == pytest.approx(4 / 128) and x["success"]["decided_holm"]
+    assert y["success"]["p_value_holm"] == pytest.approx(2 / 32) and not y["success"]["decided_holm"]
+    assert s1["success"]["p_value_holm"] == pytest.approx(2 / 128) and s1["success"]["decided_holm"]
+    assert x["success"]["better"] == "ppo"
+    none = against_best_classical(rows, {k: v for k, v in MARKS.items() if k != "ppo"}, {"realistic": ["x"]})
+    assert none["comparisons"] == [] and none["best"]["realistic"]["x"]["agent"] == "prop"
+
+
 # ---------------------------------------------------------------------------------------------
 # metrics: input checks name the parameter
 

@@ -1,10 +1,12 @@
 """The margin sweeps (f3r_bench.scenarios.margin_scenarios, f3r_bench.runner._run_sweep,
-f3r_bench.compare.margins): each setting's actuators ideal but for the swept quantity, the sweep
-stopping after two settings in a row below the margin's rate, and what the report keeps of a sweep
-that stopped."""
+f3r_bench.compare.margins): each delay or saturation setting's actuators ideal but for the swept
+quantity, each camera-arm setting (latency, frame rate, target speed) the realistic arm but for
+it, each sweep's seeds, the sweep stopping after two settings in a row below the margin's rate, the
+margins computed from the rows, and what the report keeps of a sweep that stopped."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import gymnasium
@@ -14,7 +16,17 @@ import pytest
 import f3r_env  # noqa: F401  (registers the envs)
 from agents.evaluation import EpisodeResult
 from f3r_bench import runner
-from f3r_bench.scenarios import MARGIN_DELAYS, MARGIN_SATURATIONS, MARGIN_SUCCESS, margin_scenarios
+from f3r_bench.scenarios import (
+    CAMERA_SWEEPS,
+    MARGIN_DELAYS,
+    MARGIN_FRAME_RATES,
+    MARGIN_LATENCIES,
+    MARGIN_SATURATIONS,
+    MARGIN_SUCCESS,
+    MARGIN_TARGET_SPEEDS,
+    acting_track,
+    margin_scenarios,
+)
 from f3r_env.actuation import ActuationConfig
 from f3r_env.params import Params
 
@@ -129,7 +141,7 @@ def test_the_report_keeps_the_settings_run_and_marks_the_rest_not_run(scripted, 
     saturation = report["margins"]["saturation"]["agents"]["zero"]
     assert saturation["success_rate"] == [1.0, 1.0, 1.0, 1.0, 0.0, 1.0, 0.0] and saturation["margin"] == 0.35
     rows = {row["scenario"] for row in report["results"] if row["scenario"].startswith(("delay", "saturation"))}
-    assert rows == {spec.name for spec in margin_scenarios()} - {"delay-6", "delay-8"}
+    assert rows == {spec.name for spec in _sweep("delay") + _sweep("saturation")} - {"delay-6", "delay-8"}
     markdown = (tmp_path / "benchmark.md").read_text()
     assert "| zero | **2** | 100 | 100 | 100 | 50 | 80 | — | — |" in markdown
     assert "| zero | **0.35** | 100 | 100 | 100 | 100 | 0 | 100 | 0 |" in markdown
@@ -148,3 +160,144 @@ def test_a_setting_without_results_ends_the_margin_there():
     result = margins(rows, _sweep("delay"), ["A"])["delay"]["agents"]["A"]
     assert result["success_rate"] == [1.0, None, 1.0, 1.0, None, None, None]
     assert result["margin"] == 0 and result["episodes"] == [10, 0, 10, 10, 0, 0, 0]
+
+
+# -- the camera arm's sweeps: the camera's latency and frame rate, the target's speed ------------------
+
+
+@pytest.mark.parametrize("quantity, values", [
+    ("latency", MARGIN_LATENCIES), ("frame_rate", MARGIN_FRAME_RATES), ("target_speed", MARGIN_TARGET_SPEEDS),
+])
+def test_each_camera_setting_is_the_realistic_arm_but_for_the_swept_quantity(quantity, values):
+    """The env a camera-arm setting builds: Floating3RCamera-v0 with every sensor and actuator at its
+    realistic default (the "camera" sensing preset, the "realistic" actuation) but for the swept
+    field, the target starting in view; the target static but in the target-speed sweep, where it
+    goes round its circle at the swept rate."""
+    from f3r_env.sensing import SENSING_PRESETS
+
+    specs = _sweep(quantity)
+    assert [spec.sweep[1] for spec in specs] == [float(v) for v in values] and specs
+    realistic = gymnasium.make("Floating3RCamera-v0").unwrapped
+    for spec in specs:
+        assert spec.track == "margins" and spec.env_id == "Floating3RCamera-v0" and acting_track(spec) == "realistic"
+        assert spec.mismatch == 0 and spec.impulse is None and spec.start is None
+        env = gymnasium.make(spec.env_id, **spec.env_kwargs)
+        try:
+            _, info = env.reset(seed=3)
+            base = env.unwrapped
+            camera = SENSING_PRESETS["camera"].camera
+            if quantity == "latency":
+                camera = camera.replace(latency_frames=int(spec.sweep[1]))
+            elif quantity == "frame_rate":
+                camera = camera.replace(frame_rate=spec.sweep[1])
+            assert base.sensing == SENSING_PRESETS["camera"].replace(camera=camera)
+            assert base.actuation == realistic.actuation
+            assert base.target_motion == ("circular" if quantity == "target_speed" else "static")
+            if quantity == "target_speed":
+                assert base.target_angular_speed == spec.sweep[1]
+            assert math.degrees(info["pointing_angle"]) <= 25.0 + 1e-9
+        finally:
+            env.close()
+    realistic.close()
+
+
+def test_each_camera_sweep_has_a_seed_block_of_its_own():
+    """Every setting of a sweep runs the same episodes; each camera sweep's are its own block's,
+    apart from the delay and saturation sweeps' block 17 (whose seeds do not move) and from every
+    suite scenario's."""
+    from f3r_bench.scenarios import BENCHMARK_SCENARIOS, SEED_BLOCKS, episode_seeds, sweep_block
+
+    suite = {seed for spec in BENCHMARK_SCENARIOS for seed in episode_seeds(spec, 100)}
+    firsts = {}
+    for quantity in ("delay", "saturation", *CAMERA_SWEEPS):
+        seeds = {tuple(episode_seeds(spec, 40)) for spec in _sweep(quantity)}
+        assert len(seeds) == 1, quantity
+        (firsts[quantity],) = seeds
+        assert not suite.intersection(firsts[quantity]), quantity
+    assert firsts["delay"] == firsts["saturation"] == tuple(range(2_700_000, 2_700_040))
+    camera = [firsts[q] for q in CAMERA_SWEEPS]
+    assert len({seeds[0] for seeds in camera}) == 3 and not set(camera[0]) & set(firsts["delay"])
+    assert [sweep_block(q) for q in CAMERA_SWEEPS] == [SEED_BLOCKS[f"sweep-{q}"] for q in CAMERA_SWEEPS] == [19, 20, 21]
+    with pytest.raises(ValueError, match="unknown margin sweep 'speed'.*target_speed"):
+        sweep_block("speed")
+
+
+def test_a_camera_sweeps_margin_is_computed_from_its_rows():
+    """compare.margins on each camera sweep's rows: the largest latency and target speed, the
+    smallest frame rate, that holds there and at every milder setting."""
+    from f3r_bench.compare import margins
+
+    def row(name, rate):
+        return {"agent": "A", "scenario": name, "episodes": 10,
+                "metrics": {"success_rate": {"value": rate, "ci_low": rate, "ci_high": rate}}}
+
+    rates = {"latency": [1.0, 0.9, 0.8, 1.0, 0.0], "frame_rate": [1.0, 1.0, 1.0, 0.5, 0.0],
+             "target_speed": [0.8, 1.0, 1.0, 1.0, 1.0]}
+    specs = [spec for q in CAMERA_SWEEPS for spec in _sweep(q)]
+    rows = [row(spec.name, rate) for q in CAMERA_SWEEPS for spec, rate in zip(_sweep(q), rates[q])]
+    result = margins(rows, specs, ["A"])
+    assert list(result) == list(CAMERA_SWEEPS)
+    assert result["latency"]["values"] == [1.0, 2.0, 3.0, 4.0, 6.0] and result["latency"]["agents"]["A"]["margin"] == 2
+    assert result["frame_rate"]["agents"]["A"]["margin"] == 15  # 30, 20, 15 held; 10 not
+    assert result["target_speed"]["agents"]["A"]["margin"] is None  # not at the mildest
+    assert result["frame_rate"]["scenarios"] == ["frame-rate-30", "frame-rate-20", "frame-rate-15", "frame-rate-10",
+                                                 "frame-rate-5"]
+
+
+def test_a_scripted_run_reports_the_camera_sweeps_and_skips_privileged_agents_on_camera_properties(scripted, tmp_path):
+    """A whole (fast, scripted) run with an observation-only, a privileged and a learned agent: the
+    camera sweeps' margins in the JSON and the Markdown; the privileged agent runs the target-speed
+    sweep but not the latency and frame-rate sweeps (it does not read the camera), and the realistic-
+    only agents (``realistic`` tracks) run the camera sweeps but not the ideal arm's."""
+    from f3r_bench import config as bench_config
+    from f3r_bench.config import Config
+    from f3r_bench.run import run_benchmark
+    from f3r_bench.scenarios import parse_scenarios
+
+    scripted({"latency-3": 5, "latency-4": 5, "frame-rate-10": 0, "frame-rate-5": 0, "target-speed-0.4": 8,
+              "target-speed-0.5": 0, "delay-0": 0, "delay-1": 0, "saturation-1": 0, "saturation-0.7": 0})
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(bench_config.AGENT_TRACKS, "_bench_agents:LearnedZero", ("realistic",))
+        config = Config(agents=[("zero", "_bench_agents:ZeroAgent"), ("priv", "_bench_agents:PrivilegedZero"),
+                                ("learned", "_bench_agents:LearnedZero")],
+                        scenarios=parse_scenarios(["seed-example-2"]), margins=True, margin_episodes=10, out=tmp_path,
+                        workers=1, figures=True, frames=False, progress=False, bootstrap=100)
+        report = run_benchmark(config)
+    data = json.loads((tmp_path / "benchmark.json").read_text())
+    margins = data["margins"]
+    assert list(margins) == ["delay", "saturation", *CAMERA_SWEEPS]
+    assert set(margins["delay"]["agents"]) == {"zero", "priv"}  # the learned one acts on the realistic track only
+    assert set(margins["latency"]["agents"]) == set(margins["frame_rate"]["agents"]) == {"zero", "learned"}
+    assert set(margins["target_speed"]["agents"]) == {"zero", "priv", "learned"}
+    zero = {q: margins[q]["agents"]["zero"] for q in CAMERA_SWEEPS}
+    assert zero["latency"]["success_rate"] == [1.0, 1.0, 0.5, 0.5, None] and zero["latency"]["margin"] == 2
+    assert zero["frame_rate"]["success_rate"] == [1.0, 1.0, 1.0, 0.0, 0.0] and zero["frame_rate"]["margin"] == 15
+    assert zero["target_speed"]["margin"] == 0.3 and margins["target_speed"]["agents"]["priv"]["margin"] == 0.3
+    ran = {(row["agent"], row["scenario"]) for row in data["results"]}
+    assert ("priv", "target-speed-0.1") in ran and not any(a == "priv" and s.startswith(("latency", "frame-rate"))
+                                                           for a, s in ran)
+    assert data["scenarios"]["latency-2"]["seeds"] == [2_900_000, 2_900_009]
+    assert data["scenarios"]["target-speed-0.5"]["sweep"] == ["target_speed", 0.5]
+    markdown = (tmp_path / "benchmark.md").read_text()
+    assert "| Agent | Largest camera latency (frames of 33.3 ms) | latency 1 | latency 2 |" in markdown
+    assert "| zero | **2** | 100 | 100 | 50 | 50 | — |" in markdown
+    assert "| zero | **15** | 100 | 100 | 100 | 0 | 0 |" in markdown
+    assert "| Agent | Smallest frame rate (frames/s) | frame rate 30 | frame rate 20 |" in markdown
+    assert "| zero | **0.3** | 100 | 100 | 100 | 80 | 0 |" in markdown
+    assert (tmp_path / "figures" / "margins.png").exists() and report["figures"]
+    # the learned agent against the best observation-only classical law, per setting it ran (not the ideal arm's)
+    found = data["learned_vs_classical"]
+    assert found["best"]["margins/latency"]["latency-3"] == {"agent": "zero", "success_rate": 0.5,
+                                                              "candidates": {"zero": 0.5}}
+    assert found["best"]["margins/delay"]["delay-0"]["agent"] == "zero"
+    compared = {(c["family"], c["scenario"]) for c in found["comparisons"]}
+    assert compared == {(f"margins/{q}", name) for q in CAMERA_SWEEPS for name in ran_names(data, "learned", q)}
+    assert all(c["a"] == "learned" and c["b"] == "zero" and c["success"]["p_value"] == 1.0 for c in found["comparisons"])
+    assert "## Learned agents against the best observation-only classical law" in markdown
+    assert "| latency sweep | latency-3 | zero | learned-zero | 50 / 50 | 0 / 0 | 1 | 1 | no |" in markdown
+
+
+def ran_names(data, agent, quantity):
+    """The settings of ``quantity``'s sweep that ``agent`` ran (its rows in the report)."""
+    names = set(data["margins"][quantity]["scenarios"])
+    return {row["scenario"] for row in data["results"] if row["agent"] == agent and row["scenario"] in names}

@@ -53,7 +53,11 @@ def test_a_scenarios_seeds_are_those_of_its_name():
     assert scenarios.episode_seeds(by_name["tumbling"], 3) == [1_500_000, 1_500_001, 1_500_002]
     assert scenarios.episode_seeds(by_name["seed-example-2"], 40) == [1_100_000]  # one deterministic episode
     assert scenarios.episode_seeds(by_name["cam-mismatch"], 2, base_seed=7) == [7 + 15 * 100_000, 7 + 15 * 100_000 + 1]
-    assert {scenarios.episode_seeds(spec, 1)[0] for spec in scenarios.margin_scenarios()} == {2_700_000}
+    first = {}  # each margin sweep's first seed: the delay and saturation sweeps' block 17, each camera sweep its own
+    for spec in scenarios.margin_scenarios():
+        first.setdefault(spec.sweep[0], set()).add(scenarios.episode_seeds(spec, 1)[0])
+    assert first == {"delay": {2_700_000}, "saturation": {2_700_000}, "latency": {2_900_000},
+                     "frame_rate": {3_000_000}, "target_speed": {3_100_000}}
     assert scenarios.episode_seeds(scenarios.ScenarioSpec("mine", "a user's own"), 1) == [2_800_000]
 
 
@@ -63,7 +67,10 @@ def test_the_reference_runs_seeds_are_todays():
     reference = json.loads((Path(__file__).resolve().parents[1] / "results" / "benchmark.json").read_text())
     base = reference["meta"]["base_seed"]
     specs = {spec.name: spec for spec in (*scenarios.BENCHMARK_SCENARIOS, *scenarios.margin_scenarios())}
-    assert set(reference["scenarios"]) == set(specs)
+    camera_sweeps = {spec.name for spec in scenarios.margin_scenarios() if spec.sweep[0] in scenarios.CAMERA_SWEEPS}
+    # every scenario is in the reference run, but the camera-arm sweeps, which a reference run recorded before
+    # them lacks (they have blocks of their own, so nothing recorded moved)
+    assert set(reference["scenarios"]) <= set(specs) and set(specs) - set(reference["scenarios"]) <= camera_sweeps
     for name, recorded in reference["scenarios"].items():
         first, last = recorded["seeds"]
         assert scenarios.episode_seeds(specs[name], last - first + 1, base) == list(range(first, last + 1)), name
@@ -72,22 +79,24 @@ def test_the_reference_runs_seeds_are_todays():
 def test_reordering_or_inserting_scenarios_moves_no_seeds(monkeypatch):
     before = {spec.name: scenarios.episode_seeds(spec, 5) for spec in scenarios.BENCHMARK_SCENARIOS}
     new = scenarios.ScenarioSpec("inserted", "a new scenario at the front")
-    monkeypatch.setitem(scenarios.SEED_BLOCKS, "inserted", 19)
+    monkeypatch.setitem(scenarios.SEED_BLOCKS, "inserted", 22)
     reordered = (new, *reversed(scenarios.BENCHMARK_SCENARIOS))
     scenarios.check_seed_blocks(reordered)
     monkeypatch.setattr(scenarios, "BENCHMARK_SCENARIOS", reordered)
     assert {spec.name: scenarios.episode_seeds(spec, 5) for spec in reordered[1:]} == before
-    assert scenarios.episode_seeds(new, 2) == [2_900_000, 2_900_001]
+    assert scenarios.episode_seeds(new, 2) == [3_200_000, 3_200_001]
 
 
 def test_a_scenario_without_a_block_or_a_shared_block_is_refused():
     suite = scenarios.BENCHMARK_SCENARIOS
-    with pytest.raises(ValueError, match=r"\['new-one'\] have no seed block.*SEED_BLOCKS.*19 onward"):
+    with pytest.raises(ValueError, match=r"\['new-one'\] have no seed block.*SEED_BLOCKS.*22 onward"):
         scenarios.check_seed_blocks((*suite, scenarios.ScenarioSpec("new-one", "x")))
     shared = {**scenarios.SEED_BLOCKS, "new-one": 4}
     with pytest.raises(ValueError, match=r"one block to several scenarios: \{4: \['moving-circular', 'new-one'\]\}"):
         scenarios.check_seed_blocks((*suite, scenarios.ScenarioSpec("new-one", "x")), shared)
-    with pytest.raises(ValueError, match=r"blocks 17 \(the margin sweeps\) and 18"):
+    with pytest.raises(ValueError, match=r"one block to several scenarios: \{19: \['sweep-latency', 'new-one'\]\}"):
+        scenarios.check_seed_blocks(suite, {**scenarios.SEED_BLOCKS, "new-one": 19})  # a camera sweep's block
+    with pytest.raises(ValueError, match=r"blocks 17 \(the delay and saturation sweeps\) and 18"):
         scenarios.check_seed_blocks(suite, {**scenarios.SEED_BLOCKS, "new-one": 17})
     with pytest.raises(ValueError, match=r"SEED_BLOCKS\['new-one'\] must be a whole number >= 0, got -1"):
         scenarios.check_seed_blocks(suite, {**scenarios.SEED_BLOCKS, "new-one": -1})
