@@ -9,6 +9,15 @@ and registers them in one go. It also registers the action-interface variants of
 the same envs with the reward and observation of :data:`V1_DEFAULTS`, the ones to learn on), and
 ``Floating3RCameraCameraRate-v1`` (``Floating3RCamera-v1`` on the camera-rate interface). This
 package never imports torch.
+
+The package holds the env, its models and its interfaces: :mod:`~f3r_env.params`,
+:mod:`~f3r_env.model`, :mod:`~f3r_env.geometry`, :mod:`~f3r_env.observation`,
+:mod:`~f3r_env.sensing`, :mod:`~f3r_env.actuation`, :mod:`~f3r_env.env`,
+:mod:`~f3r_env.interfaces` (with :mod:`~f3r_env.camera_rate`), :mod:`~f3r_env.checks` and
+:mod:`~f3r_env.headless`. How episodes are judged (metrics, seeds, the scenarios' wrappers) and
+measurements kept is :mod:`f3r_eval`; the validation run is :mod:`f3r_validate`. Neither is
+imported here; their old paths in this package (``f3r_env.metrics``, ``f3r_env.validate``, ...)
+are aliases kept for existing imports.
 """
 
 import warnings

@@ -465,7 +465,7 @@ def test_documented_test_counts_are_what_pytest_collects():
 
 RANGED_COMMANDS = {
     "benchmark.py": "f3r_bench.cli:main",
-    "python -m f3r_env.validate": "f3r_env.validate:main",
+    "python -m f3r_validate": "f3r_validate.run:main",
     "python -m agents.pointing": "agents.pointing:main",
     "python -m agents.cost": "agents.cost:main",
     "python -m agents.ppo": "agents.ppo:main",
