@@ -76,7 +76,7 @@ def paired_bootstrap(differences: Sequence[float], statistic=np.median, n_resamp
     """``{"value", "ci_low", "ci_high", "n"}``: ``statistic`` of the per-episode paired
     ``differences`` and its percentile-bootstrap interval (episodes resampled with replacement,
     from ``numpy.random.default_rng(seed)``)."""
-    from f3r_env.metrics import summarize
+    from f3r_eval.metrics import summarize
 
     return summarize(np.asarray(differences, dtype=float), statistic, confidence, n_resamples, seed)
 

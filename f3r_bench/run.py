@@ -15,8 +15,8 @@ from f3r_bench import aggregate as _aggregate
 from f3r_bench import compare, figures, output, report, runner
 from f3r_bench.config import Config
 from f3r_bench.scenarios import acting_track, episode_seeds
-from f3r_env.machine import machine_info
-from f3r_env.seeds import BENCHMARK_BLOCK
+from f3r_eval.machine import machine_info
+from f3r_eval.seeds import BENCHMARK_BLOCK
 
 __all__ = ["run_benchmark"]
 

@@ -74,7 +74,7 @@ def _make_env(spec: ScenarioSpec, seed: int, render: bool = False, size: int = 1
     import gymnasium
 
     import f3r_env  # noqa: F401  (registers Floating3R-v0)
-    from f3r_env.wrappers import BaseImpulse, NominalModelView
+    from f3r_eval.wrappers import BaseImpulse, NominalModelView
 
     kwargs = dict(spec.env_kwargs)
     if spec.mismatch > 0:

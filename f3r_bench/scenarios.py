@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
-from f3r_env.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 from f3r_env.sensing import EPISODE_S
+from f3r_eval.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 
 __all__ = ["ScenarioSpec", "TRACKS", "IDEAL_SCENARIOS", "REALISTIC_SCENARIOS", "BENCHMARK_SCENARIOS",
            "MARGIN_DELAYS", "MARGIN_SATURATIONS", "MARGIN_LATENCIES", "MARGIN_FRAME_RATES",
