@@ -1,9 +1,11 @@
 """Benchmark: learned (PPO) against classical pointing on Floating3R, ideal and realistic tracks.
 
 Runs every agent on two tracks of scenarios (the ideal env, and the realistic camera arm of
-``Floating3RCamera-v0``) and the margin sweeps (command delay, torque saturation), episodes in
-parallel, compares the agents pair by pair on the same episodes, and writes a report a person can
-look at: ``benchmark.md`` (tables), ``benchmark.json`` (the same numbers, plus every episode) and
+``Floating3RCamera-v0``) and the margin sweeps (command delay and torque saturation on the ideal
+arm; the camera's latency and frame rate and the target's speed on the camera arm), episodes in
+parallel, compares the agents pair by pair on the same episodes (and each learned agent with the
+best observation-only classical law of each realistic scenario and margin setting), and writes a
+report a person can look at: ``benchmark.md`` (tables), ``benchmark.json`` (the same numbers, plus every episode) and
 ``figures/``, in ``runs/benchmark/`` (git-ignored) unless ``--out`` names another folder;
 ``--reference`` refreshes the committed reference run in ``results/`` (what the README quotes)::
 
