@@ -7,12 +7,12 @@ The configuration is the ``[tool.mutmut]`` table of pyproject.toml: the files th
 (``only_mutate``) and the tests that may run (``pytest_add_cli_args_test_selection``, the fast
 subset ``-m "not slow" -x``). mutmut records which of those tests call each function and runs only
 them against that function's mutants. This script runs the mutants of the chosen modules (names
-as in ``f3r_env/<name>.py``; default: every module of ``only_mutate``), then prints per module the
+as in ``f3r_env/<name>.py`` or ``f3r_eval/metrics.py``; default: every module of ``only_mutate``), then prints per module the
 killed / survived / timeout / no-test counts, the kill rate of the non-equivalent mutants, and the
 diff of every survivor that is not argued equivalent.
 
 Equivalent mutants (they cannot change behaviour) are the mutant names written in backticks in
-the "Equivalent mutants" section of results/mutation.md; the names (``f3r_env.<module>.x_<function>
+the "Equivalent mutants" section of results/mutation.md; the names (``<package>.<module>.x_<function>
 __mutmut_<k>``) hold for the source they were generated from, so a changed module needs its
 equivalents checked again. Exit status: 0 if every reported module kills at least ``--target``
 of its non-equivalent mutants, 1 if not, 2 on bad arguments.
@@ -38,10 +38,15 @@ EQUIVALENTS_DOC = ROOT / "results" / "mutation.md"
 STATUSES = ("killed", "survived", "equivalent", "timeout", "no tests", "other", "not run")
 
 
+def configured_files() -> dict[str, str]:
+    """``{module name: its package}`` (``{"metrics": "f3r_eval", ...}``) of the ``only_mutate`` files in pyproject.toml."""
+    table = tomllib.loads((ROOT / "pyproject.toml").read_text("utf-8"))["tool"]["mutmut"]
+    return {Path(pattern).stem: Path(pattern).parent.name for pattern in table["only_mutate"]}
+
+
 def configured_modules() -> list[str]:
     """Module names (``metrics``, ...) of the ``only_mutate`` files in pyproject.toml."""
-    table = tomllib.loads((ROOT / "pyproject.toml").read_text("utf-8"))["tool"]["mutmut"]
-    return [Path(pattern).stem for pattern in table["only_mutate"]]
+    return list(configured_files())
 
 
 def mutmut_command() -> list[str]:
@@ -61,12 +66,12 @@ def equivalent_names(doc: Path = EQUIVALENTS_DOC) -> set[str]:
     match = re.search(r"^## Equivalent mutants\b(.*?)(?=^## |\Z)", text, flags=re.M | re.S)
     if match is None:
         return set()
-    return set(re.findall(r"`(f3r_env\.[\w.ǁ]+__mutmut_\d+)`", match.group(1)))
+    return set(re.findall(r"`(f3r_\w+\.[\w.ǁ]+__mutmut_\d+)`", match.group(1)))
 
 
 def results(module: str) -> dict[str, str]:
-    """``{mutant name: status}`` of one module from mutmut's record (mutants/f3r_env/<module>.py.meta)."""
-    meta = ROOT / "mutants" / "f3r_env" / f"{module}.py.meta"
+    """``{mutant name: status}`` of one module from mutmut's record (mutants/<package>/<module>.py.meta)."""
+    meta = ROOT / "mutants" / configured_files()[module] / f"{module}.py.meta"
     if not meta.exists():
         return {}
     exit_codes = json.loads(meta.read_text("utf-8"))["exit_code_by_key"]
@@ -127,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
             wanted = {"not checked"} if args.resume else {"survived", "no tests"}
             patterns = [name for module in modules for name, status in results(module).items() if status in wanted]
         else:
-            patterns = [f"f3r_env.{module}.*" for module in modules]
+            patterns = [f"{configured_files()[module]}.{module}.*" for module in modules]
         # One BLAS thread: a forked mutant process inherits OpenBLAS's thread pool locked and can
         # hang in np.linalg forever (asleep, so mutmut's CPU-time limit never fires).
         single_thread = {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
