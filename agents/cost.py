@@ -1,7 +1,7 @@
 """Measured per-step cost of each classical agent: microseconds per ``predict`` call.
 
 ``python -m agents.cost [--steps N]`` runs each agent in closed loop on the default env
-(seeds from 10_000, :data:`f3r_env.seeds.TUNING`, the classical agents' range) and times only the ``predict`` calls
+(seeds from 10_000, :data:`f3r_eval.seeds.TUNING`, the classical agents' range) and times only the ``predict`` calls
 (``time.perf_counter``), printing a Markdown table: median and mean us per call. The env's
 own step time is printed for scale. Results depend on the machine; say which when quoting them.
 """

@@ -5,7 +5,7 @@ the sample times (``info["time"]``, t = 0 at the reset) and the pointing angles 
 (``info["pointing_angle"]``; a diverged step is not recorded), the return, the largest action
 and whether every action was finite, and, where asked for, the applied joint torques, the base's
 angular velocity, the seed's errors, eye-camera frames and the agent's compute time. The metrics
-taken from a result are :mod:`f3r_env.metrics`' with its constants, one definition for all.
+taken from a result are :mod:`f3r_eval.metrics`' with its constants, one definition for all.
 
 :class:`EpisodeRecorder` does the recording, and one driver steps the envs through it:
 :func:`run_lockstep`, an agent (:class:`agents.base.Agent`) on one env per episode, the episodes
@@ -23,7 +23,7 @@ episode (a batch of one, the agent called with one observation). Everything else
 
 Both return :class:`EvaluationSummary` (:func:`summarize_episodes`) where a summary is wanted:
 per-episode arrays (final error, success, settling time, steady error, ...) and the statistics
-the PPO and classical reports quote. (:func:`f3r_env.metrics.summarize` is another thing: one
+the PPO and classical reports quote. (:func:`f3r_eval.metrics.summarize` is another thing: one
 statistic over episodes with its bootstrap confidence interval.)
 """
 
@@ -114,7 +114,7 @@ class EpisodeResult:
 
     def pointing_metrics(self) -> tuple[float, bool, float, float]:
         """``(final error [deg], success, settling time [s], RMS error over the final window
-        [deg])`` (:func:`f3r_env.metrics.pointing_metrics`); an episode that diverged or failed,
+        [deg])`` (:func:`f3r_eval.metrics.pointing_metrics`); an episode that diverged or failed,
         or has no samples, counts as a failure at :data:`FAILED_ANGLE_DEG`."""
         if not self.completed or len(self.angle) == 0:
             return FAILED_ANGLE_DEG, False, math.inf, FAILED_ANGLE_DEG
@@ -268,7 +268,7 @@ def run_lockstep(agent: Agent, envs: Sequence[Any], seeds: Sequence[int | None],
         agent: reset with ``shown[i]`` (default ``envs[i]``) for each episode, after the envs' resets.
         envs: the envs (left open).
         seeds, options: the resets' (``options`` None: none for any).
-        shown: what the agent is shown of each env (e.g. :class:`f3r_env.wrappers.NominalModelView`).
+        shown: what the agent is shown of each env (e.g. :class:`f3r_eval.wrappers.NominalModelView`).
         batch: step the episodes in lockstep with batched ``predict`` calls (module docstring).
         torques, base_rate, seed_errors: the optional records of :class:`EpisodeRecorder`.
         frame_times: episode times [s] at which to grab eye-camera and external frames (the envs
@@ -448,22 +448,22 @@ class EvaluationSummary:
 
     @property
     def final_error_deg(self) -> np.ndarray:
-        """The pointing angle at each episode's end [deg] (:func:`f3r_env.metrics.final_value`)."""
+        """The pointing angle at each episode's end [deg] (:func:`f3r_eval.metrics.final_value`)."""
         return self._columns[0]
 
     @property
     def held(self) -> np.ndarray:
-        """Success per episode (:func:`f3r_env.metrics.success`: reached and held)."""
+        """Success per episode (:func:`f3r_eval.metrics.success`: reached and held)."""
         return self._columns[1]
 
     @property
     def settle_time_s(self) -> np.ndarray:
-        """Settling time per episode [s] (:func:`f3r_env.metrics.settling_time`; inf if never)."""
+        """Settling time per episode [s] (:func:`f3r_eval.metrics.settling_time`; inf if never)."""
         return self._columns[2]
 
     @property
     def steady_error_deg(self) -> np.ndarray:
-        """RMS pointing angle over the final window per episode [deg] (:func:`f3r_env.metrics.rms_over_window`)."""
+        """RMS pointing angle over the final window per episode [deg] (:func:`f3r_eval.metrics.rms_over_window`)."""
         return self._columns[3]
 
     @property

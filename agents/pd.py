@@ -45,7 +45,7 @@ prints every row) both seed examples reach ``|error1|, |error2| < 1e-3`` and sta
 from ``SETTLING_TIME`` = 5 s on (:func:`error_settle_time`; measured: example 1 from 3.22 s,
 example 2 from 2.88 s), with every torque within its limit (the law clips them; tau1, tau2
 saturate at 1 N m early on). :func:`error_settle_time` is this module's own criterion on the
-seed's errors, not the benchmark's :func:`f3r_env.metrics.settling_time` on the pointing angle.
+seed's errors, not the benchmark's :func:`f3r_eval.metrics.settling_time` on the pointing angle.
 """
 
 from __future__ import annotations
@@ -172,7 +172,7 @@ def run_seed_example(name: str, agent: SeedPD | None = None, duration: float = 1
 
 def error_settle_time(run: dict[str, np.ndarray], tol: float = 1e-3) -> float:
     """First time from which |error1| and |error2| stay below ``tol`` (inf if never): the seed
-    examples' criterion on the seed's errors, not :func:`f3r_env.metrics.settling_time`."""
+    examples' criterion on the seed's errors, not :func:`f3r_eval.metrics.settling_time`."""
     bad = np.flatnonzero(np.maximum(np.abs(run["error1"]), np.abs(run["error2"])) >= tol)
     if len(bad) == 0:
         return float(run["time"][0])

@@ -35,19 +35,19 @@ the copy), so the env's data is never written. It reads ``env.unwrapped``'s ``mo
 **privileged** (``privileged = True``); the observation passed to :meth:`predict` is not used.
 
 **Tuning** (``python -m agents.pointing --tune``): on seeds 10_000-10_999 only
-(:data:`f3r_env.seeds.TUNING`, the classical agents' range; the benchmark and the PPO work use
+(:data:`f3r_eval.seeds.TUNING`, the classical agents' range; the benchmark and the PPO work use
 other ranges). Procedure: the structure (sphere error, feed-forwards, escape) was fixed first from
 the physics; then a grid over ``k_p`` in {2, 4, 6} x ``k_v`` in {10, 15, 25} (the other
 parameters at their defaults) on 20 default episodes (seeds 10_000-10_019) and 10 circular-target
 episodes (seeds 10_500-10_509), scored by (1) the number of episodes that succeed
-(:func:`f3r_env.metrics.success`: below 0.5 degrees over the last 1 s), (2) the mean time to first
+(:func:`f3r_eval.metrics.success`: below 0.5 degrees over the last 1 s), (2) the mean time to first
 reach 0.5 degrees. ``k_p = 6``,
 ``k_v = 15`` were chosen; the singular-arm escape and the damped least squares were checked by
 hand-built starts at theta = 0 with targets in the lost direction. ``python -m agents.pointing``
 (:func:`main`, through :func:`agents.evaluation.evaluate_agent`) reports the success rate on
 seeds 10_000-10_099 (what the tests check) and the tracking errors, the RMS angle over the
-last 5 s (:func:`f3r_env.metrics.rms_over_window`; ``docs/agents.md``). All of these
-metrics are :mod:`f3r_env.metrics`' (the benchmark's), from the episode recorder of
+last 5 s (:func:`f3r_eval.metrics.rms_over_window`; ``docs/agents.md``). All of these
+metrics are :mod:`f3r_eval.metrics`' (the benchmark's), from the episode recorder of
 :mod:`agents.evaluation`.
 """
 
@@ -192,7 +192,7 @@ class PointingController(Agent, ComputedTorque):
 TRACKING_ERROR_DEG = {"linear": 3e-4, "circular": 0.013}
 """Documented steady tracking error of a moving target (default 0.1 rad/s apparent speed): the
 median over episodes of the RMS pointing angle over the last 5 s
-(:func:`f3r_env.metrics.rms_over_window`) stays below these [deg]: 10x the medians measured on
+(:func:`f3r_eval.metrics.rms_over_window`) stays below these [deg]: 10x the medians measured on
 the tests' seeds 10_500-10_509 (linear 3.0e-5, circular 1.27e-3; on 10_500-10_519 1.7e-5 and
 1.2e-3: ``python -m agents.pointing``, results/classical/pointing_eval.txt)."""
 

@@ -9,20 +9,20 @@ the agent, which acts on the torque env, applies the same law from the observati
 
 Evaluation: ``python -m agents.ppo --evaluate`` runs the policy through
 :func:`agents.evaluation.rollout` (the one episode recorder, every episode in lockstep), with
-:mod:`f3r_env.metrics`' definitions, the benchmark's and the classical evaluation's:
+:mod:`f3r_eval.metrics`' definitions, the benchmark's and the classical evaluation's:
 
 - **final error**: the pointing angle after the last step of the 500-step episode [deg]
-  (:func:`f3r_env.metrics.final_value`);
+  (:func:`f3r_eval.metrics.final_value`);
 - **success**: the pointing angle stays below ``metrics.SUCCESS_THRESHOLD_DEG`` = 0.5 deg at every
   sample of the final ``metrics.HOLD_S`` = 1 s, ``t > t_end - 1 s`` (50 samples;
-  :func:`f3r_env.metrics.success`, "reached and held");
+  :func:`f3r_eval.metrics.success`, "reached and held");
 - **settling time**: the time from which the angle stays below 0.5 deg to the episode's end
-  (inf if it is not below at the end; :func:`f3r_env.metrics.settling_time`);
+  (inf if it is not below at the end; :func:`f3r_eval.metrics.settling_time`);
 - **steady error** (moving targets): the RMS pointing angle over the final
   ``metrics.TRACKING_WINDOW_S`` = 5 s, ``t > t_end - 5 s`` (250 samples;
-  :func:`f3r_env.metrics.rms_over_window`), the first 5 s being left for acquisition.
+  :func:`f3r_eval.metrics.rms_over_window`), the first 5 s being left for acquisition.
 
-Seeds (:mod:`f3r_env.seeds`): training draws its starts from ``TRAINING``, its periodic evaluation
+Seeds (:mod:`f3r_eval.seeds`): training draws its starts from ``TRAINING``, its periodic evaluation
 uses ``EVALUATION`` (from :data:`EVAL_SEED_START` = 500_000), the held-out evaluation here
 ``HELD_OUT`` (from :data:`HELD_OUT_SEED_START` = 900_000); the classical controller is tuned on
 ``TUNING`` and the benchmark uses ``BENCHMARK_START`` onward: disjoint ranges.
@@ -71,9 +71,9 @@ DEFAULT_POLICY = POLICY_DIR / "ppo_floating3r.zip"
 """The shipped policy (its record: ``ppo_floating3r.json`` beside it)."""
 
 EVAL_SEED_START = seeds.EVALUATION.start
-"""First seed of training's periodic evaluation (:data:`f3r_env.seeds.EVALUATION`)."""
+"""First seed of training's periodic evaluation (:data:`f3r_eval.seeds.EVALUATION`)."""
 HELD_OUT_SEED_START = seeds.HELD_OUT.start
-"""First seed of the held-out evaluation (:data:`f3r_env.seeds.HELD_OUT`)."""
+"""First seed of the held-out evaluation (:data:`f3r_eval.seeds.HELD_OUT`)."""
 
 
 TORQUE_MODE = {"mode": "torque"}

@@ -16,7 +16,7 @@ while the target is not visible the benchmark's agent (:func:`searching_proporti
 scripted search of :mod:`agents.search`.
 
 **Gain.** ``k`` [1/s] is tuned per observation kind (the ideal one and the camera sensor's) on
-seeds of :data:`f3r_env.seeds.TUNING` only, by :func:`tune` (``python -m agents.proportional
+seeds of :data:`f3r_eval.seeds.TUNING` only, by :func:`tune` (``python -m agents.proportional
 --tune``); the chosen values are :data:`TUNED_GAINS`; the run that chose them, its table per gain, is
 ``results/classical/proportional_tuning.json`` (the ``--tune --json`` format).
 """
@@ -133,7 +133,7 @@ def tune(kind: str, gains=GAIN_GRID, seeds=TUNING_SEEDS, verbose: bool = True) -
     Episodes: ``seeds`` on each task of :data:`TUNING_TASKS` [kind], on ``Floating3R-v0``
     ("ideal") or ``Floating3RCamera-v0`` ("camera": the realistic sensors and actuators), the agent
     being :func:`searching_proportional` (the benchmark's). Score: (1) the number of episodes that
-    succeed (:func:`f3r_env.metrics.success`), (2) the median final pointing error, smaller is
+    succeed (:func:`f3r_eval.metrics.success`), (2) the median final pointing error, smaller is
     better. Returns the table and the choice."""
     if kind not in TUNING_TASKS:
         raise ValueError(f"kind must be one of {sorted(TUNING_TASKS)}, got {kind!r}")

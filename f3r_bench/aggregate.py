@@ -1,8 +1,8 @@
 """Statistics over episodes: each episode's metrics, each (agent, scenario)'s summary with its
 bootstrap confidence intervals, and the check that every agent got the same episodes.
 
-Metrics are defined in :mod:`f3r_env.metrics`; a result row's ``metrics`` maps each key of
-:data:`STATISTICS` to :func:`f3r_env.metrics.summarize` (value, 95 % interval, count).
+Metrics are defined in :mod:`f3r_eval.metrics`; a result row's ``metrics`` maps each key of
+:data:`STATISTICS` to :func:`f3r_eval.metrics.summarize` (value, 95 % interval, count).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ STATISTICS = {
 
 
 def episode_metrics(episode: EpisodeResult) -> dict[str, Any]:
-    """The benchmark's per-episode metrics of a completed episode (:mod:`f3r_env.metrics`)."""
+    """The benchmark's per-episode metrics of a completed episode (:mod:`f3r_eval.metrics`)."""
     final_deg, success, settling_time, rms_deg = episode.pointing_metrics()
     return {
         "final_error_deg": final_deg,

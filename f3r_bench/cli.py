@@ -22,7 +22,7 @@ report a person can look at: ``benchmark.md`` (tables), ``benchmark.json`` (the 
 ``[label=]module:Factory`` (:mod:`f3r_bench.config`; ``--agents`` and ``--scenarios`` may be given
 several times, each adding to the list); an agent that cannot be built, raises, or returns an
 invalid action is reported as failed for the episodes concerned and the rest is still written.
-Seeds: :mod:`f3r_bench.scenarios`; metrics: :mod:`f3r_env.metrics`.
+Seeds: :mod:`f3r_bench.scenarios`; metrics: :mod:`f3r_eval.metrics`.
 
 The default folder ``runs/benchmark/`` holds the latest default run: a run there replaces the
 report of the one before (the last line says so), as ``--reference`` refreshes ``results/``. Any

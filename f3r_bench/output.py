@@ -68,7 +68,7 @@ def check_folder(out: Path) -> Path:
 @contextlib.contextmanager
 def lock_folder(out: Path) -> Iterator[None]:
     """Hold ``out/.benchmark.lock`` for the block: OutputError at once if another run holds it.
-    The lock is :func:`f3r_env.files.take_lock`'s (removed on release, never stale)."""
+    The lock is :func:`f3r_eval.files.take_lock`'s (removed on release, never stale)."""
     path = Path(out) / LOCK_NAME
     if fcntl is None:
         yield
@@ -103,7 +103,7 @@ def check_no_report(out: Path) -> None:
 def write_files(out: Path, files: Mapping[str, bytes]) -> list[Path]:
     """Write ``files`` (path relative to ``out`` -> content) so that either all of them replace
     their targets or none does: each goes to a temporary file beside its target first
-    (:func:`f3r_env.files.replacing`, the project's one atomic writer); once all are written
+    (:func:`f3r_eval.files.replacing`, the project's one atomic writer); once all are written
     they are synced and renamed into place, figures first, ``benchmark.json`` next,
     ``benchmark.md`` last. An error while writing (a full disk) removes every temporary file and
     is raised again, the targets left as they were. Returns the paths written."""

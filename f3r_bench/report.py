@@ -26,7 +26,7 @@ __all__ = ["definitions", "render_json", "render_markdown", "agent_labels", "age
 
 
 def definitions(bootstrap: int) -> dict[str, str]:
-    """What each reported quantity is, with the thresholds and windows of :mod:`f3r_env.metrics`
+    """What each reported quantity is, with the thresholds and windows of :mod:`f3r_eval.metrics`
     (the ones the numbers were computed with) and ``bootstrap`` resamples per interval."""
     threshold, hold, window = metrics.SUCCESS_THRESHOLD_DEG, metrics.HOLD_S, metrics.TRACKING_WINDOW_S
     return {

@@ -16,9 +16,9 @@ scenarios' perturbed parameters.
 
 Seeds: episode ``i`` of the scenario whose seed block is ``k`` (:data:`SEED_BLOCKS`, keyed by
 the scenario's name, not its place in a list) uses seed ``base_seed + BENCHMARK_BLOCK k + i``,
-``base_seed`` = :data:`f3r_env.seeds.BENCHMARK_START` (1_000_000): disjoint from PPO training, its
+``base_seed`` = :data:`f3r_eval.seeds.BENCHMARK_START` (1_000_000): disjoint from PPO training, its
 periodic and held-out evaluations and the classical controllers' tuning seeds
-(:mod:`f3r_env.seeds`). Every setting of the delay and saturation sweeps uses the same seeds, those
+(:mod:`f3r_eval.seeds`). Every setting of the delay and saturation sweeps uses the same seeds, those
 of block :data:`MARGIN_INDEX`; each sweep of the camera arm has a block of its own, named
 ``"sweep-<quantity>"`` in :data:`SEED_BLOCKS`, the same at each of its settings. Every agent sees
 the same episodes. A new scenario needs a new entry in
@@ -62,8 +62,8 @@ class ScenarioSpec:
             the run's ``--episodes``.
         mismatch: if > 0, each episode's masses, inertias and lengths are scaled by factors drawn
             uniformly in [1 - mismatch, 1 + mismatch] from the episode seed; agents are shown
-            the nominal model (:class:`f3r_env.wrappers.NominalModelView`).
-        impulse: keyword arguments of :class:`f3r_env.wrappers.BaseImpulse`, or None.
+            the nominal model (:class:`f3r_eval.wrappers.NominalModelView`).
+        impulse: keyword arguments of :class:`f3r_eval.wrappers.BaseImpulse`, or None.
         full_traces: keep error1/error2/torque traces (for the seed's closed-loop figures).
         track: ``"ideal"``, ``"realistic"`` or ``"margins"`` (a margin sweep's setting).
         env_id: the registered env (``Floating3R-v0``; the realistic track ``Floating3RCamera-v0``).

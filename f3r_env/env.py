@@ -431,7 +431,7 @@ class Floating3REnv(MujocoEnv, utils.EzPickle):
     after ``reset``. The start is drawn after them, in the perturbed arm's camera frame: a seeded
     reset is reproducible, but it does not start as the same seed without mismatch. ``params``
     stays the nominal model, and ``env.unwrapped.model`` is the episode's (true) one: a privileged
-    agent that must not see it is given ``f3r_env.wrappers.NominalModelView``, as in the
+    agent that must not see it is given ``f3r_eval.wrappers.NominalModelView``, as in the
     benchmark's mismatch scenarios (which draw their factors from the episode seed instead, in the
     same order, ``f3r_bench.scenarios.perturbed_params``; ``mismatch_range=0.3`` is their range).
     At make time the lightest arm the range allows must be stable under RK4 with the joints'

@@ -1,7 +1,7 @@
 """The callbacks of a training run (Stable-Baselines3's ``BaseCallback`` API): periodic
 checkpoints, the first actions (for the reproducibility test), the periodic pointing
 evaluation, which keeps the best model, and the progress bar. Every file they write goes
-through :mod:`f3r_env.files`.
+through :mod:`f3r_eval.files`.
 """
 
 from __future__ import annotations
@@ -149,7 +149,7 @@ class RolloutProgressBar(ProgressBarCallback):
 
 
 def evaluation_seeds(n_episodes: int) -> list[int]:
-    """The periodic evaluation's seeds: the first ``n_episodes`` of :data:`f3r_env.seeds.EVALUATION`."""
+    """The periodic evaluation's seeds: the first ``n_episodes`` of :data:`f3r_eval.seeds.EVALUATION`."""
     return list(seed_ranges.EVALUATION[:n_episodes])
 
 

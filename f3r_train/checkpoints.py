@@ -2,7 +2,7 @@
 checkpoint before ``--resume`` continues from it.
 
 A model is saved as ``<name>.zip`` with its VecNormalize statistics ``<name>_vecnormalize.pkl``
-beside it (:func:`agents.ppo.vecnormalize_path`), through :func:`f3r_env.files.replacing_together`:
+beside it (:func:`agents.ppo.vecnormalize_path`), through :func:`f3r_eval.files.replacing_together`:
 the statistics move into place first and the model last, the old set moved aside before, so a crash
 at any moment leaves the old complete set or the new complete set (or, for the instant between
 the moves, no model and the old set in ``<name>.zip.previous/``, restored by the next save or the

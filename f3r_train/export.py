@@ -3,7 +3,7 @@
 into the JSON beside it.
 
 The three files (statistics, JSON, model) are one set, written through
-:func:`f3r_env.files.replacing_together`, the model last: a crash leaves the previous policy with
+:func:`f3r_eval.files.replacing_together`, the model last: a crash leaves the previous policy with
 its own statistics and description, or the new one with its own, never a mixture. The JSON keeps
 the entries that ``python -m agents.ppo --document`` wrote there (they describe the previous
 policy until it is rerun).

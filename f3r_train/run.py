@@ -3,7 +3,7 @@
 Everything the user can get wrong (options, paths, the checkpoint to resume, the env keywords) is
 checked before the run directory is created; the directory is then claimed
 (:mod:`f3r_train.rundir`) for the run's lifetime, and every file the run writes goes through
-:mod:`f3r_env.files` (the SB3 logger's ``progress.csv`` and TensorBoard's event files, which are
+:mod:`f3r_eval.files` (the SB3 logger's ``progress.csv`` and TensorBoard's event files, which are
 appended to as the run goes, excepted). A run resumed into its own directory keeps what the
 earlier run wrote there: its ``progress.csv`` as ``progress-<k>.csv``, its ``run_info.json`` and
 ``config.json`` under ``earlier_runs``, its evaluation history and its best model.

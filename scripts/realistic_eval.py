@@ -3,7 +3,7 @@
 Every agent runs the same episodes: the benchmark's ``cam-mixed`` scenario (sensing
 ``camera-randomised``, actuation ``realistic-randomised``, +-30 % model mismatch, starts in view;
 :data:`f3r_bench.scenarios.REALISTIC_SCENARIOS`) through the benchmark's own episode runner
-(:func:`f3r_bench.runner.run_batch`), but on seeds of :data:`f3r_env.seeds.HELD_OUT`, which no
+(:func:`f3r_bench.runner.run_batch`), but on seeds of :data:`f3r_eval.seeds.HELD_OUT`, which no
 training, tuning or benchmark run uses. Each policy is compared with the baseline by the
 benchmark's paired test (:func:`f3r_bench.compare.compare_pair`: exact McNemar test on the
 discordant successes, paired bootstrap of the final-error ratio, 95 %).

@@ -5,7 +5,7 @@ law's gain, on tuning seeds; then compare them on held-out episodes of the reali
     python scripts/tune_predictive.py [--json results/classical/predictive_tuning.json]
                                       [--tuning-seeds 10] [--episodes 30] [--skip-tuning]
 
-1. **Tuning** (seeds 10_700 .. + tuning-seeds - 1 of :data:`f3r_env.seeds.TUNING`, disjoint from
+1. **Tuning** (seeds 10_700 .. + tuning-seeds - 1 of :data:`f3r_eval.seeds.TUNING`, disjoint from
    the other classical agents' tuning ranges), on ``Floating3RCamera-v0`` (:data:`TASKS`): the
    proportional law's own tuning tasks (:data:`agents.proportional.TUNING_TASKS` ``["camera"]``:
    targets starting in view, outside the view, a circular target at 0.3 rad/s, at the realistic
@@ -14,12 +14,12 @@ law's gain, on tuning seeds; then compare them on held-out episodes of the reali
    in view). Stage 1: the grid ``k`` x filter x the camera-rate layer's acceleration feed-forward
    (:data:`GAINS`, :data:`FILTERS`, off and on) with ``k_i = 0``; stage 2: ``k_i``
    (:data:`INTEGRAL_GAINS`) at stage 1's best. Score, as for the proportional law's tuning: (1)
-   the episodes that succeed (:func:`f3r_env.metrics.success`), (2) the median final pointing
+   the episodes that succeed (:func:`f3r_eval.metrics.success`), (2) the median final pointing
    error, smaller is better. The proportional law (the benchmark's agent, with its sweep search)
    is tuned on the same tasks and seeds by the same score, over ``k`` (:data:`PROPORTIONAL_GAINS`)
    and the same layer setting, so that the comparison also shows what tuning alone buys it.
 2. **Held-out comparison** (:data:`HELD_OUT_START` .. + episodes - 1 of
-   :data:`f3r_env.seeds.HELD_OUT`, the target starting in view, within 25 deg): every agent runs
+   :data:`f3r_eval.seeds.HELD_OUT`, the target starting in view, within 25 deg): every agent runs
    the same episodes of each condition of :data:`CONDITIONS` (the realistic defaults and the four
    stressed ones) through the benchmark's episode runner (:func:`f3r_bench.runner.run_episode`):
    the proportional law as the benchmark runs it (``proportional``, k = 8 /s), the predictive law
@@ -30,7 +30,7 @@ law's gain, on tuning seeds; then compare them on held-out episodes of the reali
    final-error ratio), with Holm's adjustment over the conditions, and in the same way with the
    retuned proportional law.
 
-The tables are printed and written, with the machine (:func:`f3r_env.machine.machine_info`), to
+The tables are printed and written, with the machine (:func:`f3r_eval.machine.machine_info`), to
 ``--json``. Everything runs in this one process.
 
 History: a first run of this script (commit 3ce6e5b) tuned on the proportional law's three tasks
