@@ -1,5 +1,7 @@
-"""Controllers for Floating3R, all behind one interface (:class:`agents.base.Agent`), and the
-episode recorder every evaluation uses (:mod:`agents.evaluation`).
+"""Controllers for Floating3R, all behind one interface (:class:`agents.base.Agent`, which declares
+what each agent is: privileged or observation-only, learned or classical), the one table of named
+agents (:mod:`agents.registry`) and the one episode driver every evaluation uses
+(:func:`agents.evaluation.run_lockstep`).
 
 The agents are imported on first use (``agents.SeedPD``, ``from agents import PPOAgent``), so
 ``import agents`` stays light (it never imports torch) and ``python -m agents.pd`` (or
