@@ -18,6 +18,7 @@ there is evaluated without training again (its row's ``train_wall_s`` is then nu
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import subprocess
 import sys
@@ -33,8 +34,10 @@ from agents.evaluation import rollout
 from f3r_eval import seeds as seed_ranges
 from f3r_eval.machine import machine_info
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from outside_clients import ROOT, zoo_policy  # noqa: E402  (the script beside this one)
+_spec = importlib.util.spec_from_file_location("outside_clients", Path(__file__).resolve().parent / "outside_clients.py")
+outside_clients = importlib.util.module_from_spec(_spec)  # the script beside this one: its zoo-run loader
+_spec.loader.exec_module(outside_clients)
+ROOT, zoo_policy = outside_clients.ROOT, outside_clients.zoo_policy
 
 SHIPPED_V1 = {"normalize": True, "n_envs": 8, "n_steps": 256, "learning_rate": "lin_3e-4", "policy": "MlpPolicy"}
 CANDIDATES: dict[str, dict] = {
