@@ -337,8 +337,9 @@ def _family_title(family: str) -> str:
 
 
 def _learned_section(report: dict[str, Any], labels: dict[str, str]) -> list[str]:
-    """Each learned agent against the best observation-only classical law, per scenario of the
-    realistic track and per margin setting (``learned_vs_classical``)."""
+    """Each learned agent against the best observation-only classical law (``learned_vs_classical``):
+    a row per scenario of the realistic track, a row per learned agent and margin sweep (its
+    settings' tests counted; every setting's test is in the JSON)."""
     found = report.get("learned_vs_classical") or {}
     best = found.get("best") or {}
     if not any(best.values()):
@@ -348,27 +349,69 @@ def _learned_section(report: dict[str, Any], labels: dict[str, str]) -> list[str
              "is the classical, non-privileged agent of highest success there (ties: the smaller median final "
              "error); each learned agent is paired with it on the same episodes: exact McNemar test on success, "
              "Holm's correction over that learned agent's tests on the track (or on one sweep's settings). "
-             "Computed from the marks of the Agents table (`learned_vs_classical` in the JSON).", ""]
+             "Computed from the marks of the Agents table (`learned_vs_classical` in the JSON, every setting's "
+             "test included).", ""]
     comparisons = found.get("comparisons") or []
     if not comparisons:
         learned = [labels.get(a, a) for a, info in report["agents"].items() if info.get("learned")]
         lines.append("No comparison: " + ("no learned agent ran beside them." if not learned else
                                           f"{', '.join(learned)} ran on none of these scenarios."))
         return lines
-    lines += ["| Track or sweep | Scenario | Best classical | Learned | Success learned / classical (%) | "
-              "Only learned / only classical | McNemar p | Holm p | Decided (Holm) |",
-              "|---|---|---|---|---|---|---|---|---|"]
-    for c in comparisons:
-        s = c["success"]
-        if s.get("decided_holm") and s["better"]:
-            verdict = f"**{labels.get(s['better'], s['better'])}**"
-        else:
-            verdict = "no"
-        lines.append(f"| {_family_title(c['family'])} | {c['scenario']} | {labels.get(c['b'], c['b'])} | "
-                     f"{labels.get(c['a'], c['a'])} | {100 * s['a_rate']:.0f} / {100 * s['b_rate']:.0f} | "
-                     f"{s['a_only']} / {s['b_only']} | {s['p_value']:.2g} | {s.get('p_value_holm', 1.0):.2g} | "
-                     f"{verdict} |")
+
+    def verdict(s: dict[str, Any]) -> str:
+        return f"**{labels.get(s['better'], s['better'])}**" if s.get("decided_holm") and s["better"] else "no"
+
+    realistic = [c for c in comparisons if c["family"] == "realistic"]
+    if realistic:
+        lines += ["| Scenario | Best classical | Learned | Success learned / classical (%) | "
+                  "Only learned / only classical | McNemar p | Holm p | Decided (Holm) |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for c in realistic:
+            s = c["success"]
+            lines.append(f"| {c['scenario']} | {labels.get(c['b'], c['b'])} | {labels.get(c['a'], c['a'])} | "
+                         f"{100 * s['a_rate']:.0f} / {100 * s['b_rate']:.0f} | {s['a_only']} / {s['b_only']} | "
+                         f"{s['p_value']:.2g} | {s.get('p_value_holm', 1.0):.2g} | {verdict(s)} |")
+        for learned in dict.fromkeys(c["a"] for c in realistic):
+            mine = [c for c in realistic if c["a"] == learned]
+            better = sum(1 for c in mine if c["success"].get("decided_holm") and c["success"]["better"] == learned)
+            worse = sum(1 for c in mine if c["success"].get("decided_holm") and c["success"]["better"] == c["b"])
+            lines += ["", f"**{labels.get(learned, learned)}** on the realistic track: decided better than the best "
+                      f"observation-only classical law in {better} of {len(mine)} scenarios, decided worse in {worse} "
+                      "(Holm)."]
+    swept = [c for c in comparisons if c["family"] != "realistic"]
+    if swept:
+        margins = report.get("margins") or {}
+        lines += ["", "| Sweep | Learned | Settings compared | Decided better (Holm) | "
+                  "Decided worse (Holm) | Margin, learned | Margin, best classical |", "|---|---|---|---|---|---|---|"]
+        classical = [a for a, info in report["agents"].items()
+                     if info.get("learned") is False and info.get("privileged") is False]
+        for family in dict.fromkeys(c["family"] for c in swept):
+            quantity = family.partition("/")[2]
+            sweep = margins.get(quantity) or {"values": [], "agents": {}}
+            for learned in dict.fromkeys(c["a"] for c in swept if c["family"] == family):
+                mine = [c for c in swept if c["family"] == family and c["a"] == learned]
+                better = [c["scenario"] for c in mine
+                          if c["success"].get("decided_holm") and c["success"]["better"] == learned]
+                worse = [c["scenario"] for c in mine
+                         if c["success"].get("decided_holm") and c["success"]["better"] == c["b"]]
+                lines.append(f"| {_family_title(family)} | {labels.get(learned, learned)} | {len(mine)} | "
+                             f"{', '.join(better) or 'none'} | {', '.join(worse) or 'none'} | "
+                             f"{_margin_text(sweep, [learned], labels)} | {_margin_text(sweep, classical, labels, named=True)} |")
     return lines
+
+
+def _margin_text(sweep: dict[str, Any], agents: Sequence[str], labels: dict[str, str], named: bool = False) -> str:
+    """The hardest margin of ``agents`` in ``sweep`` (settings mildest first), ``named``: with its
+    agent; "none" if none holds at the mildest, "—" if none of them ran it."""
+    entries = {a: sweep["agents"][a] for a in agents if a in sweep.get("agents", {})}
+    if not entries:
+        return "—"
+    values = sweep["values"]
+    rank = {a: -1 if e["margin"] is None else values.index(e["margin"]) for a, e in entries.items()}
+    hardest = max(entries, key=lambda a: rank[a])
+    margin = entries[hardest]["margin"]
+    text = "none" if margin is None else f"{margin:g}"
+    return text + (f" ({labels.get(hardest, hardest)})" if named and margin is not None else "")
 
 
 def _percent(x: float) -> str:

@@ -755,7 +755,7 @@ def test_the_margin_sweep_finds_a_known_threshold(tmp_path):
     assert "| zero | **none** | 0 | 0 | — |" in markdown
     assert (tmp_path / "figures" / "margins.png").exists()
     seeds = {(row["agent"], row["scenario"]): [e["seed"] for e in row["per_episode"]] for row in data["results"]
-             if data["scenarios"][row["scenario"]]["sweep"][0] in ("delay", "saturation")}
+             if (data["scenarios"][row["scenario"]]["sweep"] or [None])[0] in ("delay", "saturation")}
     assert len(seeds) == 5 + 6 + 2 + 2  # the settings each sweep ran
     assert len({tuple(v) for v in seeds.values()}) == 1  # every setting, every agent: the same episodes
 

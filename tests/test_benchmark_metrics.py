@@ -299,6 +299,18 @@ def test_each_learned_agent_is_paired_with_the_best_classical_law_and_holm_runs_
     assert x["success"]["better"] == "ppo"
     none = against_best_classical(rows, {k: v for k, v in MARKS.items() if k != "ppo"}, {"realistic": ["x"]})
     assert none["comparisons"] == [] and none["best"]["realistic"]["x"]["agent"] == "prop"
+    # the report's table: a row per realistic scenario, the count of decided ones, a row per sweep
+    from f3r_bench.report import _learned_section
+
+    report = {"agents": MARKS, "learned_vs_classical": found,
+              "margins": {"latency": {"values": [1.0, 2.0], "agents": {"ppo": {"margin": 2.0}, "prop": {"margin": 1.0},
+                                                                        "pd": {"margin": None}}}}}
+    text = "\n".join(_learned_section(report, {label: label for label in MARKS}))
+    assert "| x | prop | ppo | 100 / 65 | 7 / 0 | 0.016 | 0.031 | **ppo** |" in text
+    assert "| y | pd | ppo | 100 / 75 | 5 / 0 | 0.062 | 0.062 | no |" in text
+    assert "**ppo** on the realistic track: decided better than the best observation-only classical law in 1 of 2 " \
+           "scenarios, decided worse in 0 (Holm)." in text
+    assert "| latency sweep | ppo | 1 | s1 | none | 2 | 1 (prop) |" in text
 
 
 # ---------------------------------------------------------------------------------------------

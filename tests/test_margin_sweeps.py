@@ -294,7 +294,8 @@ def test_a_scripted_run_reports_the_camera_sweeps_and_skips_privileged_agents_on
     assert compared == {(f"margins/{q}", name) for q in CAMERA_SWEEPS for name in ran_names(data, "learned", q)}
     assert all(c["a"] == "learned" and c["b"] == "zero" and c["success"]["p_value"] == 1.0 for c in found["comparisons"])
     assert "## Learned agents against the best observation-only classical law" in markdown
-    assert "| latency sweep | latency-3 | zero | learned-zero | 50 / 50 | 0 / 0 | 1 | 1 | no |" in markdown
+    assert "| latency sweep | learned-zero | 4 | none | none | 2 | 2 (zero) |" in markdown  # settings 1-4 compared
+    assert "| target speed sweep | learned-zero | 5 | none | none | 0.3 | 0.3 (zero) |" in markdown
 
 
 def ran_names(data, agent, quantity):
