@@ -13,6 +13,14 @@ rebuilds, from the run's own ``config.yml``, what stood between one env and the 
   (the run's ``max_joint_rate`` / ``servo_gain``, by default :data:`f3r_env.interfaces.MAX_JOINT_RATE`
   and :data:`f3r_env.interfaces.SERVO_GAIN`), closed on the observation's joint rates
   (:func:`servo_torque`), so the agent acts on the torque env ``Floating3R-v0`` and its camera variants;
+- a run of ``Floating3RCameraRate-v0/-v1`` (the env's :class:`f3r_env.interfaces.CameraRateServo`):
+  the policy's 2-value camera-rate command is turned into torques by that same servo, built agent-side
+  with the run's settings (``max_camera_rate``, ``sight_feedforward``, ``nominal_params``) and given
+  each step's observation and its own acceleration feed-forward memory, so that its torques are the
+  env servo's (the same layer, :class:`f3r_env.camera_rate.CameraRateLayer`, on the same float32
+  observation: the same trajectory, bit for bit; tests/test_zoo_shipped_policies.py);
+- a run of a ``-v1`` id: its observation is the v0 one plus the two fine-sight entries, which the
+  agent recomputes (FineSight at the run's ``fine_sight_scale``), so it acts on the v0 or the v1 env;
 - the ``VecNormalize`` statistics (``vecnormalize.pkl``, observation normalization and clipping);
 - the zoo's ``frame_stack`` (``VecFrameStack``: the last ``k`` normalized observations, oldest
   first, zeros before the episode's first);
@@ -27,10 +35,14 @@ steps differ, by ~1e-7 at most; tests/test_zoo_shipped_policies.py). The memory 
 ``state`` that :meth:`ZooAgent.predict` returns and takes back; :meth:`ZooAgent.reset` starts it
 afresh.
 
+A run of any other env id is refused, naming the ids it acts for (:data:`ACTS_FOR`).
+
 Layout of a zoo run (``logs/<algo>/<env id>_<n>/``): the model ``<env id>.zip`` (or
 ``best_model.zip``) and a folder ``<env id>/`` holding ``config.yml``, ``args.yml`` and, with
 ``normalize``, ``vecnormalize.pkl``. The shipped policies keep that layout
-(``agents/policies/realistic_ppo``, ``zoo_ppo_torque``, ``zoo_ppo_joint_rate``; a record JSON beside each).
+(``agents/policies/realistic_ppo``, ``zoo_ppo_torque``, ``zoo_ppo_joint_rate`` of the v0 ids;
+``zoo_ppo_camera_rate_v1``, ``zoo_ppo_joint_rate_v1``, ``zoo_ppo_torque_v1`` of the v1 ids; a record
+JSON beside each).
 
 Torch, Stable-Baselines3 and sb3-contrib are imported only when a :class:`ZooAgent` is created.
 """
@@ -49,13 +61,18 @@ import yaml
 
 from agents.base import Agent
 from agents.search import Searching
-from f3r_env.env import OBSERVATION_NAMES
+from f3r_env.camera_rate import IDEAL_SIZE, SENSED_SIZE
+from f3r_env.env import OBSERVATION_NAMES, EnvConfig
 from f3r_env.interfaces import (
+    BASE_ID,
+    CAMERA_RATE_ID,
     JOINT_RATE_ID,
+    MAX_CAMERA_RATE,
     MAX_JOINT_RATE,
     SERVO_GAIN,
     V1_DEFAULTS,
     V1_IDS,
+    CameraRateServo,
     FineSight,
     joint_servo_torque,
     servo_parameters,
@@ -64,7 +81,10 @@ from f3r_env.sensing import SENSED_OBSERVATION_NAMES
 
 __all__ = ["EncoderJointRateServo", "servo_torque", "joint_rate_estimates", "ZooAgent", "ALGORITHMS",
            "DEFAULT_REALISTIC_POLICY", "realistic_agent", "DEFAULT_TORQUE_POLICY", "DEFAULT_JOINT_RATE_POLICY",
-           "torque_agent", "joint_rate_agent", "MODEL_FREE", "searching_zoo_torque", "searching_zoo_joint_rate"]
+           "torque_agent", "joint_rate_agent", "MODEL_FREE", "searching_zoo_torque", "searching_zoo_joint_rate",
+           "ACTS_FOR", "CAMERA_RATE_MODEL", "DEFAULT_CAMERA_RATE_V1_POLICY", "DEFAULT_JOINT_RATE_V1_POLICY",
+           "DEFAULT_TORQUE_V1_POLICY", "camera_rate_agent", "torque_v1_agent", "joint_rate_v1_agent",
+           "searching_zoo_camera_rate", "searching_zoo_torque_v1", "searching_zoo_joint_rate_v1"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_REALISTIC_POLICY = POLICY_DIR / "realistic_ppo" / "Floating3RCamera-v0.zip"
@@ -75,8 +95,21 @@ its record: ``zoo_ppo_torque.json``)."""
 DEFAULT_JOINT_RATE_POLICY = POLICY_DIR / "zoo_ppo_joint_rate" / "Floating3RJointRate-v0.zip"
 """The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3RJointRate-v0`` entry (joint-rate interface,
 FineSight; its record: ``zoo_ppo_joint_rate.json``)."""
+DEFAULT_CAMERA_RATE_V1_POLICY = POLICY_DIR / "zoo_ppo_camera_rate_v1" / "Floating3RCameraRate-v1.zip"
+"""The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3RCameraRate-v1`` entry (camera-rate
+interface, the v1 observation; its record: ``zoo_ppo_camera_rate_v1.json``)."""
+DEFAULT_JOINT_RATE_V1_POLICY = POLICY_DIR / "zoo_ppo_joint_rate_v1" / "Floating3RJointRate-v1.zip"
+"""The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3RJointRate-v1`` entry (its record:
+``zoo_ppo_joint_rate_v1.json``)."""
+DEFAULT_TORQUE_V1_POLICY = POLICY_DIR / "zoo_ppo_torque_v1" / "Floating3R-v1.zip"
+"""The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3R-v1`` entry (its record:
+``zoo_ppo_torque_v1.json``)."""
 MODEL_FREE = "none (model-free)"
-"""The ``uses_model`` label of a :class:`ZooAgent`: it uses no model of the robot."""
+"""The ``uses_model`` label of a :class:`ZooAgent` on the torque or joint-rate interface: it uses no
+model of the robot."""
+CAMERA_RATE_MODEL = "a learned policy on the nominal model's camera-rate layer"
+"""The ``uses_model`` label of a :class:`ZooAgent` of a camera-rate run: the policy is model-free,
+its commands are realised through the nominal model (:class:`f3r_env.camera_rate.CameraRateLayer`)."""
 
 ALGORITHMS = {
     "ppo": ("stable_baselines3", "PPO"), "a2c": ("stable_baselines3", "A2C"), "sac": ("stable_baselines3", "SAC"),
@@ -86,6 +119,8 @@ ALGORITHMS = {
 """The zoo's algorithm names this module loads: name -> (package, class)."""
 
 _RATE_NAMES = ("theta1_rate", "theta2_rate", "theta3_rate")
+_DEFAULT_CTRL_DT = EnvConfig.__dataclass_fields__["ctrl_dt"].default
+"""[s] The env's default control period (a camera-rate run's layer steps at its env's ``ctrl_dt``)."""
 _RATES = {len(names): [names.index(name) for name in _RATE_NAMES]
           for names in (SENSED_OBSERVATION_NAMES, OBSERVATION_NAMES)}
 """Where the joint rates are in an observation of each size, found by name: the sensed layout's
@@ -247,8 +282,26 @@ _ACTING_ONLY = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range"
 
 
 _JOINT_RATE_V1 = "Floating3RJointRate-v1"
-_V1_SUPPORTED = ("Floating3R-v1", _JOINT_RATE_V1)
-"""The v1 ids whose runs :class:`ZooAgent` acts for, on the v0 or the v1 observation."""
+_CAMERA_RATE_V1 = "Floating3RCameraRate-v1"
+ACTS_FOR = {BASE_ID: "torque", "Floating3R-v1": "torque", "Floating3RCamera-v0": "torque",
+            JOINT_RATE_ID: "joint rate", _JOINT_RATE_V1: "joint rate",
+            CAMERA_RATE_ID: "camera rate", _CAMERA_RATE_V1: "camera rate"}
+"""The env ids whose runs :class:`ZooAgent` acts for -> the policy's action interface: ``torque``
+(the env's normalized torques, as they are or through the run's :class:`EncoderJointRateServo`),
+``joint rate`` (the env servo's law, agent-side) or ``camera rate`` (the env's
+:class:`f3r_env.interfaces.CameraRateServo`, agent-side). A v1 id's run acts on the v0 or the v1
+observation. A run that records no env id (no ``args.yml``) is used as it is."""
+
+
+class _LayerHolder(_ObservationOnly):
+    """What the agent-side :class:`f3r_env.interfaces.CameraRateServo` wraps: the observation space
+    of the env the policy was trained on, its ``ctrl_dt`` [s] and whether it was sensed (the servo
+    then reads the encoders' and gyro's layout). Never reset or stepped."""
+
+    def __init__(self, size: int, ctrl_dt: float, sensed: bool):
+        super().__init__(size)
+        self.ctrl_dt = ctrl_dt
+        self.sensing = "camera" if sensed else None
 
 
 class ZooAgent(Agent):
@@ -265,7 +318,9 @@ class ZooAgent(Agent):
 
     Attributes: ``frame_stack`` (1 if none), ``recurrent``, ``servo`` (the keywords of
     :func:`servo_torque` that realise the policy's joint-rate command, or None: the policy's action is
-    the env's), ``joint_rate_env`` (trained on ``Floating3RJointRate-v0``), ``fine_sight`` (the
+    the env's), ``joint_rate_env`` (trained on ``Floating3RJointRate-v0/-v1``), ``camera_rate_env``
+    (trained on ``Floating3RCameraRate-v0/-v1``) and ``camera_rate_servo`` (the agent-side
+    :class:`f3r_env.interfaces.CameraRateServo`, or None), ``fine_sight`` (the
     :class:`f3r_env.interfaces.FineSight` applied to the observation, or None), ``observation_size``
     (values per observation the agent reads: 18 ideal, 17 sensed), ``env_id`` and ``env_kwargs`` of
     training (None if not recorded), ``interface``, ``reads`` and ``uses_model`` (labels for reports).
@@ -273,8 +328,9 @@ class ZooAgent(Agent):
     Raises:
         FileNotFoundError: ``path`` does not exist, or ``config.yml`` asks for normalization and
             ``vecnormalize.pkl`` is missing.
-        ValueError: not a readable model of that algorithm, damaged run files, a training wrapper
-            that changes the action or observation in a way this agent cannot reproduce.
+        ValueError: not a readable model of that algorithm, damaged run files, a run of an env id
+            not in :data:`ACTS_FOR`, a training wrapper that changes the action or observation in a
+            way this agent cannot reproduce.
     """
 
     name = "zoo"
@@ -311,16 +367,19 @@ class ZooAgent(Agent):
                 raise ValueError(f"{self.path}: trained with the env wrapper {wrapper}, which ZooAgent cannot "
                                  f"reproduce (it knows {_SERVO}, {_FINE_SIGHT} and the reward-only "
                                  f"{', '.join(_REWARD_ONLY_WRAPPERS)})")
+        if self.env_id is not None and self.env_id not in ACTS_FOR:
+            raise ValueError(f"{self.path}: a {self.env_id} run; ZooAgent acts for the runs of {', '.join(ACTS_FOR)} "
+                             "(the torque, joint-rate or camera-rate interface on the Floating3R observation)")
         if self.env_id in V1_IDS:  # the v1 observation: the v0 one and its two fine-sight entries
-            if self.env_id not in _V1_SUPPORTED:
-                raise ValueError(f"{self.path}: a {self.env_id} run; ZooAgent acts for the runs of "
-                                 f"{', '.join(_V1_SUPPORTED)} (and their v0 ids)")
             scale = (self.env_kwargs or {}).get("fine_sight_scale", V1_DEFAULTS["fine_sight_scale"])
             if scale:
                 fine_sight.append({"scale": scale})
         if len(fine_sight) > 1:
             raise ValueError(f"{self.path}: trained with {_FINE_SIGHT} {len(fine_sight)} times; ZooAgent applies it once")
-        self.joint_rate_env = self.env_id in (JOINT_RATE_ID, _JOINT_RATE_V1)
+        self.joint_rate_env = ACTS_FOR.get(self.env_id) == "joint rate"
+        self.camera_rate_env = ACTS_FOR.get(self.env_id) == "camera rate"
+        if self.camera_rate_env and self.servo is not None:
+            raise ValueError(f"{self.path}: a {self.env_id} run with {_SERVO} as well (two servos in series)")
         if self.joint_rate_env:
             if self.servo is not None:
                 raise ValueError(f"{self.path}: a {JOINT_RATE_ID} run with {_SERVO} as well (two servos in series)")
@@ -360,9 +419,23 @@ class ZooAgent(Agent):
             if self.observation_size < 2:
                 raise ValueError(f"{self.path}: the policy observes shape {shape}, too few values for {_FINE_SIGHT}")
             self.fine_sight = FineSight(_ObservationOnly(self.observation_size), **fine_sight[0])
+        self.camera_rate_servo = None
+        if self.camera_rate_env:
+            kwargs = self.env_kwargs or {}
+            if self.observation_size not in (IDEAL_SIZE, SENSED_SIZE):
+                raise ValueError(f"{self.path}: a {self.env_id} policy observing {self.observation_size} values "
+                                 f"per step; the camera-rate servo reads {IDEAL_SIZE} (ideal) or {SENSED_SIZE} (sensed)")
+            holder = _LayerHolder(self.observation_size, float(kwargs.get("ctrl_dt", _DEFAULT_CTRL_DT)),
+                                  sensed=self.observation_size == SENSED_SIZE)
+            self.camera_rate_servo = CameraRateServo(
+                holder, max_camera_rate=kwargs.get("max_camera_rate", MAX_CAMERA_RATE),
+                sight_feedforward=kwargs.get("sight_feedforward"), nominal_params=kwargs.get("nominal_params"))
         if name is not None:
             self.name = name
-        if self.joint_rate_env:
+        if self.camera_rate_env:
+            self.interface = (f"camera rate (the env's CameraRateServo, {self.env_id}'s settings, on the nominal "
+                              "model, from the observation)")
+        elif self.joint_rate_env:
             self.interface = (f"joint rate (the env servo's law, {JOINT_RATE_ID}'s gains, closed on the observation's "
                               "joint rates)")
         elif self.servo is not None:
@@ -372,7 +445,7 @@ class ZooAgent(Agent):
         layout = ("the camera sensor's 17-value observation" if self.observation_size == 17 else
                   f"the env's {self.observation_size}-value observation")
         self.reads = "observation only: " + layout + (" (plus FineSight of its line of sight)" if fine_sight else "")
-        self.uses_model = MODEL_FREE
+        self.uses_model = CAMERA_RATE_MODEL if self.camera_rate_env else MODEL_FREE
         self._state: dict[str, Any] | None = None
 
     def reset(self, env: Any = None) -> None:
@@ -424,13 +497,38 @@ class ZooAgent(Agent):
         else:
             action, _ = self.model.predict(seen, deterministic=deterministic)
         action = np.asarray(action, dtype=np.float32).reshape(len(batch), -1)
-        if self.servo is not None:
+        if self.camera_rate_servo is not None:
+            action, new_state["camera_rate"] = self._camera_rate_torques(action, batch, state, starts)
+        elif self.servo is not None:
             action = servo_torque(action, batch, **self.servo)
         else:
             space = self.model.action_space
             action = np.clip(action, space.low, space.high).astype(np.float32)
         self._state = new_state
         return (action[0] if single else action), new_state
+
+
+    def _camera_rate_torques(self, command: np.ndarray, batch: np.ndarray, state: dict[str, Any] | None,
+                             starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The torques (n, 3) of the camera-rate commands (n, 2) at the observations ``batch``: row by
+        row the env's :class:`f3r_env.interfaces.CameraRateServo` (its clipping, its reading of the
+        observation, its :class:`f3r_env.camera_rate.CameraRateLayer`) given that row's observation
+        and acceleration feed-forward memory; and the new memories (n, 3) [rad/s] (NaN: none, an
+        episode's start), the state's ``camera_rate``."""
+        n = len(batch)
+        memory = None if state is None else state.get("camera_rate")
+        if memory is None or memory.shape != (n, 3):
+            memory = np.full((n, 3), np.nan)
+        memory = np.array(memory, dtype=np.float64)
+        memory[starts] = np.nan
+        servo = self.camera_rate_servo
+        torques = np.empty((n, 3), dtype=np.float32)
+        for i in range(n):
+            servo._observation = batch[i]
+            servo._last_joint_rate_command = None if np.isnan(memory[i, 0]) else memory[i]
+            torques[i] = servo.action(command[i])
+            memory[i] = servo._last_joint_rate_command
+        return torques, memory
 
 
 def realistic_agent(path: str | Path = DEFAULT_REALISTIC_POLICY, **kwargs: Any) -> ZooAgent:
@@ -495,3 +593,61 @@ def searching_zoo_joint_rate(path=None, fixed_sight: bool = False) -> Searching:
     (ideal layout on the camera, batched; ``fixed_sight`` as there: measured the same way, median
     final error 4.2 deg off, 1.9 deg on, no episode succeeded either way)."""
     return _searching_zoo(joint_rate_agent() if path is None else joint_rate_agent(path), fixed_sight)
+
+
+def camera_rate_agent(path: str | Path = DEFAULT_CAMERA_RATE_V1_POLICY, **kwargs: Any) -> ZooAgent:
+    """The shipped PPO on the camera-rate interface (:data:`DEFAULT_CAMERA_RATE_V1_POLICY`,
+    ``hyperparams/ppo.yml`` ``Floating3RCameraRate-v1``) as a :class:`ZooAgent` labelled
+    ``zoo-ppo-camera-rate-v1``: its 2-value camera-rate commands are turned into torques agent-side by
+    the env's own :class:`f3r_env.interfaces.CameraRateServo` (the nominal model's camera-rate layer),
+    so it acts on the torque env. Reads the ideal observation (18 values, or the v1 env's 20); on the
+    camera sensor use :func:`searching_zoo_camera_rate`."""
+    kwargs.setdefault("name", "zoo-ppo-camera-rate-v1")
+    return ZooAgent(path, **kwargs)
+
+
+def torque_v1_agent(path: str | Path = DEFAULT_TORQUE_V1_POLICY, **kwargs: Any) -> ZooAgent:
+    """The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3R-v1`` entry
+    (:data:`DEFAULT_TORQUE_V1_POLICY`) as a :class:`ZooAgent` labelled ``zoo-ppo-torque-v1``."""
+    kwargs.setdefault("name", "zoo-ppo-torque-v1")
+    return ZooAgent(path, **kwargs)
+
+
+def joint_rate_v1_agent(path: str | Path = DEFAULT_JOINT_RATE_V1_POLICY, **kwargs: Any) -> ZooAgent:
+    """The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3RJointRate-v1`` entry
+    (:data:`DEFAULT_JOINT_RATE_V1_POLICY`) as a :class:`ZooAgent` labelled ``zoo-ppo-joint-rate-v1``
+    (its commands realised agent-side by the env servo's law, as :func:`joint_rate_agent`'s)."""
+    kwargs.setdefault("name", "zoo-ppo-joint-rate-v1")
+    return ZooAgent(path, **kwargs)
+
+
+_CAMERA_RATE_READS = ("observation only (on the camera: the image point as a line of sight, its rate that of a "
+                      "fixed target, encoder and gyro readings in the ideal layout; trained on the ideal observation)")
+
+
+def searching_zoo_camera_rate(path=None, fixed_sight: bool = True) -> Searching:
+    """The shipped zoo PPO on the camera-rate interface (:func:`camera_rate_agent`) with the sweep
+    search: the benchmark's ``ppo`` agent. On the camera sensor it reads
+    :func:`agents.search.sensed_as_ideal` (it was trained on the ideal observation), and, as
+    :func:`agents.ppo.searching_ppo` (the same interface), ``fixed_sight`` gives it the line of
+    sight's rate of a target fixed in space: that turns its camera-rate layer's line-of-sight
+    feed-forward off, which would otherwise feed the camera's late frame-difference rate back as a
+    command. Batched."""
+    agent = camera_rate_agent() if path is None else camera_rate_agent(path)
+    reads = _CAMERA_RATE_READS if fixed_sight else _CAMERA_RATE_READS.replace(
+        "its rate that of a fixed target", "its frame-difference rate")
+    return Searching(agent, converts=True, batched=True, fixed_sight=fixed_sight, reads=reads,
+                     uses_model=CAMERA_RATE_MODEL + (" (and its camera kinematics for the fixed target's sight rate)"
+                                                     if fixed_sight else ""))
+
+
+def searching_zoo_torque_v1(path=None, fixed_sight: bool = False) -> Searching:
+    """The shipped zoo PPO of ``Floating3R-v1`` (:func:`torque_v1_agent`) with the sweep search, as
+    :func:`searching_zoo_torque`."""
+    return _searching_zoo(torque_v1_agent() if path is None else torque_v1_agent(path), fixed_sight)
+
+
+def searching_zoo_joint_rate_v1(path=None, fixed_sight: bool = False) -> Searching:
+    """The shipped zoo PPO of ``Floating3RJointRate-v1`` (:func:`joint_rate_v1_agent`) with the sweep
+    search, as :func:`searching_zoo_joint_rate`."""
+    return _searching_zoo(joint_rate_v1_agent() if path is None else joint_rate_v1_agent(path), fixed_sight)

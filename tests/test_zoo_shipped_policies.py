@@ -1,9 +1,14 @@
-"""The shipped zoo-trained policies (agents/policies/zoo_ppo_torque, zoo_ppo_joint_rate) as agents:
+"""The shipped zoo-trained policies (agents/policies/zoo_ppo_torque, zoo_ppo_joint_rate of the v0 ids;
+zoo_ppo_camera_rate_v1 and the other v1 ones) as agents:
 they load and act; ZooAgent's FineSight is the env wrapper's, value for value; its realisation of a
 joint-rate run's command is the env servo's law (the same float32 torque where the observation's
 joint rates are the simulator's; otherwise apart by the gain times the rates' rounding plus a float32
 ulp: the ideal observation rounds them to float32); the policies succeed on held-out seeds at the order of their records; the
-batched predict is the single one per row; the search wrappers run them on the camera sensor."""
+batched predict is the single one per row; the search wrappers run them on the camera sensor. A
+camera-rate run's commands become torques through the env's own CameraRateServo, agent-side: the
+agent on the torque env and the policy inside Floating3RCameraRate-v1 give the same trajectory, bit
+for bit; each v1 policy's record holds its held-out row of results/outside_clients.json and its
+per-seed outcomes, which a re-evaluation of a few held-out seeds reproduces."""
 
 from __future__ import annotations
 
@@ -19,15 +24,29 @@ import yaml
 import f3r_env  # noqa: F401  (registers the envs)
 from agents.search import Searching, _merge_state, outside_view_target, searching_zoo_joint_rate, searching_zoo_torque
 from agents.zoo import (
+    CAMERA_RATE_MODEL,
+    DEFAULT_CAMERA_RATE_V1_POLICY,
     DEFAULT_JOINT_RATE_POLICY,
+    DEFAULT_JOINT_RATE_V1_POLICY,
     DEFAULT_TORQUE_POLICY,
     MODEL_FREE,
     ZooAgent,
+    camera_rate_agent,
     joint_rate_agent,
+    joint_rate_v1_agent,
+    searching_zoo_camera_rate,
     servo_torque,
     torque_agent,
 )
-from f3r_env.interfaces import JOINT_RATE_ID, MAX_JOINT_RATE, SERVO_GAIN, FineSight, JointRateServo
+from f3r_env.interfaces import (
+    JOINT_RATE_ID,
+    MAX_CAMERA_RATE,
+    MAX_JOINT_RATE,
+    SERVO_GAIN,
+    CameraRateServo,
+    FineSight,
+    JointRateServo,
+)
 from f3r_eval import seeds
 
 pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
@@ -44,6 +63,11 @@ def torque():
 @pytest.fixture(scope="module")
 def joint_rate():
     return joint_rate_agent()
+
+
+@pytest.fixture(scope="module")
+def camera_rate():
+    return camera_rate_agent()
 
 
 def _servo(env) -> JointRateServo:
@@ -222,7 +246,7 @@ def test_a_joint_rate_run_with_the_encoder_servo_too_is_refused(joint_rate, tmp_
         ZooAgent(run / joint_rate.path.name)
 
 
-@pytest.mark.parametrize("which", ["torque", "joint_rate"])
+@pytest.mark.parametrize("which", ["torque", "joint_rate", "camera_rate"])
 def test_batched_predict_is_the_single_predict_per_row(which, request):
     agent = request.getfixturevalue(which)
     envs = [gymnasium.make("Floating3R-v0") for _ in range(8)]
@@ -333,3 +357,121 @@ def test_the_shipped_realistic_policy_loads_and_acts():
     agent.reset(env)
     action, state = agent.predict(observation)
     assert action.shape == (3,) and np.all(np.abs(action) <= 1.0) and state["stack"].shape == (1, 68)
+
+
+# ---------------------------------------------------------------------------------------------
+# the v1 policies
+
+ROOT = POLICIES.parents[1]
+V1_SHIPPED = [(camera_rate_agent, DEFAULT_CAMERA_RATE_V1_POLICY, "Floating3RCameraRate-v1", 2),
+              (joint_rate_v1_agent, DEFAULT_JOINT_RATE_V1_POLICY, "Floating3RJointRate-v1", 1)]
+"""(factory, model, env id, training seed) of each shipped v1 policy."""
+
+
+def _record(path: Path) -> dict:
+    return json.loads((POLICIES / f"{path.parent.name}.json").read_text())
+
+
+@pytest.mark.parametrize("factory, path, env_id, seed", V1_SHIPPED)
+def test_the_v1_policies_load_and_their_records_hold_their_held_out_rows(factory, path, env_id, seed):
+    agent = factory()
+    assert agent.path == path and agent.env_id == env_id and agent.learned and not agent.privileged
+    assert agent.observation_size == 18 and agent.fine_sight is not None and agent.fine_sight.scale == 0.01
+    record = _record(path)
+    assert record["policy"] == str(path.relative_to(ROOT)) and record["training_seed"] == seed
+    assert record["training_seed_chosen_by"] == ("the first run of the recipe kept for shipping, chosen before it "
+                                                 "was evaluated")
+    held_out = record["held_out"]  # the run's row of results/outside_clients.json, copied
+    assert f"env_id {env_id}, seed {seed}" in held_out["source"] and held_out["episodes"] == 100
+    assert held_out["success_ci95"][0] <= held_out["success_rate"] <= held_out["success_ci95"][1]
+    assert (record["steps"], record["wall_time_s"]) == (held_out["steps_run"], held_out["train_wall_s"])
+    evaluation = record["evaluation"]  # this agent's own evaluation of the same 100 seeds
+    assert len(evaluation["failed_seeds"]) == round(100 * (1 - evaluation["success_rate"]))
+    assert set(evaluation["failed_seeds"]) <= set(HELD_OUT[:100])
+
+
+@pytest.mark.parametrize("factory, path, env_id, seed", V1_SHIPPED)
+def test_the_v1_policies_reproduce_their_records_per_seed(factory, path, env_id, seed):
+    """The first four held-out seeds and the record's clear failures (final error above 1 deg),
+    through the agent on the torque env: each episode succeeds or fails as the record's evaluation
+    says (a batched forward pass or another machine's last bits move an episode's final hold, so
+    only outcomes far from the threshold are compared: the first four ended below 0.2 deg)."""
+    from agents.evaluation import evaluate_agent
+
+    evaluation = _record(path)["evaluation"]
+    final = dict(zip(HELD_OUT[:100], evaluation["final_error_deg"]))
+    clear_failures = [seed for seed in evaluation["failed_seeds"] if final[seed] > 1.0]
+    seeds_ = HELD_OUT[:4] + clear_failures
+    assert all(final[seed] < 0.2 for seed in HELD_OUT[:4]) and set(HELD_OUT[:4]).isdisjoint(evaluation["failed_seeds"])
+    summary = evaluate_agent(factory(), seeds_, "Floating3R-v0")
+    assert [bool(held) for held in summary.held] == [seed not in evaluation["failed_seeds"] for seed in seeds_]
+
+
+def _camera_servo(env) -> CameraRateServo:
+    while not isinstance(env, CameraRateServo):
+        env = env.env
+    return env
+
+
+def test_the_camera_rate_policy_acts_as_inside_the_env_bit_for_bit(camera_rate):
+    """ZooAgent on the torque env Floating3R-v1 against the policy's commands given to
+    gymnasium.make("Floating3RCameraRate-v1") (its own observation through the run's VecNormalize),
+    a whole episode: the same observations and the same simulator state after every step, so the
+    agent-side servo applied the env servo's torques."""
+    agent = camera_rate
+    assert agent.camera_rate_env and agent.servo is None and agent.uses_model == CAMERA_RATE_MODEL
+    assert agent.camera_rate_servo.max_camera_rate == MAX_CAMERA_RATE and agent.camera_rate_servo.sight_feedforward
+    assert "camera rate" in agent.interface
+    mine, theirs = gymnasium.make("Floating3R-v1"), gymnasium.make("Floating3RCameraRate-v1")
+    observation, _ = mine.reset(seed=HELD_OUT[8])
+    seen, _ = theirs.reset(seed=HELD_OUT[8])
+    agent.reset(mine)
+    state, steps = None, 0
+    for step in range(500):
+        np.testing.assert_array_equal(observation, seen)
+        torque, state = agent.predict(observation, state, step == 0)
+        command, _ = agent.model.predict(agent.normalizer.normalize_obs(seen[None]).astype(np.float32),
+                                         deterministic=True)
+        observation, _, terminated, truncated, _ = mine.step(torque)
+        seen, _, done, cut, info = theirs.step(command[0])
+        np.testing.assert_array_equal(mine.unwrapped.data.qpos, theirs.unwrapped.data.qpos)
+        np.testing.assert_array_equal(mine.unwrapped.data.qvel, theirs.unwrapped.data.qvel)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert steps == 500 and state["camera_rate"].shape == (1, 3) and np.isfinite(state["camera_rate"]).all()
+
+
+def test_the_camera_rate_memory_is_per_row_and_restarts_with_the_episode(camera_rate):
+    """The acceleration feed-forward's memory is the servo's, one per row: the torque of a row at an
+    episode's start is the env servo's first torque (no memory), a carried row's is its servo's next."""
+    env = gymnasium.make("Floating3RCameraRate-v1")
+    servo = _camera_servo(env)
+    observation, _ = env.reset(seed=HELD_OUT[9])
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        observation, *_ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+    batch = np.stack([observation, observation])
+    first, state = camera_rate.predict(batch, None, np.array([True, True]))
+    command, _ = camera_rate.model.predict(camera_rate.normalizer.normalize_obs(batch).astype(np.float32),
+                                           deterministic=True)  # the same batch of two: the same forward pass
+    servo._last_joint_rate_command = None
+    np.testing.assert_array_equal(first[0], servo.action(command[0]))
+    again, _ = camera_rate.predict(batch, state, np.array([False, True]))
+    np.testing.assert_array_equal(again[1], first[1])  # restarted: no memory
+    np.testing.assert_array_equal(again[0], servo.action(command[0]))  # carried: the servo's second step
+
+
+def test_the_searching_camera_rate_factory():
+    agent = searching_zoo_camera_rate()
+    assert isinstance(agent, Searching) and agent.batched and agent.converts and agent.fixed_sight
+    assert agent.learned and not agent.privileged and agent.uses_model.startswith(CAMERA_RATE_MODEL)
+    assert "observation only" in agent.reads and "fixed target" in agent.reads
+    env = gymnasium.make("Floating3RCamera-v0")
+    observation, _ = env.reset(seed=HELD_OUT[6], options={"target": _in_view_target(env, HELD_OUT[6])})
+    state = None
+    for step in range(20):
+        action, state = agent.predict(observation, state, step == 0)
+        assert action.shape == (3,) and np.all(np.isfinite(action)) and np.all(np.abs(action) <= 1.0)
+        observation, *_ = env.step(action)
+    assert not searching_zoo_camera_rate(fixed_sight=False).fixed_sight

@@ -1,8 +1,9 @@
 """agents.zoo.ZooAgent on a user's own rl_zoo3 runs (trained here, tiny): the policy acts through
 ZooAgent exactly as it acted inside the zoo's wrappers (servo, VecNormalize, VecFrameStack, LSTM); on
 runs of the v1 ids (from the shipped hyperparams/ppo.yml) it sees the v1 observation, rebuilt from the
-v0 one the benchmark's tracks give, and a joint-rate v1 run is realised by the env servo's law; missing,
-corrupt or foreign runs are refused."""
+v0 one the benchmark's tracks give, and a joint-rate v1 run is realised by the env servo's law; a
+camera-rate run's commands by the env's CameraRateServo, agent-side (the same trajectory as inside the
+env); runs of other env ids, missing, corrupt or foreign runs are refused."""
 
 from __future__ import annotations
 
@@ -252,13 +253,52 @@ def test_a_joint_rate_v1_run_acts_through_the_env_servos_law(joint_rate_v1):
     np.testing.assert_array_equal(torque, joint_servo_torque(command[0], o0[12:15], **agent.servo))
 
 
-def test_a_camera_rate_v1_run_is_refused_naming_what_zooagent_acts_for(tmp_path, torque_v1):
-    run = tmp_path / "Floating3RCameraRate-v1_1"
+def test_a_run_of_another_env_id_is_refused_naming_what_zooagent_acts_for(tmp_path, torque_v1):
+    run = tmp_path / "Floating3RCamera-v1_1"
     shutil.copytree(torque_v1.parent, run)
-    (run / "Floating3R-v1").rename(run / "Floating3RCameraRate-v1")
-    args = run / "Floating3RCameraRate-v1" / "args.yml"
-    args.write_text(args.read_text().replace("Floating3R-v1", "Floating3RCameraRate-v1"))
-    model = run / "Floating3RCameraRate-v1.zip"
+    (run / "Floating3R-v1").rename(run / "Floating3RCamera-v1")
+    args = run / "Floating3RCamera-v1" / "args.yml"
+    args.write_text(args.read_text().replace("Floating3R-v1", "Floating3RCamera-v1"))
+    model = run / "Floating3RCamera-v1.zip"
     (run / "Floating3R-v1.zip").rename(model)
-    with pytest.raises(ValueError, match="ZooAgent acts for the runs of Floating3R-v1, Floating3RJointRate-v1"):
+    with pytest.raises(ValueError, match="a Floating3RCamera-v1 run; ZooAgent acts for the runs of Floating3R-v0, "
+                                         ".*Floating3RCameraRate-v0, Floating3RCameraRate-v1") as refused:
         ZooAgent(model)
+    assert "\n" not in str(refused.value)
+
+
+CAMERA_RATE_V0 = """Floating3RCameraRate-v0:
+  env_kwargs:
+    max_camera_rate: 0.8
+  normalize: true
+  n_envs: 2
+  n_steps: 64
+  batch_size: 64
+  n_epochs: 1
+  policy: 'MlpPolicy'
+  policy_kwargs: "dict(net_arch=[16])"
+  n_timesteps: 256
+"""
+
+
+def test_a_users_camera_rate_v0_run_acts_as_inside_the_env(tmp_path):
+    """A user's own run of Floating3RCameraRate-v0 (the v0 observation, no FineSight, its own
+    max_camera_rate): the agent on the torque env Floating3R-v0 and the policy inside
+    gymnasium.make("Floating3RCameraRate-v0", max_camera_rate=0.8) give the same trajectory."""
+    conf = tmp_path / "camera_rate.yml"
+    conf.write_text(CAMERA_RATE_V0)
+    agent = ZooAgent(_zoo_train(tmp_path, "ppo", "Floating3RCameraRate-v0", conf, "-n", "256"))
+    assert agent.camera_rate_env and agent.fine_sight is None and agent.observation_size == 18
+    assert agent.camera_rate_servo.max_camera_rate == 0.8
+    mine, theirs = gymnasium.make("Floating3R-v0"), gymnasium.make("Floating3RCameraRate-v0", max_camera_rate=0.8)
+    observation, _ = mine.reset(seed=7)
+    seen, _ = theirs.reset(seed=7)
+    state = None
+    for step in range(60):
+        np.testing.assert_array_equal(observation, seen)
+        torque, state = agent.predict(observation, state, step == 0)
+        command, _ = agent.model.predict(agent.normalizer.normalize_obs(seen[None]).astype(np.float32),
+                                         deterministic=True)
+        observation, *_ = mine.step(torque)
+        seen, *_ = theirs.step(command[0])
+        np.testing.assert_array_equal(mine.unwrapped.data.qpos, theirs.unwrapped.data.qpos)
