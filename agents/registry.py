@@ -9,13 +9,18 @@ The sets (:attr:`Named.group`):
 
 - ``"default"``: the agents a benchmark run uses when none are named. The observation-only ones
   come with the scripted search of :mod:`agents.search` (it acts only on the camera sensor, while
-  the target is not in view; on the ideal observation each is the plain agent).
+  the target is not in view; on the ideal observation each is the plain agent). Its learned row,
+  ``ppo``, is the rl-zoo3 PPO of ``hyperparams/ppo.yml``'s ``Floating3RCameraRate-v1`` entry
+  (:func:`agents.zoo.searching_zoo_camera_rate`).
 - ``"learned"``: outside the default run (``--agents all`` and the reference run add them): the
-  model-free PPO policies trained by rl-zoo3 from ``hyperparams/ppo.yml`` on the torque and the
-  joint-rate interface (:mod:`agents.zoo`), with the same scripted search on the camera, and the
-  domain-randomised realistic-track policy of ``hyperparams/realistic.yml``.
+  PPO policies trained by rl-zoo3 from ``hyperparams/ppo.yml`` on the torque and the joint-rate
+  interface (:mod:`agents.zoo`; the versions they were trained on are in their descriptions), with
+  the same scripted search on the camera, and the domain-randomised realistic-track policy of
+  ``hyperparams/realistic.yml``.
 - ``"extra"``: only by name, in neither ``default`` nor ``all`` (so the committed reference run
-  keeps its agents): the observation-only predictive law of :mod:`agents.predictive`.
+  keeps its agents): the observation-only predictive law of :mod:`agents.predictive`, and the
+  learned rows' earlier policies under names ending ``-v0`` (``ppo-v0``: :mod:`agents.ppo`'s
+  PPOAgent, the default learned row before the v1 policies), their factories unchanged.
 """
 
 from __future__ import annotations
@@ -65,17 +70,23 @@ NAMED: dict[str, Named] = {
                       "the model-based pointing controller (privileged: reads the simulator state)"),
     "proportional": Named("agents.proportional:searching_proportional", "default",
                           "the proportional law on the camera-rate layer with the scripted search"),
-    "ppo": Named("agents.ppo:searching_ppo", "default", "the shipped PPO policy with the scripted search"),
+    "ppo": Named("agents.zoo:searching_zoo_camera_rate", "default",
+                 "rl-zoo3 PPO of Floating3RCameraRate-v1 (hyperparams/ppo.yml) with the scripted search"),
     "zoo-torque": Named("agents.zoo:searching_zoo_torque", "learned",
-                        "rl-zoo3 PPO on the torque interface with the scripted search"),
-    "zoo-joint-rate": Named("agents.zoo:searching_zoo_joint_rate", "learned",
-                            "rl-zoo3 PPO on the joint-rate interface with the scripted search"),
+                        "rl-zoo3 PPO of Floating3R-v0 (the torque interface) with the scripted search"),
+    "zoo-joint-rate": Named("agents.zoo:searching_zoo_joint_rate_v1", "learned",
+                            "rl-zoo3 PPO of Floating3RJointRate-v1 with the scripted search"),
     "zoo-realistic": Named("agents.zoo:realistic_agent", "learned",
                            "the domain-randomised realistic-track policy; it reads the camera sensor's 17 values, "
                            "which neither the ideal track nor the margins give", tracks=("realistic",)),
     "predictive": Named("agents.predictive:searching_predictive", "extra",
                         "the observation-only predictive law (latency-compensating Kalman filter, Smith predictor, "
                         "feed-forward of the target's motion; it runs the scripted search itself)"),
+    "ppo-v0": Named("agents.ppo:searching_ppo", "extra",
+                    "the earlier default learned row: agents.ppo's PPO (f3r_train, camera-rate interface of the v0 "
+                    "env) with the scripted search"),
+    "zoo-joint-rate-v0": Named("agents.zoo:searching_zoo_joint_rate", "extra",
+                               "rl-zoo3 PPO of Floating3RJointRate-v0 with the scripted search"),
 }
 """Every named agent, in the order the benchmark lists them."""
 
