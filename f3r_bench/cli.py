@@ -64,6 +64,7 @@ from f3r_bench.config import (
     BOOTSTRAP_RANGE,
     DEFAULT_AGENTS,
     DEFAULT_BOOTSTRAP,
+    DEFAULT_CAMERA_MARGIN_EPISODES,
     DEFAULT_EPISODES,
     DEFAULT_MARGIN_EPISODES,
     DEFAULT_OUT,
@@ -131,8 +132,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
                              f"{FULL_EPISODES['realistic']})")
     parser.add_argument("--margin-episodes", type=int_in(*EPISODES_RANGE), default=None,
                         help=f"episodes per setting of the margin sweeps, in [{EPISODES_RANGE[0]}, "
-                             f"{EPISODES_RANGE[1]}] (default {DEFAULT_MARGIN_EPISODES}, --full "
-                             f"{FULL_EPISODES['margins']})")
+                             f"{EPISODES_RANGE[1]}] (default {DEFAULT_MARGIN_EPISODES}, and "
+                             f"{DEFAULT_CAMERA_MARGIN_EPISODES} on the camera arm's sweeps; given, every sweep's; "
+                             f"--full {FULL_EPISODES['margins']})")
     parser.add_argument("--full", action="store_true",
                         help="the full size: more episodes everywhere (explicit --*episodes options still win)")
     parser.add_argument("--margins", action=argparse.BooleanOptionalAction, default=None,
@@ -227,6 +229,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         realistic_episodes=args.realistic_episodes or sizes["realistic"],
                         margins=args.scenarios == ["all"] if args.margins is None else args.margins,
                         margin_episodes=args.margin_episodes or sizes["margins"],
+                        camera_margin_episodes=args.margin_episodes or (
+                            DEFAULT_CAMERA_MARGIN_EPISODES if not (args.full or args.reference) else None),
                         out=out, replace=args.force or args.reference or Path(out).resolve() == DEFAULT_OUT.resolve(),
                         workers=args.workers, base_seed=args.base_seed,
                         figures=not args.no_figures, frames=not args.no_frames, progress=not args.quiet,

@@ -18,11 +18,12 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from agents import registry
-from f3r_bench.scenarios import ScenarioSpec, margin_scenarios
+from f3r_bench.scenarios import CAMERA_SWEEPS, ScenarioSpec, margin_scenarios
 from f3r_eval.seeds import BENCHMARK_BLOCK, BENCHMARK_START
 
 __all__ = ["Config", "DEFAULT_AGENTS", "LEARNED_AGENTS", "EXTRA_AGENTS", "KNOWN_AGENTS", "AGENT_SETS", "AGENT_TRACKS",
-           "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES", "DEFAULT_MARGIN_EPISODES", "REFERENCE_EPISODES",
+           "DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES", "DEFAULT_MARGIN_EPISODES", "DEFAULT_CAMERA_MARGIN_EPISODES",
+           "REFERENCE_EPISODES",
            "FULL_EPISODES", "DEFAULT_OUT", "DEFAULT_BOOTSTRAP", "EPISODES_RANGE", "WORKERS_RANGE", "BOOTSTRAP_RANGE",
            "reference_folder", "parse_agents"]
 
@@ -55,6 +56,11 @@ DEFAULT_EPISODES = 10
 reference run (``results/``) is larger (:data:`REFERENCE_EPISODES`)."""
 DEFAULT_REALISTIC_EPISODES = 10
 DEFAULT_MARGIN_EPISODES = 8
+DEFAULT_CAMERA_MARGIN_EPISODES = 5
+"""Episodes per setting of the camera arm's margin sweeps (latency, frame rate, target speed) in
+the default run, fewer than the ideal arm's :data:`DEFAULT_MARGIN_EPISODES` (a camera episode
+costs more), so that the default run stays minutes long; ``--reference``, ``--full`` and an
+explicit ``--margin-episodes`` give every sweep the same number."""
 REFERENCE_EPISODES = {"ideal": 40, "realistic": 40, "margins": 20}
 """``--reference``: episodes per random scenario of each track and per margin setting (with every
 agent of ``AGENT_SETS["all"]``): the committed run the README quotes."""
@@ -92,6 +98,8 @@ class Config:
         realistic_episodes: episodes per scenario of the realistic track.
         margins: run the margin sweeps (:func:`f3r_bench.scenarios.margin_scenarios`).
         margin_episodes: episodes per setting of the margin sweeps.
+        camera_margin_episodes: episodes per setting of the camera arm's margin sweeps
+            (:data:`f3r_bench.scenarios.CAMERA_SWEEPS`); None: ``margin_episodes``.
         out: output folder (``benchmark.md``, ``benchmark.json``, ``figures/``).
         replace: replace a report already in ``out`` (False: such a folder is refused,
             :func:`f3r_bench.output.check_no_report`).
@@ -110,6 +118,7 @@ class Config:
     realistic_episodes: int = DEFAULT_REALISTIC_EPISODES
     margins: bool = False
     margin_episodes: int = DEFAULT_MARGIN_EPISODES
+    camera_margin_episodes: int | None = None
     out: Path = DEFAULT_OUT
     replace: bool = False
     workers: int = 2
@@ -129,6 +138,8 @@ class Config:
         """Episodes of ``spec`` in this run (its own fixed number, or its track's)."""
         if spec.episodes is not None:
             return spec.episodes
+        if spec.track == "margins" and spec.sweep is not None and spec.sweep[0] in CAMERA_SWEEPS:
+            return self.margin_episodes if self.camera_margin_episodes is None else self.camera_margin_episodes
         return {"realistic": self.realistic_episodes, "margins": self.margin_episodes}.get(spec.track, self.episodes)
 
     def all_scenarios(self) -> list[ScenarioSpec]:

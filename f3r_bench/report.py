@@ -303,8 +303,12 @@ def _margin_section(report: dict[str, Any], labels: dict[str, str]) -> list[str]
     if not margins:
         return []
     episodes = report["meta"].get("episodes_per_margin_setting")
+    camera = report["meta"].get("episodes_per_camera_margin_setting", episodes)
+    per_setting = f"{episodes} episodes per setting" + (
+        f" ({camera} on the camera arm's sweeps)" if camera not in (episodes, 0) and
+        any(q in margins for q in ("latency", "frame_rate", "target_speed")) else "")
     lines = ["", "## Margins: command delay, torque saturation, camera latency and frame rate, target speed", "",
-             f"{episodes} episodes per setting, the target starting in view (<= 25° off axis), the same episodes at "
+             f"{per_setting}, the target starting in view (<= 25° off axis), the same episodes at "
              "every setting of a sweep. The delay and saturation sweeps: `Floating3R-v0` with the ideal sensors, "
              "a static target, the actuators ideal but for the swept quantity. The latency, frame-rate and "
              "target-speed sweeps: the realistic camera arm (`Floating3RCamera-v0`, every other imperfection at "

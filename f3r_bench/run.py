@@ -121,6 +121,7 @@ def _run(config: Config, out: Path, ray: str | None = None) -> dict[str, Any]:
     labels = [label for label, _ in config.agents]
     compared = [row for row in rows if scenarios[row["scenario"]]["track"] != "margins"]
     margin_specs = [spec for spec in specs if spec.track == "margins"]
+    camera = [spec for spec in margin_specs if acting_track(spec) == "realistic"]  # the camera arm's sweeps
     try:
         comparisons = compare.paired_comparisons(compared, labels, config.bootstrap)
     except Exception as error:  # noqa: BLE001
@@ -152,6 +153,7 @@ def _run(config: Config, out: Path, ray: str | None = None) -> dict[str, Any]:
             "episodes_per_random_scenario": config.episodes,
             "episodes_per_realistic_scenario": config.realistic_episodes,
             "episodes_per_margin_setting": config.margin_episodes if config.margins else 0,
+            "episodes_per_camera_margin_setting": (config.episodes_of(camera[0]) if config.margins and camera else 0),
             "bootstrap_resamples": config.bootstrap,
             "confidence": 0.95,
             "episodes_wall_s": round(run_s, 1),

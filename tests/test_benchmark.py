@@ -760,15 +760,17 @@ def test_the_margin_sweep_finds_a_known_threshold(tmp_path):
     assert len({tuple(v) for v in seeds.values()}) == 1  # every setting, every agent: the same episodes
 
 
-@pytest.mark.parametrize("argv, sizes, agents", [
-    ([], (10, 10, 8), "default"),
-    (["--reference"], tuple(REFERENCE_EPISODES.values()), "all"),
-    (["--reference", "--agents", "pd", "--realistic-episodes", "3"], (40, 3, 20), ["pd"]),
-    (["--full", "--agents", "all"], (100, 100, 40), "all"),
+@pytest.mark.parametrize("argv, sizes, camera, agents", [
+    ([], (10, 10, 8), 5, "default"),
+    (["--reference"], tuple(REFERENCE_EPISODES.values()), 20, "all"),
+    (["--reference", "--agents", "pd", "--realistic-episodes", "3"], (40, 3, 20), 20, ["pd"]),
+    (["--full", "--agents", "all"], (100, 100, 40), 40, "all"),
+    (["--margin-episodes", "3"], (10, 10, 3), 3, "default"),
 ])
-def test_the_commands_sizes_and_agents(argv, sizes, agents, monkeypatch):
+def test_the_commands_sizes_and_agents(argv, sizes, camera, agents, monkeypatch):
     """The default run, ``--reference`` (every agent, the reference size) and ``--full``, with explicit
-    options winning; the run itself is stopped as it starts (nothing is written)."""
+    options winning; the camera arm's sweeps take fewer episodes per setting in the default run only
+    (``camera``); the run itself is stopped as it starts (nothing is written)."""
     from f3r_bench import cli, run
 
     seen = []
@@ -781,6 +783,9 @@ def test_the_commands_sizes_and_agents(argv, sizes, agents, monkeypatch):
     assert cli.main(argv) == 130
     (config,) = seen
     assert (config.episodes, config.realistic_episodes, config.margin_episodes) == sizes
+    by_sweep = {spec.sweep[0]: config.episodes_of(spec) for spec in bench_scenarios.margin_scenarios()}
+    assert by_sweep == {"delay": sizes[2], "saturation": sizes[2], "latency": camera, "frame_rate": camera,
+                        "target_speed": camera}
     expected = agents if isinstance(agents, list) else [label for label, _ in parse_agents([agents])]
     assert [label for label, _ in config.agents] == expected
     assert config.margins and config.out.name == ("results" if "--reference" in argv else "benchmark")
