@@ -798,7 +798,8 @@ def test_the_default_command_runs_both_tracks_and_the_margins(tmp_path, monkeypa
     from f3r_bench import cli
     from f3r_bench.aggregate import unequal_episodes
 
-    for name in ("DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES", "DEFAULT_MARGIN_EPISODES"):
+    for name in ("DEFAULT_EPISODES", "DEFAULT_REALISTIC_EPISODES", "DEFAULT_MARGIN_EPISODES",
+                 "DEFAULT_CAMERA_MARGIN_EPISODES"):
         monkeypatch.setattr(cli, name, 1)
     monkeypatch.chdir(tmp_path)
     assert cli.main([]) == 0
