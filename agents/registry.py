@@ -72,8 +72,8 @@ NAMED: dict[str, Named] = {
                           "the proportional law on the camera-rate layer with the scripted search"),
     "ppo": Named("agents.zoo:searching_zoo_camera_rate", "default",
                  "rl-zoo3 PPO of Floating3RCameraRate-v1 (hyperparams/ppo.yml) with the scripted search"),
-    "zoo-torque": Named("agents.zoo:searching_zoo_torque", "learned",
-                        "rl-zoo3 PPO of Floating3R-v0 (the torque interface) with the scripted search"),
+    "zoo-torque": Named("agents.zoo:searching_zoo_torque_v1", "learned",
+                        "rl-zoo3 PPO of Floating3R-v1 (the torque interface) with the scripted search"),
     "zoo-joint-rate": Named("agents.zoo:searching_zoo_joint_rate_v1", "learned",
                             "rl-zoo3 PPO of Floating3RJointRate-v1 with the scripted search"),
     "zoo-realistic": Named("agents.zoo:realistic_agent", "learned",
@@ -85,6 +85,8 @@ NAMED: dict[str, Named] = {
     "ppo-v0": Named("agents.ppo:searching_ppo", "extra",
                     "the earlier default learned row: agents.ppo's PPO (f3r_train, camera-rate interface of the v0 "
                     "env) with the scripted search"),
+    "zoo-torque-v0": Named("agents.zoo:searching_zoo_torque", "extra",
+                           "rl-zoo3 PPO of Floating3R-v0 (the torque interface) with the scripted search"),
     "zoo-joint-rate-v0": Named("agents.zoo:searching_zoo_joint_rate", "extra",
                                "rl-zoo3 PPO of Floating3RJointRate-v0 with the scripted search"),
 }

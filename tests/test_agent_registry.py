@@ -32,7 +32,7 @@ def test_load_agent_refuses_an_object_that_is_not_an_agent():
 
 def test_the_named_agents_and_sets_users_type_are_kept():
     assert registry.names() == ["pd", "pointing", "proportional", "ppo", "zoo-torque", "zoo-joint-rate",
-                                "zoo-realistic", "predictive", "ppo-v0", "zoo-joint-rate-v0"]
+                                "zoo-realistic", "predictive", "ppo-v0", "zoo-torque-v0", "zoo-joint-rate-v0"]
     assert bench_config.AGENT_SETS == {"default": ["pd", "pointing", "proportional", "ppo"],
                                        "all": ["pd", "pointing", "proportional", "ppo", "zoo-torque",
                                                "zoo-joint-rate", "zoo-realistic"]}
@@ -92,14 +92,15 @@ def test_the_learned_agents_are_marked_learned_and_observation_only():
 
 
 def test_the_learned_rows_are_the_v1_policies_and_the_earlier_ones_keep_working_by_a_v0_name():
-    """``ppo`` is the rl-zoo3 camera-rate v1 policy with the scripted search, ``zoo-joint-rate`` the
-    joint-rate v1 one; the earlier policies keep their factories (import paths unchanged) under
+    """``ppo`` is the rl-zoo3 camera-rate v1 policy with the scripted search, ``zoo-joint-rate`` and
+    ``zoo-torque`` the joint-rate and torque v1 ones; the earlier policies keep their factories (import paths unchanged) under
     names ending ``-v0``, outside the default and ``all`` sets."""
     from agents.zoo import ZooAgent
 
     expected = {"ppo": ("agents.zoo:searching_zoo_camera_rate", "default", "Floating3RCameraRate-v1"),
                 "zoo-joint-rate": ("agents.zoo:searching_zoo_joint_rate_v1", "learned", "Floating3RJointRate-v1"),
-                "zoo-torque": ("agents.zoo:searching_zoo_torque", "learned", "Floating3R-v0"),
+                "zoo-torque": ("agents.zoo:searching_zoo_torque_v1", "learned", "Floating3R-v1"),
+                "zoo-torque-v0": ("agents.zoo:searching_zoo_torque", "extra", "Floating3R-v0"),
                 "ppo-v0": ("agents.ppo:searching_ppo", "extra", None),
                 "zoo-joint-rate-v0": ("agents.zoo:searching_zoo_joint_rate", "extra", "Floating3RJointRate-v0")}
     for name, (factory, group, env_id) in expected.items():

@@ -29,6 +29,7 @@ from agents.zoo import (
     DEFAULT_JOINT_RATE_POLICY,
     DEFAULT_JOINT_RATE_V1_POLICY,
     DEFAULT_TORQUE_POLICY,
+    DEFAULT_TORQUE_V1_POLICY,
     MODEL_FREE,
     ZooAgent,
     camera_rate_agent,
@@ -37,6 +38,7 @@ from agents.zoo import (
     searching_zoo_camera_rate,
     servo_torque,
     torque_agent,
+    torque_v1_agent,
 )
 from f3r_env.interfaces import (
     JOINT_RATE_ID,
@@ -364,7 +366,8 @@ def test_the_shipped_realistic_policy_loads_and_acts():
 
 ROOT = POLICIES.parents[1]
 V1_SHIPPED = [(camera_rate_agent, DEFAULT_CAMERA_RATE_V1_POLICY, "Floating3RCameraRate-v1", 2),
-              (joint_rate_v1_agent, DEFAULT_JOINT_RATE_V1_POLICY, "Floating3RJointRate-v1", 1)]
+              (joint_rate_v1_agent, DEFAULT_JOINT_RATE_V1_POLICY, "Floating3RJointRate-v1", 1),
+              (torque_v1_agent, DEFAULT_TORQUE_V1_POLICY, "Floating3R-v1", 2)]
 """(factory, model, env id, training seed) of each shipped v1 policy."""
 
 
@@ -392,19 +395,21 @@ def test_the_v1_policies_load_and_their_records_hold_their_held_out_rows(factory
 
 @pytest.mark.parametrize("factory, path, env_id, seed", V1_SHIPPED)
 def test_the_v1_policies_reproduce_their_records_per_seed(factory, path, env_id, seed):
-    """The first four held-out seeds and the record's clear failures (final error above 1 deg),
-    through the agent on the torque env: each episode succeeds or fails as the record's evaluation
-    says (a batched forward pass or another machine's last bits move an episode's final hold, so
-    only outcomes far from the threshold are compared: the first four ended below 0.2 deg)."""
+    """The record's first four clear successes (final error below 0.25 deg, half the threshold) and
+    clear failures (above 1 deg), through the agent on the torque env: each episode succeeds or
+    fails as the record's evaluation says (a batched forward pass or another machine's last bits
+    move an episode's final hold, so only outcomes far from the threshold are compared)."""
     from agents.evaluation import evaluate_agent
 
     evaluation = _record(path)["evaluation"]
     final = dict(zip(HELD_OUT[:100], evaluation["final_error_deg"]))
+    failed = set(evaluation["failed_seeds"])
+    clear_successes = [seed for seed in HELD_OUT[:100] if seed not in failed and final[seed] < 0.25][:4]
     clear_failures = [seed for seed in evaluation["failed_seeds"] if final[seed] > 1.0]
-    seeds_ = HELD_OUT[:4] + clear_failures
-    assert all(final[seed] < 0.2 for seed in HELD_OUT[:4]) and set(HELD_OUT[:4]).isdisjoint(evaluation["failed_seeds"])
+    seeds_ = clear_successes + clear_failures
+    assert len(clear_successes) == 4
     summary = evaluate_agent(factory(), seeds_, "Floating3R-v0")
-    assert [bool(held) for held in summary.held] == [seed not in evaluation["failed_seeds"] for seed in seeds_]
+    assert [bool(held) for held in summary.held] == [seed not in failed for seed in seeds_]
 
 
 def _camera_servo(env) -> CameraRateServo:

@@ -1,0 +1,13 @@
+!!python/object/apply:collections.OrderedDict
+- - - learning_rate
+    - lin_3e-4
+  - - n_envs
+    - 8
+  - - n_steps
+    - 256
+  - - n_timesteps
+    - 300000.0
+  - - normalize
+    - true
+  - - policy
+    - MlpPolicy
