@@ -92,8 +92,17 @@ def joint_servo_torque(command, joint_rates, max_joint_rate, servo_gain) -> np.n
     command = np.asarray(command, dtype=np.float64)
     if not np.isfinite(command).all():
         raise ValueError(f"joint-rate command contains NaN or inf: {command}")
-    torque = np.asarray(servo_gain) * (np.clip(command, -1.0, 1.0) * np.asarray(max_joint_rate) - joint_rates)
-    return np.clip(torque, -1.0, 1.0).astype(np.float32)
+    return _servo_law(command, joint_rates, np.asarray(max_joint_rate), np.asarray(servo_gain))[1]
+
+
+def _servo_law(command: np.ndarray, joint_rates, max_joint_rate: np.ndarray,
+               servo_gain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`joint_servo_torque`'s law, unchecked: ``(rate command [rad/s], normalized torque
+    (float32))`` for a finite float64 ``command``. ``np.minimum(np.maximum(x, -1), 1)`` is
+    ``np.clip(x, -1, 1)`` value for value (NaN included) without ``np.clip``'s dispatch."""
+    rate_command = np.minimum(np.maximum(command, -1.0), 1.0) * max_joint_rate
+    torque = servo_gain * (rate_command - joint_rates)
+    return rate_command, np.minimum(np.maximum(torque, -1.0), 1.0).astype(np.float32)
 
 
 class JointRateServo(gymnasium.ActionWrapper):
@@ -140,13 +149,15 @@ class JointRateServo(gymnasium.ActionWrapper):
         command = np.asarray(action, dtype=np.float64)
         if command.shape != (3,):
             raise ValueError(f"action must have shape (3,), got shape {command.shape}")
-        if not np.isfinite(command).all():
+        u0, u1, u2 = command.tolist()
+        if not (math.isfinite(u0) and math.isfinite(u1) and math.isfinite(u2)):
             raise ValueError(f"action contains NaN or inf (each value must be finite, in [-1, 1]): {command}")
-        self._command = np.clip(command, -1.0, 1.0) * self.max_joint_rate
-        return joint_servo_torque(command, self._joint_rates, self.max_joint_rate, self.servo_gain)
+        # checked here: the law's unchecked path (joint_servo_torque would check the command again)
+        self._command, torque = _servo_law(command, self._joint_rates, self.max_joint_rate, self.servo_gain)
+        return torque
 
     def step(self, action):
-        observation, reward, terminated, truncated, info = super().step(action)
+        observation, reward, terminated, truncated, info = self.env.step(self.action(action))
         info["joint_rate_command"] = self._command.copy()
         return observation, reward, terminated, truncated, info
 

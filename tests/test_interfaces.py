@@ -3,6 +3,8 @@ joint rate within its stated time at its stated gains, and the actuators' torque
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium
 import numpy as np
 import pytest
@@ -162,3 +164,57 @@ def test_fine_sight_appends_the_magnified_pointing_error():
     np.testing.assert_allclose(obs[18:], np.tanh(obs[:2].astype(float) / 0.02), rtol=1e-6)
     with pytest.raises(ValueError, match="scale"):
         FineSight(plain, scale=0.0)
+
+
+# -- the servo's action path against the trajectories recorded before its speed-up -----------------
+
+JOINT_RATE_REFERENCE = Path(__file__).with_name("joint_rate_reference.npz")
+"""Recorded with the servo as it was before its speed-up (commit d77038c, ``np.clip`` and
+``np.isfinite`` on each step): for Floating3RJointRate-v0 and -v1 and seeds 0, 1, 2, the 201
+observations, 200 rewards, ``info["joint_rate_command"]`` and the torques in ``MjData.ctrl`` under
+the actions of :func:`_reference_joint_rate_actions` (uniform in [-1.3, 1.3]: a quarter clipped)."""
+
+
+def _reference_joint_rate_actions(seed: int, steps: int = 200) -> np.ndarray:
+    return np.random.default_rng(100 + seed).uniform(-1.3, 1.3, size=(steps, 3)).astype(np.float32)
+
+
+@pytest.mark.parametrize("env_id", ["Floating3RJointRate-v0", "Floating3RJointRate-v1"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_joint_rate_ids_repeat_their_recorded_trajectories_bit_for_bit(env_id, seed):
+    reference = np.load(JOINT_RATE_REFERENCE)
+    key = f"{env_id}/{seed}"
+    env = gymnasium.make(env_id)
+    obs, _ = env.reset(seed=seed)
+    observations, rewards, commands, torques = [obs], [], [], []
+    for action in _reference_joint_rate_actions(seed):
+        obs, reward, terminated, truncated, info = env.step(action)
+        assert not (terminated or truncated)
+        observations.append(obs)
+        rewards.append(reward)
+        commands.append(info["joint_rate_command"])
+        torques.append(env.unwrapped.data.ctrl.copy())
+    np.testing.assert_array_equal(np.array(observations), reference[f"{key}/obs"])
+    np.testing.assert_array_equal(np.array(rewards), reference[f"{key}/reward"])
+    np.testing.assert_array_equal(np.array(commands), reference[f"{key}/command"])
+    np.testing.assert_array_equal(np.array(torques), reference[f"{key}/ctrl"])
+    assert np.abs(np.array(commands)).max() == pytest.approx(2.5)  # some actions were clipped
+
+
+def test_joint_servo_torque_is_its_stated_law_bit_for_bit_on_batches():
+    """The law as its docstring writes it (``np.clip``), on a batch with out-of-range commands and
+    float32 rates (as the agents' observation-only servos pass them), and on one command."""
+    rng = np.random.default_rng(7)
+    command = rng.uniform(-3.0, 3.0, (500, 3)).astype(np.float32)
+    rates = rng.uniform(-6.0, 6.0, (500, 3)).astype(np.float32)
+    gain = np.asarray(SERVO_GAIN)
+    expected = np.clip(gain * (np.clip(command.astype(np.float64), -1.0, 1.0) * np.asarray(MAX_JOINT_RATE) - rates),
+                       -1.0, 1.0).astype(np.float32)
+    torque = interfaces.joint_servo_torque(command, rates, MAX_JOINT_RATE, SERVO_GAIN)
+    assert torque.dtype == np.float32 and torque.shape == (500, 3)
+    np.testing.assert_array_equal(torque, expected)
+    assert (np.abs(torque) == 1.0).any() and (np.abs(torque) < 1.0).any()
+    np.testing.assert_array_equal(interfaces.joint_servo_torque(command[3], rates[3], MAX_JOINT_RATE, SERVO_GAIN),
+                                  expected[3])
+    with pytest.raises(ValueError, match="NaN or inf"):
+        interfaces.joint_servo_torque([0.0, np.inf, 0.0], rates[0], MAX_JOINT_RATE, SERVO_GAIN)
