@@ -19,8 +19,10 @@ The sets (:attr:`Named.group`):
   ``hyperparams/realistic.yml``.
 - ``"extra"``: only by name, in neither ``default`` nor ``all`` (so the committed reference run
   keeps its agents): the observation-only predictive law of :mod:`agents.predictive`, and the
-  learned rows' earlier policies under names ending ``-v0`` (``ppo-v0``: :mod:`agents.ppo`'s
-  PPOAgent, the default learned row before the v1 policies), their factories unchanged.
+  learned rows' earlier policies under names ending ``-v0`` (``ppo-v0``: the default learned row
+  before the v1 policies, ``f3r_train``'s PPO, loaded by :class:`agents.zoo.ZooAgent` from its zoo-layout
+  copy ``agents/policies/ppo_v0``, acting as :mod:`agents.ppo`'s PPOAgent did, bit for bit), the
+  others' factories unchanged.
 """
 
 from __future__ import annotations
@@ -82,9 +84,9 @@ NAMED: dict[str, Named] = {
     "predictive": Named("agents.predictive:searching_predictive", "extra",
                         "the observation-only predictive law (latency-compensating Kalman filter, Smith predictor, "
                         "feed-forward of the target's motion; it runs the scripted search itself)"),
-    "ppo-v0": Named("agents.ppo:searching_ppo", "extra",
-                    "the earlier default learned row: agents.ppo's PPO (f3r_train, camera-rate interface of the v0 "
-                    "env) with the scripted search"),
+    "ppo-v0": Named("agents.zoo:searching_ppo_v0", "extra",
+                    "the earlier default learned row: f3r_train's PPO of Floating3RCameraRate-v0 (the camera-rate "
+                    "interface; agents/policies/ppo_v0) with the scripted search"),
     "zoo-torque-v0": Named("agents.zoo:searching_zoo_torque", "extra",
                            "rl-zoo3 PPO of Floating3R-v0 (the torque interface) with the scripted search"),
     "zoo-joint-rate-v0": Named("agents.zoo:searching_zoo_joint_rate", "extra",

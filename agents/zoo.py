@@ -8,6 +8,9 @@ rebuilds, from the run's own ``config.yml``, what stood between one env and the 
 - the zoo's ``env_wrapper`` :class:`f3r_env.interfaces.FineSight` (an observation feature of
   ``hyperparams/ppo.yml``: a deterministic function of the observation), applied to the observation
   by FineSight's own ``observation`` method;
+- the zoo's ``env_wrapper`` :class:`f3r_env.interfaces.KeepObservation` (the policy sees only some
+  of the observation's entries), applied likewise, in the order the run's ``env_wrapper`` lists
+  them (the converted earlier PPO, ``agents/policies/ppo_v0``: FineSight, then the 11 entries kept);
 - a run of ``Floating3RJointRate-v0`` (the env's joint servo, :class:`f3r_env.interfaces.JointRateServo`):
   the policy's joint-rate command is realised as the torque of that servo's law at its gains
   (the run's ``max_joint_rate`` / ``servo_gain``, by default :data:`f3r_env.interfaces.MAX_JOINT_RATE`
@@ -21,7 +24,8 @@ rebuilds, from the run's own ``config.yml``, what stood between one env and the 
   observation: the same trajectory, bit for bit; tests/test_zoo_shipped_policies.py);
 - a run of a ``-v1`` id: its observation is the v0 one plus the two fine-sight entries, which the
   agent recomputes (FineSight at the run's ``fine_sight_scale``), so it acts on the v0 or the v1 env;
-- the ``VecNormalize`` statistics (``vecnormalize.pkl``, observation normalization and clipping);
+- the ``VecNormalize`` statistics (``vecnormalize.pkl``, observation normalization and clipping;
+  none are read where the run's ``normalize`` leaves the observation alone, ``norm_obs`` False);
 - the zoo's ``frame_stack`` (``VecFrameStack``: the last ``k`` normalized observations, oldest
   first, zeros before the episode's first);
 - a recurrent policy's LSTM state (sb3-contrib's ``RecurrentPPO``, the zoo's ``ppo_lstm``).
@@ -41,14 +45,16 @@ Layout of a zoo run (``logs/<algo>/<env id>_<n>/``): the model ``<env id>.zip`` 
 ``best_model.zip``) and a folder ``<env id>/`` holding ``config.yml``, ``args.yml`` and, with
 ``normalize``, ``vecnormalize.pkl``. The shipped policies keep that layout
 (``agents/policies/realistic_ppo``, ``zoo_ppo_torque``, ``zoo_ppo_joint_rate`` of the v0 ids;
-``zoo_ppo_camera_rate_v1``, ``zoo_ppo_joint_rate_v1``, ``zoo_ppo_torque_v1`` of the v1 ids; a record
-JSON beside each).
+``zoo_ppo_camera_rate_v1``, ``zoo_ppo_joint_rate_v1``, ``zoo_ppo_torque_v1`` of the v1 ids;
+``ppo_v0``, the earlier default PPO of ``f3r_train`` (``ppo_floating3r.zip``) in this layout, converted
+by ``scripts/convert_ppo_v0.py``; a record JSON beside each).
 
 Torch, Stable-Baselines3 and sb3-contrib are imported only when a :class:`ZooAgent` is created.
 """
 
 from __future__ import annotations
 
+import ast
 import importlib
 import pickle
 import zipfile
@@ -74,6 +80,7 @@ from f3r_env.interfaces import (
     V1_IDS,
     CameraRateServo,
     FineSight,
+    KeepObservation,
     joint_servo_torque,
     servo_parameters,
 )
@@ -84,7 +91,8 @@ __all__ = ["EncoderJointRateServo", "servo_torque", "joint_rate_estimates", "Zoo
            "torque_agent", "joint_rate_agent", "MODEL_FREE", "searching_zoo_torque", "searching_zoo_joint_rate",
            "ACTS_FOR", "CAMERA_RATE_MODEL", "DEFAULT_CAMERA_RATE_V1_POLICY", "DEFAULT_JOINT_RATE_V1_POLICY",
            "DEFAULT_TORQUE_V1_POLICY", "camera_rate_agent", "torque_v1_agent", "joint_rate_v1_agent",
-           "searching_zoo_camera_rate", "searching_zoo_torque_v1", "searching_zoo_joint_rate_v1"]
+           "searching_zoo_camera_rate", "searching_zoo_torque_v1", "searching_zoo_joint_rate_v1",
+           "DEFAULT_PPO_V0_POLICY", "ppo_v0_agent", "searching_ppo_v0"]
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 DEFAULT_REALISTIC_POLICY = POLICY_DIR / "realistic_ppo" / "Floating3RCamera-v0.zip"
@@ -104,6 +112,10 @@ DEFAULT_JOINT_RATE_V1_POLICY = POLICY_DIR / "zoo_ppo_joint_rate_v1" / "Floating3
 DEFAULT_TORQUE_V1_POLICY = POLICY_DIR / "zoo_ppo_torque_v1" / "Floating3R-v1.zip"
 """The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3R-v1`` entry (its record:
 ``zoo_ppo_torque_v1.json``)."""
+DEFAULT_PPO_V0_POLICY = POLICY_DIR / "ppo_v0" / "Floating3RCameraRate-v0.zip"
+"""The earlier default PPO (``f3r_train``'s run, ``agents/policies/ppo_floating3r.zip``, the
+benchmark's ``ppo-v0``) in the zoo's layout (camera-rate interface of ``Floating3RCameraRate-v0``;
+its record: ``ppo_v0.json``; ``scripts/convert_ppo_v0.py`` writes both)."""
 MODEL_FREE = "none (model-free)"
 """The ``uses_model`` label of a :class:`ZooAgent` on the torque or joint-rate interface: it uses no
 model of the robot."""
@@ -195,6 +207,9 @@ _REWARD_ONLY_WRAPPERS = ("f3r_env.interfaces.SightRateCost",)
 """Training wrappers that change only the reward: nothing to reproduce when acting."""
 _SERVO = f"{__name__}.EncoderJointRateServo"
 _FINE_SIGHT = "f3r_env.interfaces.FineSight"
+_KEEP = "f3r_env.interfaces.KeepObservation"
+_OBSERVATION_WRAPPERS = {_FINE_SIGHT: FineSight, _KEEP: KeepObservation}
+"""The observation wrappers of a run's ``env_wrapper`` that :class:`ZooAgent` applies itself."""
 
 
 class _ObservationOnly(gymnasium.Env):
@@ -237,6 +252,30 @@ def _read_yaml(path: Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ValueError(f"{path}: not a readable rl-zoo3 run file (expected a mapping, got {type(data).__name__})")
     return data
+
+
+def _normalizes_observations(normalize: Any, run_dir: Path | None) -> bool:
+    """Whether a run's ``normalize`` (its ``config.yml`` entry: a boolean, or the zoo's dict of
+    ``VecNormalize`` keywords, as a mapping or a string of a dict literal) normalizes the policy's
+    observations: ``norm_obs`` (VecNormalize's default, True) unless it is False; a run that
+    normalizes only its reward leaves the observation as it is."""
+    if isinstance(normalize, str):
+        try:
+            normalize = ast.literal_eval(normalize)
+        except (ValueError, SyntaxError):
+            raise ValueError(f"{run_dir}: config.yml's normalize {normalize!r} is neither a boolean nor a dict "
+                             "literal of VecNormalize keywords") from None
+    if isinstance(normalize, dict):
+        return bool(normalize.get("norm_obs", True))
+    return bool(normalize)
+
+
+def _sensed_run(env_id: str | None, env_kwargs: dict[str, Any] | None) -> bool:
+    """Whether a run's env gives the camera sensor's observation: ``sensing`` set by its id's
+    registration or its ``env_kwargs`` (a run that records no id is taken as ideal)."""
+    registered = gymnasium.registry.get(env_id) if env_id is not None else None
+    kwargs = {**(registered.kwargs if registered is not None else {}), **(env_kwargs or {})}
+    return kwargs.get("sensing") is not None
 
 
 def _run_folder(model_path: Path) -> Path | None:
@@ -315,19 +354,27 @@ class ZooAgent(Agent):
             wrapper, no normalization, no stack).
         device: torch device ("cpu").
         name: the label in tables.
+        round_servo_input: a camera-rate run's agent-side servo reads the observation rounded to
+            float32 (True, the default), as the env's servo reads the env's own float32 observation;
+            False: at the precision it is given (a float64 observation, such as the camera sensor's
+            converted by :func:`agents.search.sensed_as_ideal`, unrounded), as
+            :class:`agents.ppo.PPOAgent`'s layer read it (:func:`ppo_v0_agent` keeps that). On the
+            ideal observation, float32 already, the two are the same.
 
     Attributes: ``frame_stack`` (1 if none), ``recurrent``, ``servo`` (the keywords of
     :func:`servo_torque` that realise the policy's joint-rate command, or None: the policy's action is
     the env's), ``joint_rate_env`` (trained on ``Floating3RJointRate-v0/-v1``), ``camera_rate_env``
     (trained on ``Floating3RCameraRate-v0/-v1``) and ``camera_rate_servo`` (the agent-side
     :class:`f3r_env.interfaces.CameraRateServo`, or None), ``fine_sight`` (the
-    :class:`f3r_env.interfaces.FineSight` applied to the observation, or None), ``observation_size``
+    :class:`f3r_env.interfaces.FineSight` applied to the observation, or None), ``keep`` (the
+    :class:`f3r_env.interfaces.KeepObservation`, or None), ``observation_wrappers`` (those applied, in
+    the run's order), ``observation_size``
     (values per observation the agent reads: 18 ideal, 17 sensed), ``env_id`` and ``env_kwargs`` of
     training (None if not recorded), ``interface``, ``reads`` and ``uses_model`` (labels for reports).
 
     Raises:
-        FileNotFoundError: ``path`` does not exist, or ``config.yml`` asks for normalization and
-            ``vecnormalize.pkl`` is missing.
+        FileNotFoundError: ``path`` does not exist, or ``config.yml`` asks for observation
+            normalization and ``vecnormalize.pkl`` is missing.
         ValueError: not a readable model of that algorithm, damaged run files, a run of an env id
             not in :data:`ACTS_FOR`, a training wrapper that changes the action or observation in a
             way this agent cannot reproduce.
@@ -339,7 +386,7 @@ class ZooAgent(Agent):
     batched = True
 
     def __init__(self, path: str | Path, algo: str | None = None, run_dir: str | Path | None = None,
-                 device: str = "cpu", name: str | None = None):
+                 device: str = "cpu", name: str | None = None, round_servo_input: bool = True):
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(2, "zoo model file not found" if not self.path.is_dir() else
@@ -354,28 +401,33 @@ class ZooAgent(Agent):
         self.env_id = args.get("env")
         self.env_kwargs = config.get("env_kwargs")
         self.frame_stack = int(config.get("frame_stack") or 1)
+        if not isinstance(round_servo_input, (bool, np.bool_)):
+            raise ValueError(f"round_servo_input must be True or False, got {round_servo_input!r}")
+        self.round_servo_input = bool(round_servo_input)
         self.servo = None
-        fine_sight = []
+        chain: list[tuple[str, dict[str, Any]]] = []  # the observation wrappers, in the run's order
         for wrapper, kwargs in _wrappers(config):
             if wrapper == _SERVO:
                 rate, gain = servo_parameters(kwargs.get("max_joint_rate", MAX_JOINT_RATE),
                                               kwargs.get("servo_gain", ENCODER_SERVO_GAIN))
                 self.servo = {"max_joint_rate": rate, "servo_gain": gain}
-            elif wrapper == _FINE_SIGHT:
-                fine_sight.append(kwargs)
+            elif wrapper in _OBSERVATION_WRAPPERS:
+                chain.append((wrapper, kwargs))
             elif wrapper not in _REWARD_ONLY_WRAPPERS:
                 raise ValueError(f"{self.path}: trained with the env wrapper {wrapper}, which ZooAgent cannot "
-                                 f"reproduce (it knows {_SERVO}, {_FINE_SIGHT} and the reward-only "
+                                 f"reproduce (it knows {_SERVO}, {_FINE_SIGHT}, {_KEEP} and the reward-only "
                                  f"{', '.join(_REWARD_ONLY_WRAPPERS)})")
         if self.env_id is not None and self.env_id not in ACTS_FOR:
             raise ValueError(f"{self.path}: a {self.env_id} run; ZooAgent acts for the runs of {', '.join(ACTS_FOR)} "
                              "(the torque, joint-rate or camera-rate interface on the Floating3R observation)")
-        if self.env_id in V1_IDS:  # the v1 observation: the v0 one and its two fine-sight entries
+        if self.env_id in V1_IDS:  # the v1 observation: the v0 one and its two fine-sight entries, the env's own
             scale = (self.env_kwargs or {}).get("fine_sight_scale", V1_DEFAULTS["fine_sight_scale"])
             if scale:
-                fine_sight.append({"scale": scale})
-        if len(fine_sight) > 1:
-            raise ValueError(f"{self.path}: trained with {_FINE_SIGHT} {len(fine_sight)} times; ZooAgent applies it once")
+                chain.insert(0, (_FINE_SIGHT, {"scale": scale}))
+        for wrapper in _OBSERVATION_WRAPPERS:
+            times = sum(name == wrapper for name, _ in chain)
+            if times > 1:
+                raise ValueError(f"{self.path}: trained with {wrapper} {times} times; ZooAgent applies it once")
         self.joint_rate_env = ACTS_FOR.get(self.env_id) == "joint rate"
         self.camera_rate_env = ACTS_FOR.get(self.env_id) == "camera rate"
         if self.camera_rate_env and self.servo is not None:
@@ -388,7 +440,7 @@ class ZooAgent(Agent):
                                           kwargs.get("servo_gain", SERVO_GAIN))
             self.servo = {"max_joint_rate": rate, "servo_gain": gain}
         self.normalizer = None
-        if config.get("normalize"):
+        if _normalizes_observations(config.get("normalize"), self.run_dir):
             stats = self.run_dir / "vecnormalize.pkl"
             if not stats.is_file():
                 raise FileNotFoundError(2, "the run normalizes observations but its statistics are missing", str(stats))
@@ -412,13 +464,29 @@ class ZooAgent(Agent):
         shape = self.model.observation_space.shape
         if shape is None or len(shape) != 1 or shape[0] % self.frame_stack:
             raise ValueError(f"{self.path}: the policy observes shape {shape}, not {self.frame_stack} stacked vectors")
-        self.observation_size = shape[0] // self.frame_stack
-        self.fine_sight = None
-        if fine_sight:
-            self.observation_size -= 2  # FineSight appends two values to what the agent reads
-            if self.observation_size < 2:
+        per_step = shape[0] // self.frame_stack
+        names = [wrapper for wrapper, _ in chain]
+        if _KEEP in names:  # what the agent reads is the env's observation, whatever the policy keeps of it
+            self.observation_size = SENSED_SIZE if _sensed_run(self.env_id, self.env_kwargs) else IDEAL_SIZE
+        else:
+            self.observation_size = per_step - 2 * names.count(_FINE_SIGHT)  # FineSight appends two values
+            if _FINE_SIGHT in names and self.observation_size < 2:
                 raise ValueError(f"{self.path}: the policy observes shape {shape}, too few values for {_FINE_SIGHT}")
-            self.fine_sight = FineSight(_ObservationOnly(self.observation_size), **fine_sight[0])
+        wrapped: gymnasium.Env = _ObservationOnly(self.observation_size)
+        applied = []
+        for wrapper, kwargs in chain:
+            try:
+                wrapped = _OBSERVATION_WRAPPERS[wrapper](wrapped, **kwargs)
+            except (TypeError, ValueError) as error:
+                raise ValueError(f"{self.path}: its env_wrapper {wrapper} {kwargs}: {error}") from None
+            applied.append(wrapped)
+        if wrapped.observation_space.shape != (per_step,):
+            raise ValueError(f"{self.path}: the policy observes {per_step} values per step; the run's observation "
+                             f"wrappers ({', '.join(names)}) make {wrapped.observation_space.shape[0]} of the env's "
+                             f"{self.observation_size}")
+        self.observation_wrappers = tuple(applied)
+        self.fine_sight = next((w for w in applied if isinstance(w, FineSight)), None)
+        self.keep = next((w for w in applied if isinstance(w, KeepObservation)), None)
         self.camera_rate_servo = None
         if self.camera_rate_env:
             kwargs = self.env_kwargs or {}
@@ -444,7 +512,12 @@ class ZooAgent(Agent):
             self.interface = "the env's action"
         layout = ("the camera sensor's 17-value observation" if self.observation_size == 17 else
                   f"the env's {self.observation_size}-value observation")
-        self.reads = "observation only: " + layout + (" (plus FineSight of its line of sight)" if fine_sight else "")
+        seen = []
+        if self.fine_sight is not None:
+            seen.append("plus FineSight of its line of sight")
+        if self.keep is not None:
+            seen.append(f"the policy sees its entries {list(self.keep.indices)}")
+        self.reads = "observation only: " + layout + (f" ({'; '.join(seen)})" if seen else "")
         self.uses_model = CAMERA_RATE_MODEL if self.camera_rate_env else MODEL_FREE
         self._state: dict[str, Any] | None = None
 
@@ -456,9 +529,10 @@ class ZooAgent(Agent):
                            episode_start: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
         """What the policy sees for a batch of raw observations (n, size): normalized, clipped and
         stacked as the zoo's ``VecNormalize`` then ``VecFrameStack`` made them (after the run's
-        :class:`~f3r_env.interfaces.FineSight`, row by row, if it had one), and the new stack."""
-        if self.fine_sight is not None:
-            observation = np.stack([self.fine_sight.observation(row) for row in np.asarray(observation, np.float32)])
+        observation wrappers, :class:`~f3r_env.interfaces.FineSight` and
+        :class:`~f3r_env.interfaces.KeepObservation`, row by row, if it had them), and the new stack."""
+        if self.observation_wrappers:
+            observation = np.stack([self._through_wrappers(row) for row in np.asarray(observation, np.float32)])
         normalized = observation if self.normalizer is None else self.normalizer.normalize_obs(observation)
         normalized = np.asarray(normalized, dtype=np.float32)
         n, size = normalized.shape
@@ -471,11 +545,18 @@ class ZooAgent(Agent):
         stack[:, -size:] = normalized
         return stack, {"stack": stack}  # not written again: the next step rolls a new stack
 
+    def _through_wrappers(self, row: np.ndarray) -> np.ndarray:
+        """One observation through the run's observation wrappers, each by its own ``observation``."""
+        for wrapper in self.observation_wrappers:
+            row = wrapper.observation(row)
+        return row
+
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """Action(s) for one observation (size,) or a batch (n, size) of the training env's
         observation, and the next state (the stack and LSTM state: pass it back; ``episode_start``
         True, or no state and no memory since :meth:`reset`, starts an episode)."""
-        obs = np.asarray(observation, dtype=np.float32)
+        given = np.asarray(observation)
+        obs = given.astype(np.float32, copy=False)
         single = obs.ndim == 1
         batch = obs[None] if single else obs
         if self.fine_sight is not None and batch.ndim == 2 and batch.shape[1] == self.observation_size + 2:
@@ -498,7 +579,10 @@ class ZooAgent(Agent):
             action, _ = self.model.predict(seen, deterministic=deterministic)
         action = np.asarray(action, dtype=np.float32).reshape(len(batch), -1)
         if self.camera_rate_servo is not None:
-            action, new_state["camera_rate"] = self._camera_rate_torques(action, batch, state, starts)
+            servo_input = batch
+            if not self.round_servo_input:  # the observation as given, at its own precision
+                servo_input = np.asarray(given, dtype=np.float64).reshape(batch.shape[0], -1)[:, :batch.shape[1]]
+            action, new_state["camera_rate"] = self._camera_rate_torques(action, servo_input, state, starts)
         elif self.servo is not None:
             action = servo_torque(action, batch, **self.servo)
         else:
@@ -651,3 +735,31 @@ def searching_zoo_joint_rate_v1(path=None, fixed_sight: bool = False) -> Searchi
     """The shipped zoo PPO of ``Floating3RJointRate-v1`` (:func:`joint_rate_v1_agent`) with the sweep
     search, as :func:`searching_zoo_joint_rate`."""
     return _searching_zoo(joint_rate_v1_agent() if path is None else joint_rate_v1_agent(path), fixed_sight)
+
+
+def ppo_v0_agent(path: str | Path = DEFAULT_PPO_V0_POLICY, **kwargs: Any) -> ZooAgent:
+    """The earlier default PPO (``f3r_train``'s run of ``agents/policies/ppo_floating3r.zip``, converted
+    to the zoo's layout: :data:`DEFAULT_PPO_V0_POLICY`) as a :class:`ZooAgent` labelled ``PPO``, as
+    :class:`agents.ppo.PPOAgent` labelled it. Its camera-rate commands are turned into torques
+    agent-side by the env's :class:`f3r_env.interfaces.CameraRateServo` (``Floating3RCameraRate-v0``:
+    1 rad/s, the sight feed-forward on), reading the observation at the precision it is given
+    (``round_servo_input=False``, PPOAgent's rule); the policy sees FineSight (scale 0.1) of the line
+    of sight and the kept entries (the line of sight, the joint angles' sin and cos), not normalized:
+    the same actions as PPOAgent's, bit for bit (tests/test_zoo_shipped_policies.py). Reads the ideal
+    observation; on the camera sensor use :func:`searching_ppo_v0`."""
+    kwargs.setdefault("name", "PPO")
+    kwargs.setdefault("round_servo_input", False)
+    return ZooAgent(path, **kwargs)
+
+
+def searching_ppo_v0(path=None) -> Searching:
+    """The earlier default PPO (:func:`ppo_v0_agent`) with the sweep search, as
+    :func:`agents.ppo.searching_ppo` wraps :class:`agents.ppo.PPOAgent` (the benchmark's ``ppo-v0``):
+    on the camera sensor it reads the image point as a line of sight (:func:`agents.search.sensed_as_ideal`),
+    the line of sight's rate that of a target fixed in space (``fixed_sight``, which turns its
+    camera-rate layer's feed-forward of the camera's late frame-difference rate off). Batched."""
+    return Searching(ppo_v0_agent() if path is None else ppo_v0_agent(path), converts=True, batched=True,
+                     fixed_sight=True,
+                     reads="observation only (on the camera: the image point as a line of sight, its rate that of a "
+                           "fixed target; trained on the ideal observation)",
+                     uses_model=CAMERA_RATE_MODEL)

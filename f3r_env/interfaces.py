@@ -44,7 +44,7 @@ from f3r_env.checks import scalar, vector
 from f3r_env.observation import fine_sight
 from f3r_env.params import Params
 
-__all__ = ["JointRateServo", "CameraRateServo", "SightRateCost", "FineSight", "make_joint_rate_env",
+__all__ = ["JointRateServo", "CameraRateServo", "SightRateCost", "FineSight", "KeepObservation", "make_joint_rate_env",
            "make_camera_rate_env", "register_variants", "servo_parameters", "joint_servo_torque", "BASE_ID", "JOINT_RATE_ID",
            "CAMERA_RATE_ID", "CAMERA_ARM_CAMERA_RATE_ID", "SENSED_IDS", "VARIANTS", "V1_DEFAULTS", "V1_IDS", "MAX_JOINT_RATE", "SERVO_GAIN", "MAX_CAMERA_RATE"]
 
@@ -361,6 +361,55 @@ class FineSight(gymnasium.ObservationWrapper):
 
     def observation(self, observation):
         return np.concatenate([observation, fine_sight(observation[0:2], self.scale)])
+
+
+class KeepObservation(gymnasium.ObservationWrapper):
+    """The observation cut down to the entries at ``indices``, in that order: ``observation[indices]``.
+
+    Each kept entry is the wrapped observation's value unchanged: its unit and frame are that
+    entry's (for the Floating3R observation, :data:`f3r_env.env.OBSERVATION_NAMES`: 0-2 the line of
+    sight, a unit vector in the camera frame {4}, 3-5 its rate [1/s] in {4}, 6-11 the joint angles'
+    sin and cos, 12-14 the joint rates [rad/s], 15-17 the base's angular velocity [rad/s] in the base
+    frame {0}; after :class:`FineSight`, its two entries 18 and 19, dimensionless in [-1, 1], of the
+    line of sight in {4}). Nothing is computed;
+    the bounds of the observation space are the kept entries' bounds. Observation only: the action
+    and the reward go through unchanged.
+
+    ``FineSight(scale=0.1)`` then ``KeepObservation(indices=[0, 1, 2, 6, 7, 8, 9, 10, 11, 18, 19])``
+    on ``Floating3RCameraRate-v0`` is the 11-value observation of the earlier PPO policy
+    (``agents/policies/ppo_v0``): the line of sight, the joint angles' sin and cos, the fine sight.
+
+    Args:
+        env: an env with a one-dimensional ``Box`` observation of ``n`` values.
+        indices: the entries to keep: a non-empty sequence of distinct integers in [0, n).
+    """
+
+    def __init__(self, env: gymnasium.Env, indices):
+        super().__init__(env)
+        space = env.observation_space
+        if not (isinstance(space, gymnasium.spaces.Box) and len(space.shape) == 1):
+            raise ValueError(f"KeepObservation needs a one-dimensional Box observation, got {space}")
+        size = space.shape[0]
+        if isinstance(indices, (str, bytes, Mapping)) or not hasattr(indices, "__iter__"):
+            raise ValueError(f"indices must be a non-empty sequence of distinct integers in [0, {size}), "
+                             f"got {indices!r}")
+        items = list(indices)
+        if not items:
+            raise ValueError(f"indices must be a non-empty sequence of distinct integers in [0, {size}), got []")
+        bad = [i for i in items if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer))
+               or not 0 <= i < size]
+        if bad:
+            raise ValueError(f"indices must be distinct integers in [0, {size}) (the observation's length), "
+                             f"got {bad[0]!r} in {items!r}")
+        if len(set(int(i) for i in items)) != len(items):
+            raise ValueError(f"indices must be distinct, got {items!r}")
+        self.indices = tuple(int(i) for i in items)
+        self._index = np.array(self.indices, dtype=np.intp)
+        self.observation_space = gymnasium.spaces.Box(space.low[self._index], space.high[self._index],
+                                                      dtype=space.dtype)
+
+    def observation(self, observation):
+        return np.asarray(observation)[..., self._index]
 
 
 def make_joint_rate_env(max_joint_rate=MAX_JOINT_RATE, servo_gain=SERVO_GAIN, **env_kwargs: Any) -> JointRateServo:

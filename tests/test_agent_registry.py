@@ -93,15 +93,16 @@ def test_the_learned_agents_are_marked_learned_and_observation_only():
 
 def test_the_learned_rows_are_the_v1_policies_and_the_earlier_ones_keep_working_by_a_v0_name():
     """``ppo`` is the rl-zoo3 camera-rate v1 policy with the scripted search, ``zoo-joint-rate`` and
-    ``zoo-torque`` the joint-rate and torque v1 ones; the earlier policies keep their factories (import paths unchanged) under
-    names ending ``-v0``, outside the default and ``all`` sets."""
+    ``zoo-torque`` the joint-rate and torque v1 ones; the earlier policies run under names ending
+    ``-v0``, outside the default and ``all`` sets: the zoo ones by their factories (import paths
+    unchanged), ``ppo-v0`` (f3r_train's PPO) by ZooAgent from its zoo-layout copy, agents/policies/ppo_v0."""
     from agents.zoo import ZooAgent
 
     expected = {"ppo": ("agents.zoo:searching_zoo_camera_rate", "default", "Floating3RCameraRate-v1"),
                 "zoo-joint-rate": ("agents.zoo:searching_zoo_joint_rate_v1", "learned", "Floating3RJointRate-v1"),
                 "zoo-torque": ("agents.zoo:searching_zoo_torque_v1", "learned", "Floating3R-v1"),
                 "zoo-torque-v0": ("agents.zoo:searching_zoo_torque", "extra", "Floating3R-v0"),
-                "ppo-v0": ("agents.ppo:searching_ppo", "extra", None),
+                "ppo-v0": ("agents.zoo:searching_ppo_v0", "extra", "Floating3RCameraRate-v0"),
                 "zoo-joint-rate-v0": ("agents.zoo:searching_zoo_joint_rate", "extra", "Floating3RJointRate-v0")}
     for name, (factory, group, env_id) in expected.items():
         entry = registry.NAMED[name]
@@ -110,9 +111,11 @@ def test_the_learned_rows_are_the_v1_policies_and_the_earlier_ones_keep_working_
             assert env_id in entry.about, name
             inner = registry.make(name).agent
             assert isinstance(inner, ZooAgent) and inner.env_id == env_id, name
-    from agents.ppo import PPOAgent
+    from agents.zoo import DEFAULT_PPO_V0_POLICY
 
-    assert isinstance(registry.make("ppo-v0").agent, PPOAgent)
+    earlier = registry.make("ppo-v0")
+    assert earlier.agent.path == DEFAULT_PPO_V0_POLICY and earlier.name == "PPO"  # PPOAgent's label, kept
+    assert earlier.fixed_sight and earlier.converts and earlier.batched
 
 
 def test_the_registry_refuses_an_unknown_name_and_a_malformed_entry():

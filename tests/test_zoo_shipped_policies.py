@@ -8,12 +8,17 @@ batched predict is the single one per row; the search wrappers run them on the c
 camera-rate run's commands become torques through the env's own CameraRateServo, agent-side: the
 agent on the torque env and the policy inside Floating3RCameraRate-v1 give the same trajectory, bit
 for bit; each v1 policy's record holds its held-out row of results/outside_clients.json and its
-per-seed outcomes, which a re-evaluation of a few held-out seeds reproduces."""
+per-seed outcomes, which a re-evaluation of a few held-out seeds reproduces. The earlier default
+PPO (f3r_train's ppo_floating3r.zip), converted to the zoo's layout (agents/policies/ppo_v0, by
+scripts/convert_ppo_v0.py: FineSight then KeepObservation), acts through ZooAgent as through
+agents.ppo.PPOAgent, bit for bit, plain and through the search on the camera."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
+import zipfile
 from pathlib import Path
 
 import gymnasium
@@ -28,6 +33,7 @@ from agents.zoo import (
     DEFAULT_CAMERA_RATE_V1_POLICY,
     DEFAULT_JOINT_RATE_POLICY,
     DEFAULT_JOINT_RATE_V1_POLICY,
+    DEFAULT_PPO_V0_POLICY,
     DEFAULT_TORQUE_POLICY,
     DEFAULT_TORQUE_V1_POLICY,
     MODEL_FREE,
@@ -35,6 +41,8 @@ from agents.zoo import (
     camera_rate_agent,
     joint_rate_agent,
     joint_rate_v1_agent,
+    ppo_v0_agent,
+    searching_ppo_v0,
     searching_zoo_camera_rate,
     servo_torque,
     torque_agent,
@@ -48,6 +56,7 @@ from f3r_env.interfaces import (
     CameraRateServo,
     FineSight,
     JointRateServo,
+    KeepObservation,
 )
 from f3r_eval import seeds
 
@@ -334,8 +343,8 @@ def test_the_shipped_zoo_policies_load_and_act_without_rl_zoo3():
     code = (
         "import sys; sys.modules['rl_zoo3'] = None  # any import of rl_zoo3 now raises ImportError\n"
         "import numpy as np\n"
-        "from agents.zoo import joint_rate_agent, realistic_agent, torque_agent\n"
-        "for factory, size in ((torque_agent, 18), (joint_rate_agent, 18), (realistic_agent, 17)):\n"
+        "from agents.zoo import joint_rate_agent, ppo_v0_agent, realistic_agent, torque_agent\n"
+        "for factory, size in ((torque_agent, 18), (joint_rate_agent, 18), (realistic_agent, 17), (ppo_v0_agent, 18)):\n"
         "    agent = factory(); agent.reset()\n"
         "    action, _ = agent.predict(np.zeros(size, dtype=np.float32))\n"
         "    assert action.shape == (3,) and np.all(np.isfinite(action)), action\n"
@@ -480,3 +489,221 @@ def test_the_searching_camera_rate_factory():
         assert action.shape == (3,) and np.all(np.isfinite(action)) and np.all(np.abs(action) <= 1.0)
         observation, *_ = env.step(action)
     assert not searching_zoo_camera_rate(fixed_sight=False).fixed_sight
+
+
+# ---------------------------------------------------------------------------------------------
+# the earlier default PPO (f3r_train's ppo_floating3r.zip) in the zoo's layout: agents/policies/ppo_v0
+
+V0_INPUTS = [0, 1, 2, 6, 7, 8, 9, 10, 11, 18, 19]
+"""What the converted run's KeepObservation keeps of FineSight(scale=0.1) of the v0 observation:
+agents.ppo.CAMERA_RATE_INPUTS, then the two fine-sight entries."""
+
+
+@pytest.fixture(scope="module")
+def ppo_v0():
+    return ppo_v0_agent()
+
+
+def test_the_converted_ppo_v0_loads_as_a_zoo_run(ppo_v0):
+    agent = ppo_v0
+    assert agent.path == DEFAULT_PPO_V0_POLICY and agent.name == "PPO" and agent.env_id == "Floating3RCameraRate-v0"
+    assert agent.camera_rate_env and agent.camera_rate_servo.sight_feedforward and not agent.round_servo_input
+    assert agent.camera_rate_servo.max_camera_rate == 1.0 and agent.uses_model == CAMERA_RATE_MODEL
+    assert agent.normalizer is None and agent.frame_stack == 1 and agent.observation_size == 18
+    assert agent.fine_sight.scale == 0.1 and list(agent.keep.indices) == V0_INPUTS
+    assert agent.observation_wrappers == (agent.fine_sight, agent.keep)  # the run's order
+    assert agent.model.observation_space.shape == (11,) and type(agent.model.policy).__name__ == "CentredMlpPolicy"
+    assert not (agent.run_dir / "vecnormalize.pkl").exists()  # the run normalized its reward only
+    assert "f3r_interface" not in json.loads(zipfile.ZipFile(agent.path).read("data"))
+
+
+def test_the_converted_ppo_v0_is_the_v0_policy_and_its_record_says_how_it_was_made():
+    """The same weights (every member of the zip but ``data`` byte for byte), the record's hashes
+    are the files', and scripts/convert_ppo_v0.py --check regenerates the same bytes."""
+    import subprocess
+    import sys
+
+    source, converted = zipfile.ZipFile(POLICIES / "ppo_floating3r.zip"), zipfile.ZipFile(DEFAULT_PPO_V0_POLICY)
+    assert source.namelist() == converted.namelist()
+    for member in source.namelist():
+        if member != "data":
+            assert source.read(member) == converted.read(member), member
+    data, theirs = json.loads(converted.read("data")), json.loads(source.read("data"))
+    assert {**data, "f3r_interface": theirs["f3r_interface"]} == theirs
+    record, old = _record(DEFAULT_PPO_V0_POLICY), json.loads((POLICIES / "ppo_floating3r.json").read_text())
+    assert record["policy"] == str(DEFAULT_PPO_V0_POLICY.relative_to(ROOT)) and record["privileged"] is False
+    assert record["training_seed"] == old["seed"] == 1 and record["agent"] == "agents.zoo:ppo_v0_agent"
+    assert {key: old[key] for key in record["training"]} == record["training"]
+    assert record["held_out"] == old["held_out"] and record["check"] == old["check"]
+    made = record["converted_from"]
+    assert made["by"] == "python scripts/convert_ppo_v0.py"
+    assert made["sha256"] == hashlib.sha256((POLICIES / "ppo_floating3r.zip").read_bytes()).hexdigest()
+    for name, digest in made["sha256_written"].items():
+        assert hashlib.sha256((ROOT / name).read_bytes()).hexdigest() == digest, name
+    result = subprocess.run([sys.executable, "scripts/convert_ppo_v0.py", "--check"], capture_output=True,
+                            text=True, cwd=ROOT)
+    assert result.returncode == 0 and "up to date" in result.stdout, result.stdout + result.stderr[-2000:]
+
+
+def test_the_converted_run_builds_the_v0_observation_the_zoos_way(ppo_v0):
+    """rl-zoo3's own reading of the run's env_wrapper (rl_zoo3.utils.get_wrapper_class) on
+    gymnasium.make("Floating3RCameraRate-v0", **env_kwargs) gives, step by step, the observation the
+    v0 policy saw (agents.ppo.policy_observation of its interface), bit for bit."""
+    utils = pytest.importorskip("rl_zoo3.utils", reason="rl-zoo3 is not installed")
+    from agents.ppo import PPOAgent, policy_observation
+
+    config = dict(yaml.load((ppo_v0.run_dir / "config.yml").read_text(), Loader=yaml.UnsafeLoader))  # noqa: S506
+    interface = PPOAgent().interface
+    env = utils.get_wrapper_class(config)(gymnasium.make("Floating3RCameraRate-v0", **config["env_kwargs"]))
+    assert env.observation_space.shape == (11,) and isinstance(env, KeepObservation)
+    seen, _ = env.reset(seed=HELD_OUT[10])
+    plain = gymnasium.make("Floating3RCameraRate-v0", **config["env_kwargs"])
+    observation, _ = plain.reset(seed=HELD_OUT[10])
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        np.testing.assert_array_equal(seen, policy_observation(observation, interface))
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        seen, *_ = env.step(action)
+        observation, *_ = plain.step(action)
+
+
+def _lockstep(first, second, env_id: str, seeds_: list[int], steps: int, options=None) -> tuple[int, int]:
+    """Both agents on the same batch of episodes in lockstep (one batched predict per step each,
+    ``first``'s actions stepping the envs); asserts their actions equal bit for bit at every step.
+    Returns the steps run and, on the camera, the (row, step) pairs where the target was in view."""
+    envs = [gymnasium.make(env_id) for _ in seeds_]
+    batch = np.stack([env.reset(seed=seed, options=None if options is None else options[i])[0]
+                      for i, (env, seed) in enumerate(zip(envs, seeds_))])
+    first.reset(envs[0])
+    second.reset(envs[0])
+    mine = theirs = None
+    start, seen = np.ones(len(envs), dtype=bool), 0
+    for step in range(steps):
+        if batch.shape[1] == 17:
+            seen += int((batch[:, 0] > 0.5).sum())
+        actions, mine = first.predict(batch, mine, start)
+        expected, theirs = second.predict(batch, theirs, start)
+        np.testing.assert_array_equal(actions, expected, err_msg=f"step {step}")
+        start = np.zeros(len(envs), dtype=bool)
+        batch = np.stack([env.step(action)[0] for env, action in zip(envs, actions)])
+    return steps, seen
+
+
+def test_the_converted_ppo_v0_acts_as_the_ppo_agent_bit_for_bit(ppo_v0):
+    """ZooAgent of agents/policies/ppo_v0 and agents.ppo.PPOAgent of ppo_floating3r.zip on
+    Floating3R-v0: three whole episodes one by one (single predicts, the state passed back) and the
+    same three in lockstep (batched predicts): the same actions at every step, np.array_equal."""
+    from agents.ppo import PPOAgent
+
+    old = PPOAgent()
+    for seed in HELD_OUT[11:14]:
+        env = gymnasium.make("Floating3R-v0")
+        observation, _ = env.reset(seed=seed)
+        mine = theirs = None
+        for step in range(500):
+            action, mine = ppo_v0.predict(observation, mine, step == 0)
+            expected, theirs = old.predict(observation, theirs, step == 0)
+            np.testing.assert_array_equal(action, expected, err_msg=f"seed {seed}, step {step}")
+            np.testing.assert_array_equal(mine["camera_rate"][0], theirs)  # the same feed-forward memory
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+        assert step == 499 and truncated
+    assert _lockstep(ppo_v0, old, "Floating3R-v0", HELD_OUT[11:14], 500)[0] == 500
+
+
+def test_the_searching_ppo_v0_acts_as_searching_ppo_bit_for_bit_on_the_camera():
+    """agents.zoo:searching_ppo_v0 (the registry's ppo-v0) and agents.ppo:searching_ppo on
+    Floating3RCamera-v0, three episodes in lockstep (two targets starting in view, one outside it:
+    the search, then the policy on the converted observation): the same actions at every step."""
+    from agents.ppo import searching_ppo
+
+    new, old = searching_ppo_v0(), searching_ppo()
+    assert (new.converts, new.batched, new.fixed_sight) == (old.converts, old.batched, old.fixed_sight) == (True,) * 3
+    assert (new.name, new.reads, new.uses_model, new.learned, new.privileged) == \
+        (old.name, old.reads, old.uses_model, old.learned, old.privileged)
+    env = gymnasium.make("Floating3RCamera-v0")
+    seeds_ = HELD_OUT[14:17]
+    options = [{"target": _in_view_target(env, seeds_[0])}, {"target": _in_view_target(env, seeds_[1])},
+               {"target": outside_view_target(env, seeds_[2])}]
+    steps, seen = _lockstep(new, old, "Floating3RCamera-v0", seeds_, 300, options)
+    assert seen >= 400  # the policy acted (at least two rows tracking for most of the episode)
+
+
+def test_the_servo_reads_the_converted_camera_observation_unrounded():
+    """Why ppo_v0_agent sets round_servo_input=False: on the camera the search wrapper hands the
+    agent a float64 observation (sensed_as_ideal, the fixed target's sight rate), which PPOAgent's
+    layer read unrounded; rounded to float32 first (ZooAgent's default, the env servo's reading of
+    the env's own float32 observation), the torques move in the last bits (~1e-7)."""
+    rounding = searching_ppo_v0()
+    rounding.agent.round_servo_input = True
+    env = gymnasium.make("Floating3RCamera-v0")
+    observation, _ = env.reset(seed=HELD_OUT[14], options={"target": _in_view_target(env, HELD_OUT[14])})
+    exact, state, other = searching_ppo_v0(), None, None
+    gaps = []
+    for step in range(60):
+        action, state = exact.predict(observation, state, step == 0)
+        moved, other = rounding.predict(observation, other, step == 0)
+        gaps.append(float(np.abs(action - moved).max()))
+        observation, *_ = env.step(action)
+    assert 0 < max(gaps) < 1e-5
+    with pytest.raises(ValueError, match="round_servo_input must be True or False"):
+        ppo_v0_agent(round_servo_input=1)
+
+
+def test_keep_observation_keeps_the_entries_and_refuses_bad_indices():
+    env = gymnasium.make("Floating3R-v0")
+    kept = KeepObservation(env, indices=[2, 0, 17])
+    observation, _ = kept.reset(seed=HELD_OUT[0])
+    assert kept.observation_space.shape == (3,) and kept.observation_space.dtype == np.float32
+    assert kept.indices == (2, 0, 17) and observation.dtype == np.float32
+    plain = gymnasium.make("Floating3R-v0")
+    raw, _ = plain.reset(seed=HELD_OUT[0])
+    np.testing.assert_array_equal(observation, raw[[2, 0, 17]])
+    np.testing.assert_array_equal(kept.observation_space.low, plain.observation_space.low[[2, 0, 17]])
+    for bad, match in (([], r"indices must be a non-empty sequence"), ([18], r"indices must be distinct integers "
+                       r"in \[0, 18\) \(the observation's length\), got 18"), ([-1], "got -1"),
+                       ([1, 1], "indices must be distinct, got"), ([0.0], "got 0.0"), ([True], "got True"),
+                       ("012", "indices must be a non-empty sequence"), (3, "indices must be a non-empty sequence"),
+                       ({0: 1}, "indices must be a non-empty sequence")):
+        with pytest.raises(ValueError, match=match):
+            KeepObservation(gymnasium.make("Floating3R-v0"), indices=bad)
+    with pytest.raises(ValueError, match="one-dimensional Box observation"):
+        KeepObservation(_Discrete(), indices=[0])
+
+
+class _Discrete(gymnasium.Env):
+    """An env whose observation is not a Box (never reset or stepped)."""
+
+    observation_space = gymnasium.spaces.Discrete(3)
+    action_space = gymnasium.spaces.Discrete(2)
+
+
+def _v0_copy(tmp_path) -> tuple[Path, Path, dict]:
+    run = tmp_path / "ppo_v0"
+    shutil.copytree(DEFAULT_PPO_V0_POLICY.parent, run)
+    config_path = run / DEFAULT_PPO_V0_POLICY.stem / "config.yml"
+    return run / DEFAULT_PPO_V0_POLICY.name, config_path, dict(
+        yaml.load(config_path.read_text(), Loader=yaml.UnsafeLoader))  # noqa: S506 (our file)
+
+
+def test_zoo_agent_refuses_a_keep_observation_it_cannot_apply(tmp_path):
+    model, config_path, config = _v0_copy(tmp_path)
+    fine, keep = config["env_wrapper"]
+    for wrappers, match in (([fine, keep, keep], "KeepObservation 2 times"),
+                            ([fine, {"f3r_env.interfaces.KeepObservation": {"indices": [0, 20]}}],
+                             r"KeepObservation .*indices must be distinct integers in \[0, 20\)"),
+                            ([fine, {"f3r_env.interfaces.KeepObservation": {"indices": [0, 1]}}],
+                             "the policy observes 11 values per step; the run's observation wrappers"),
+                            ([keep], r"indices must be distinct integers in \[0, 18\)")):
+        config_path.write_text(yaml.safe_dump({**config, "env_wrapper": wrappers}))
+        with pytest.raises(ValueError, match=match):
+            ZooAgent(model)
+    config_path.write_text(yaml.safe_dump({**config, "normalize": "{'norm_obs': False"}))
+    with pytest.raises(ValueError, match="neither a boolean nor a dict literal"):
+        ZooAgent(model)
+    config_path.write_text(yaml.safe_dump({**config, "normalize": "{'norm_obs': True}"}))
+    with pytest.raises(FileNotFoundError, match="statistics are missing"):
+        ZooAgent(model)
+    config_path.write_text(yaml.safe_dump(config))
+    assert ZooAgent(model).keep.indices == tuple(V0_INPUTS)  # the plain copy still loads
