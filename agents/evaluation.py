@@ -14,9 +14,8 @@ episode (a batch of one, the agent called with one observation). Everything else
 
 - :func:`record_episode`: one episode of one agent in one env: the classical evaluation
   (:func:`run_episodes`, :func:`evaluate_agent`), the tuning scripts, ``python -m agents.pd``.
-- :func:`rollout`: one batched policy (``predict``-shaped, e.g. ``PPOAgent.predict``) on one env
-  per seed in lockstep: the PPO evaluation (``python -m agents.ppo --evaluate``) and training's
-  periodic evaluation.
+- :func:`rollout`: one batched policy (``predict``-shaped, e.g. ``ZooAgent.predict``) on one env
+  per seed in lockstep: the held-out evaluations of the learning scripts.
 - the benchmark (:mod:`f3r_bench.runner`): a batched agent's chunk of episodes in lockstep, any
   other agent's episodes one at a time, with torques, base rate, frames and timing, and its
   failures recorded instead of raised.
@@ -411,7 +410,7 @@ def rollout(policy: Callable[..., tuple[np.ndarray, Any]], seeds: Sequence[int],
             env_kwargs: dict[str, Any] | None = None, envs: list | None = None) -> EvaluationSummary:
     """One episode per seed, all in lockstep (:func:`run_lockstep` with ``batch``), with
     ``policy(observations, state, episode_start) -> (actions, state)`` shaped like SB3's
-    ``predict`` (e.g. ``PPOAgent.predict``): a batch of observations (n, size), the recurrent
+    ``predict`` (e.g. ``ZooAgent.predict``): a batch of observations (n, size), the recurrent
     state (None, or what the policy returned) and a bool per episode, to a batch of actions (n, 3)
     and the next state; an episode that ended keeps its row, its actions ignored. ``envs`` may
     pass ready-made envs to reuse (one per seed, left open); envs made here are closed at the end."""

@@ -6,15 +6,16 @@ PPO: same networks, same Gaussian, same critic) with one change in the actor: it
     mu(x) = a(x) - a(c(x))
 
 where ``a`` is the usual actor network and ``c(x)`` is the observation ``x`` with the entries in
-``centre`` (index -> value) replaced by those values; for the ``camera_rate`` interface
-(:func:`agents.ppo.camera_rate_mode`) the line of sight set to the optical axis (0, 0, 1) and the
+``centre`` (index -> value) replaced by those values; for the first PPO policy's camera-rate
+interface (``agents/policies/ppo_v0``) the line of sight set to the optical axis (0, 0, 1) and the
 magnified pointing-error features to zero, the joint angles kept. So ``mu`` is zero, exactly and
 whatever the weights, whenever the target sits centred in the image: the interface then asks for
 no correction beyond its feed-forward, and no learned bias can leave a steady pointing offset
 (which a plain network's output, never exactly zero there, does). Away from the centre ``mu`` is
 as free as the plain network's. The critic is unchanged.
 
-This module imports torch; :mod:`agents.ppo` imports it only to train or load such a policy.
+This module imports torch: it is imported when such a policy is trained or loaded (the policy
+class that ``agents/policies/ppo_v0``'s model names).
 """
 
 from __future__ import annotations

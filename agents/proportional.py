@@ -7,7 +7,7 @@
 with ``(los_x, los_y)`` the line of sight's components across the optical axis, realised by
 :class:`agents.pointing.CameraRateLayer` (the nominal model's generalized Jacobian and computed
 torque, which also adds the line of sight's own rate as a feed-forward) from the observation
-alone. It is the PPO agent's interface (``agents.ppo.camera_rate_mode``, ``rate_max`` = 1 rad/s)
+alone. It is the learned camera-rate agents' interface (``Floating3RCameraRate-v1``, 1 rad/s at a command of 1)
 with the network replaced by one gain: the baseline a learned law has to beat.
 
 On the ideal observation (18 values) ``los`` is obs[0:3]. On the camera sensor (17 values,

@@ -21,7 +21,7 @@ The sets (:attr:`Named.group`):
   keeps its agents): the observation-only predictive law of :mod:`agents.predictive`, and the
   learned rows' earlier policies under names ending ``-v0`` (``ppo-v0``: the default learned row
   before the v1 policies, ``f3r_train``'s PPO, loaded by :class:`agents.zoo.ZooAgent` from its zoo-layout
-  copy ``agents/policies/ppo_v0``, acting as :mod:`agents.ppo`'s PPOAgent did, bit for bit), the
+  copy ``agents/policies/ppo_v0``, acting as the earlier ``agents.ppo.PPOAgent`` did, bit for bit), the
   others' factories unchanged.
 """
 

@@ -220,17 +220,20 @@ def _merge_state(old, new, rows: np.ndarray, axis: int = 0):
     return merged
 
 
-_MOVED = {"searching_pd": "agents.pd", "searching_ppo": "agents.ppo", "searching_zoo_torque": "agents.zoo",
-          "searching_zoo_joint_rate": "agents.zoo"}
-"""The benchmark's factories that lived here, by the module they live in now (the named agents are
-:mod:`agents.registry`'s); ``agents.search:searching_pd`` and the like keep working."""
+_MOVED = {"searching_pd": "agents.pd:searching_pd", "searching_ppo": "agents.zoo:searching_ppo_v0",
+          "searching_zoo_torque": "agents.zoo:searching_zoo_torque",
+          "searching_zoo_joint_rate": "agents.zoo:searching_zoo_joint_rate"}
+"""The benchmark's factories that lived here, by where they live now (the named agents are
+:mod:`agents.registry`'s); ``agents.search:searching_pd`` and the like keep working
+(``searching_ppo``: the same policy through :class:`agents.zoo.ZooAgent`)."""
 
 
 def __getattr__(name: str):
     """The factories of :data:`_MOVED`, from their modules (imported on first use: those modules
     import this one)."""
     if name in _MOVED:
-        return getattr(importlib.import_module(_MOVED[name]), name)
+        module, _, attribute = _MOVED[name].partition(":")
+        return getattr(importlib.import_module(module), attribute)
     raise AttributeError(f"module 'agents.search' has no attribute {name!r}")
 
 

@@ -46,8 +46,9 @@ Layout of a zoo run (``logs/<algo>/<env id>_<n>/``): the model ``<env id>.zip`` 
 ``normalize``, ``vecnormalize.pkl``. The shipped policies keep that layout
 (``agents/policies/realistic_ppo``, ``zoo_ppo_torque``, ``zoo_ppo_joint_rate`` of the v0 ids;
 ``zoo_ppo_camera_rate_v1``, ``zoo_ppo_joint_rate_v1``, ``zoo_ppo_torque_v1`` of the v1 ids;
-``ppo_v0``, the earlier default PPO of ``f3r_train`` (``ppo_floating3r.zip``) in this layout, converted
-by ``scripts/convert_ppo_v0.py``; a record JSON beside each).
+``ppo_v0``, the earlier default PPO of the earlier ``train.py`` (``ppo_floating3r.zip``) in this
+layout, converted by a script of commit 2750817; a record JSON beside each). ``train.py`` writes
+every model it keeps in this layout (``runs/<run>/final/<env id>.zip``).
 
 Torch, Stable-Baselines3 and sb3-contrib are imported only when a :class:`ZooAgent` is created.
 """
@@ -113,9 +114,9 @@ DEFAULT_TORQUE_V1_POLICY = POLICY_DIR / "zoo_ppo_torque_v1" / "Floating3R-v1.zip
 """The shipped PPO of ``hyperparams/ppo.yml``'s ``Floating3R-v1`` entry (its record:
 ``zoo_ppo_torque_v1.json``)."""
 DEFAULT_PPO_V0_POLICY = POLICY_DIR / "ppo_v0" / "Floating3RCameraRate-v0.zip"
-"""The earlier default PPO (``f3r_train``'s run, ``agents/policies/ppo_floating3r.zip``, the
-benchmark's ``ppo-v0``) in the zoo's layout (camera-rate interface of ``Floating3RCameraRate-v0``;
-its record: ``ppo_v0.json``; ``scripts/convert_ppo_v0.py`` writes both)."""
+"""The earlier default PPO (the earlier ``train.py``'s run, ``ppo_floating3r.zip``, the benchmark's
+``ppo-v0``) in the zoo's layout (camera-rate interface of ``Floating3RCameraRate-v0``; its record,
+``ppo_v0.json``, says how it was converted)."""
 MODEL_FREE = "none (model-free)"
 """The ``uses_model`` label of a :class:`ZooAgent` on the torque or joint-rate interface: it uses no
 model of the robot."""
@@ -358,7 +359,7 @@ class ZooAgent(Agent):
             float32 (True, the default), as the env's servo reads the env's own float32 observation;
             False: at the precision it is given (a float64 observation, such as the camera sensor's
             converted by :func:`agents.search.sensed_as_ideal`, unrounded), as
-            :class:`agents.ppo.PPOAgent`'s layer read it (:func:`ppo_v0_agent` keeps that). On the
+            the earlier ``PPOAgent``'s layer read it (:func:`ppo_v0_agent` keeps that). On the
             ideal observation, float32 already, the two are the same.
 
     Attributes: ``frame_stack`` (1 if none), ``recurrent``, ``servo`` (the keywords of
@@ -664,7 +665,7 @@ def searching_zoo_torque(path=None, fixed_sight: bool = False) -> Searching:
     ``fixed_sight`` (off by default: the policy then uses no model) gives the policy, on the camera,
     the line of sight's rate of a target fixed in space (``s x w_c``, the camera's rate from the
     nominal model's kinematics) in place of the camera's late frame-difference rate, as
-    :func:`agents.ppo.searching_ppo` does. Measured on ``Floating3RCamera-v0``, tuning seeds 10_600-10_639,
+    :func:`searching_ppo_v0` does. Measured on ``Floating3RCamera-v0``, tuning seeds 10_600-10_639,
     targets starting within 25 deg of the optical axis: it changed the final error little, and no
     episode succeeded either way."""
     return _searching_zoo(torque_agent() if path is None else torque_agent(path), fixed_sight)
@@ -713,7 +714,7 @@ def searching_zoo_camera_rate(path=None, fixed_sight: bool = True) -> Searching:
     """The shipped zoo PPO on the camera-rate interface (:func:`camera_rate_agent`) with the sweep
     search: the benchmark's ``ppo`` agent. On the camera sensor it reads
     :func:`agents.search.sensed_as_ideal` (it was trained on the ideal observation), and, as
-    :func:`agents.ppo.searching_ppo` (the same interface), ``fixed_sight`` gives it the line of
+    :func:`searching_ppo_v0` (the same interface), ``fixed_sight`` gives it the line of
     sight's rate of a target fixed in space: that turns its camera-rate layer's line-of-sight
     feed-forward off, which would otherwise feed the camera's late frame-difference rate back as a
     command. Batched."""
@@ -738,14 +739,14 @@ def searching_zoo_joint_rate_v1(path=None, fixed_sight: bool = False) -> Searchi
 
 
 def ppo_v0_agent(path: str | Path = DEFAULT_PPO_V0_POLICY, **kwargs: Any) -> ZooAgent:
-    """The earlier default PPO (``f3r_train``'s run of ``agents/policies/ppo_floating3r.zip``, converted
+    """The earlier default PPO (the earlier ``train.py``'s run, ``ppo_floating3r.zip``, converted
     to the zoo's layout: :data:`DEFAULT_PPO_V0_POLICY`) as a :class:`ZooAgent` labelled ``PPO``, as
-    :class:`agents.ppo.PPOAgent` labelled it. Its camera-rate commands are turned into torques
+    the earlier ``agents.ppo.PPOAgent`` labelled it. Its camera-rate commands are turned into torques
     agent-side by the env's :class:`f3r_env.interfaces.CameraRateServo` (``Floating3RCameraRate-v0``:
     1 rad/s, the sight feed-forward on), reading the observation at the precision it is given
     (``round_servo_input=False``, PPOAgent's rule); the policy sees FineSight (scale 0.1) of the line
     of sight and the kept entries (the line of sight, the joint angles' sin and cos), not normalized:
-    the same actions as PPOAgent's, bit for bit (tests/test_zoo_shipped_policies.py). Reads the ideal
+    the same actions as PPOAgent's, bit for bit (its recorded actions, tests/test_zoo_shipped_policies.py). Reads the ideal
     observation; on the camera sensor use :func:`searching_ppo_v0`."""
     kwargs.setdefault("name", "PPO")
     kwargs.setdefault("round_servo_input", False)
@@ -754,7 +755,7 @@ def ppo_v0_agent(path: str | Path = DEFAULT_PPO_V0_POLICY, **kwargs: Any) -> Zoo
 
 def searching_ppo_v0(path=None) -> Searching:
     """The earlier default PPO (:func:`ppo_v0_agent`) with the sweep search, as
-    :func:`agents.ppo.searching_ppo` wraps :class:`agents.ppo.PPOAgent` (the benchmark's ``ppo-v0``):
+    the earlier ``agents.ppo.searching_ppo`` wrapped ``PPOAgent`` (the benchmark's ``ppo-v0``):
     on the camera sensor it reads the image point as a line of sight (:func:`agents.search.sensed_as_ideal`),
     the line of sight's rate that of a target fixed in space (``fixed_sight``, which turns its
     camera-rate layer's feed-forward of the camera's late frame-difference rate off). Batched."""

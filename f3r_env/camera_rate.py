@@ -230,7 +230,7 @@ class CameraRateLayer:
     observation, so that the command is only the correction of the pointing error. With the
     classical law as the command it acts as PointingController does (tests/test_camera_rate.py).
     Unprivileged: this is what ``Floating3RCameraRate-v0`` (:class:`f3r_env.interfaces.CameraRateServo`)
-    and the PPO agent's ``camera_rate`` interface (``agents.ppo.camera_rate_mode``) act through.
+    and the learned camera-rate agents (:class:`agents.zoo.ZooAgent` of a camera-rate run) act through.
 
     Args:
         params: the robot's nominal parameters (default ``Params()``).

@@ -67,9 +67,9 @@ pointing error then dithers around the target (the comparison of gains: docs/rep
 
 
 MAX_CAMERA_RATE = 1.0
-"""[rad/s] The camera angular velocity about x4 or y4 commanded by an action of +-1: the shipped PPO
-policy's ``rate_max`` (``agents.ppo.camera_rate_mode``), so that the policy acting through
-``Floating3RCameraRate-v0`` gives the torques of the PPO agent acting through its own layer."""
+"""[rad/s] The camera angular velocity about x4 or y4 commanded by an action of +-1: the rate the
+first PPO policy (``agents/policies/ppo_v0``) was trained with, so that it acts through
+``Floating3RCameraRate-v0`` as it was trained."""
 
 
 def servo_parameters(max_joint_rate, servo_gain) -> tuple[np.ndarray, np.ndarray]:
@@ -201,9 +201,8 @@ class CameraRateServo(gymnasium.Wrapper):
 
     The observation and reward are the env's, unchanged (the control cost is on the torque the
     layer applied). ``info["camera_rate_command"]`` is the commanded rate [rad/s] about x4, y4.
-    The defaults are the shipped PPO policy's interface (``agents.ppo.camera_rate_mode``): its
-    policy acting through this wrapper gives the PPO agent's torques, bit for bit
-    (tests/test_camera_rate_env.py).
+    The defaults are the interface the first PPO policy (``agents/policies/ppo_v0``) was trained
+    through.
 
     Args:
         env: a Floating3R env, its own observation (ideal, 18 or 20 values; sensed, 17 or 19): an

@@ -20,7 +20,8 @@ normalization statistics) the same way and moves them in as a set, the key file 
 with the old set moved aside first: a crash at any point (SIGKILL or a power cut included) leaves
 the old complete set, the new complete set, or no key file and the old set in the folder
 ``<key>.previous/``, which :func:`restore_interrupted` (called by the next write of that set) puts
-back. A reader never finds a key file beside another set's files.
+back. A reader never finds a key file beside another set's files. :func:`replacing_folder` does the
+same for a whole folder (a trained model's run folder), by renames of the folder.
 
 :func:`take_lock` and :func:`release_lock` claim an output folder for one run at a time (the
 benchmark's ``--out``, training's ``--run-dir``).
@@ -37,7 +38,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 __all__ = ["replacing", "atomic_write", "atomic_write_text", "atomic_copy", "replacing_together",
-           "restore_interrupted", "previous_folder", "LockHeld", "take_lock", "release_lock"]
+           "restore_interrupted", "previous_folder", "replacing_folder", "restore_folder", "LockHeld", "take_lock", "release_lock"]
 
 
 def _umask() -> int:
@@ -201,6 +202,61 @@ def replacing_together(paths: Sequence[str | os.PathLike]) -> Iterator[list[Path
     if old:
         shutil.rmtree(aside)
         _fsync_path(key.parent)
+
+
+def restore_folder(path: str | os.PathLike) -> bool:
+    """Finish what a :func:`replacing_folder` of ``path`` that was killed left: the old folder put
+    back if the new one had not moved in, the old one dropped if it had, unfinished temporary
+    folders removed. Returns whether there was anything to restore."""
+    path = Path(path)
+    aside = previous_folder(path)
+    stale = list(path.parent.glob(f".{path.name}.*.tmp")) if path.parent.is_dir() else []
+    for tmp in stale:
+        shutil.rmtree(tmp, ignore_errors=True)
+    if not aside.is_dir():
+        return bool(stale)
+    if path.exists():
+        shutil.rmtree(aside)
+    else:
+        os.replace(aside, path)
+    _fsync_path(path.parent)
+    return True
+
+
+@contextlib.contextmanager
+def replacing_folder(path: str | os.PathLike) -> Iterator[Path]:
+    """A temporary folder beside ``path`` for the block to fill with a new set of files (a model,
+    its statistics, its run files); when the block ends without an exception every file in it is
+    flushed to the disk and the folder replaces ``path`` by renames (the old folder moved aside to
+    ``<path>.previous`` first, removed last), so a reader or a crash finds the old folder or the
+    new one, whole (:func:`restore_folder`, called first, finishes a killed replacement). On an
+    exception the temporary folder is removed and ``path`` is left as it was."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    restore_folder(path)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    try:
+        yield tmp
+        for item in sorted(tmp.rglob("*"), key=lambda p: len(p.parts), reverse=True):
+            if item.is_file():
+                _make_durable(item)
+            _fsync_path(item)
+        os.chmod(tmp, 0o777 & ~_umask())
+        _fsync_path(tmp)
+        aside = previous_folder(path)
+        if path.exists():
+            os.replace(path, aside)
+            _fsync_path(path.parent)
+        os.replace(tmp, path)
+        _fsync_path(path.parent)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        with contextlib.suppress(OSError):
+            restore_folder(path)
+        raise
+    if aside.exists():
+        shutil.rmtree(aside)
+        _fsync_path(path.parent)
 
 
 class LockHeld(Exception):

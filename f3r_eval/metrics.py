@@ -31,8 +31,8 @@ The definitions (also in ``docs/benchmark.md``, "Metrics"):
 Sample times are compared with a tolerance of 1e-9 s (times accumulate by repeated addition of
 the step), so a sample at ``time[-1] - hold`` up to rounding is outside the window.
 
-This is the single definition of these metrics: the benchmark (``benchmark.py``), the PPO
-evaluation (``agents.ppo``) and the classical controller's tuning (``agents.pointing``) all call
+This is the single definition of these metrics: the benchmark (``benchmark.py``), the learning
+scripts' held-out evaluations, training's periodic evaluation and the classical controller's tuning (``agents.pointing``) all call
 these functions with these constants.
 
 This module imports only numpy.

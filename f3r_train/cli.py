@@ -1,8 +1,9 @@
 """The ``train.py`` / ``floating3r-train`` command line: :func:`main`.
 
-An error the user can cause (an option out of range, a path that cannot be written, a damaged
-checkpoint, a run directory in use, a full disk) is printed as one line, ``<prog>: error: ...``,
-with exit status 2 and no traceback; Ctrl-C or SIGTERM saves the model and exits with 130.
+An error the user can cause (an option out of range, a recipe entry out of range, a path that
+cannot be written, a damaged checkpoint, a run directory in use, a full disk) is printed as one
+line, ``<prog>: error: ...``, with exit status 2 and no traceback; Ctrl-C or SIGTERM saves the
+model and exits with 130.
 """
 
 from __future__ import annotations
@@ -17,42 +18,42 @@ from f3r_train.config import SEED_RULE, Config, UsageError, build_parser
 __all__ = ["main", "DESCRIPTION"]
 
 DESCRIPTION = f"""\
-Train a PPO pointing policy on Floating3R (Stable-Baselines3; MlpPolicy, or its centred variant
-agents.ppo_policy.CentredMlpPolicy for the default camera_rate interface).
+Train a Floating3R pointing policy with rl-baselines3-zoo's recipe files (the project's one
+learning path; Stable-Baselines3 / sb3-contrib algorithms).
 
-python train.py trains with the hyperparameters of agents/ppo_hyperparams.py for the env id
-(rl-baselines3-zoo style); every option below overrides its entry. A run writes to
-runs/<env>__<exp>__<seed>__<time>/:
+python train.py trains the env id --env (default Floating3RCameraRate-v1) with the entry of
+hyperparams/<algo>.yml keyed by it, as python -m rl_zoo3.train --conf-file does (the same
+wrappers, normalization, schedules and seeding); --hyperparams key:value overrides entries for
+one run. A run writes to runs/<env>__<algo>__<seed>__<time>/:
 
-    final_model.zip, final_model_vecnormalize.pkl   the policy and its normalization statistics
-    checkpoints/ppo_<steps>_steps.zip (+ _vecnormalize.pkl)   periodic
-    best_model.zip (+ _vecnormalize.pkl)            best periodic evaluation (success, then error)
-    evaluations.npz, progress.csv, tb/              evaluation log, SB3 logger, TensorBoard
-    config.json, run_info.json                      the resolved config; command, versions, times
+    final/<env>.zip, final/<env>/{{config.yml,args.yml,vecnormalize.pkl}}   the trained run, zoo layout
+    checkpoints/<steps>_steps/   best/   latest/   interrupted/          the same layout
+    evaluations.npz, progress.csv, tb/, *.monitor.csv               evaluation, SB3 logger, TensorBoard
+    run_info.json                                                   command, versions, machine, times
 
-A fresh run refuses a non-empty run directory, and a run directory is claimed by one run at a
-time (.train.lock, released when the run ends, however it ends). Every file above but the
-logs is written to a temporary file, flushed to disk and moved into place with os.replace; a model
-moves in after its statistics, the old pair moved aside first, so a crash leaves the old pair or
-the new one.
+Each model folder loads with agents.zoo.ZooAgent (python benchmark.py --agents my:Agent, or
+ZooAgent("runs/.../final/<env>.zip")) and with rl-zoo3's own tools. A fresh run refuses a
+non-empty run directory, and a run directory is claimed by one run at a time (.train.lock,
+released when the run ends, however it ends). Every model folder is written whole in a temporary
+folder and moved into place by renames, the old one moved aside first, so a crash leaves the old
+folder or the new one.
 
-Seeds: training env i starts from reset seed seed + i (SB3's convention) and then continues its own
-random stream; the periodic evaluation uses the fixed seeds {seeds.EVALUATION.start:_} .. on the default task (no
-shaping). Seed rule: {SEED_RULE}.
+Seeds: training env i starts from reset seed seed + i (SB3's and the zoo's convention); the
+periodic evaluation uses the fixed seeds {seeds.EVALUATION.start:_} .. on the default task, the
+policy loaded as a user loads it. Seed rule: {SEED_RULE}.
 
-Ctrl-C or SIGTERM saves interrupted_model.zip (+ statistics) before exiting with status 130 (a
-second signal during that save is ignored until it is done). --resume <checkpoint.zip> continues a
-run with its step count, normalization statistics, optimizer state, policy interface (action mode,
-rate_max, fine_scale) and PPO settings: options that would change those are refused; the run
-length, learning rate, seed, envs and env keywords may be given. An invalid option, path or
-checkpoint is refused before anything is written (exit status 2, one line).
+Ctrl-C or SIGTERM saves interrupted/ before exiting with status 130 (a second signal during that
+save is ignored until it is done). --resume <checkpoints/<steps>_steps/<env>.zip> continues a run
+with its step count, normalization statistics, optimizer state and learning-rate schedule; it
+keeps the checkpoint's recipe (a different one is refused) and --n-timesteps gives the new total;
+an off-policy algorithm's (SAC's) replay buffer is not kept with a checkpoint: it restarts empty.
 
-The shipped policy is reproduced in two steps (the second adds the held-out evaluation to the JSON):
+The shipped policies are made with --export (a folder in agents/policies/ and its record JSON):
 
-    python train.py --export agents/policies/ppo_floating3r.zip && python -m agents.ppo --document
+    python train.py --env Floating3RCameraRate-v1 --export agents/policies/zoo_ppo_camera_rate_v1
 
---export merges the run's information into an existing JSON beside the .zip, keeping the entries
-that python -m agents.ppo --document wrote (they describe the previous policy until it is rerun).
+The options of the earlier train.py (--n-steps, --action-mode, ...) are refused with where their
+value lives now: a recipe key (--hyperparams, --conf-file) or an env id.
 """
 
 

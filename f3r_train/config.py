@@ -1,32 +1,39 @@
-"""The options of a training run: :class:`Config`, their command-line parser and their checks.
+"""The options of a training run (:class:`Config`), the recipe they select (:class:`Recipe`) and
+their checks.
 
-Every option is a field of :class:`Config` carrying its ``--help`` line and, for a number, the
-range it accepts (:class:`Bounds`). The parser refuses a value outside its range at once (exit
-status 2, one line naming the option and the range); :func:`resolve` applies the same checks to a
-:class:`Config` made in Python and to the hyperparameter file's values, then the checks that
-involve several options, the env keywords and the output paths, all before anything is written.
+A run trains one env id with one algorithm from a YAML recipe in rl-baselines3-zoo's format
+(``hyperparams/<algo>.yml``, keyed by env id; :func:`recipe_file`): hyperparameters live only
+there. ``--hyperparams key:value ...`` overrides entries of it for one run, as rl-zoo3's option of
+that name does (the values are read as YAML). Every option is a field of :class:`Config` carrying
+its ``--help`` line and, for a number, the range it accepts (:class:`Bounds`); the parser refuses a
+value outside its range at once (exit status 2, one line naming the option and the range).
+:func:`resolve` applies the same checks to a :class:`Config` made in Python, then checks the
+recipe's values (:data:`HYPERPARAMETER_BOUNDS`), the seed rule and the output paths, all before
+anything is written. Nothing here imports torch, Stable-Baselines3 or rl-zoo3.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import numbers
-import os
 import tempfile
 import typing
 from pathlib import Path
 from typing import Any
 
-from agents.ppo_hyperparams import hyperparams_for
+import gymnasium
+import yaml
+
+import f3r_env  # noqa: F401  (registers the env ids that --env names)
 from f3r_env import checks
 from f3r_eval import seeds
 from f3r_eval.cli import ArgumentParser
 
-__all__ = ["Config", "Bounds", "UsageError", "SEED_RULE", "MODEL_OPTIONS", "build_parser",
-           "resolve", "option_name", "check_output_path"]
+__all__ = ["Config", "Recipe", "Bounds", "UsageError", "SEED_RULE", "ALGORITHMS", "HYPERPARAMETER_BOUNDS",
+           "REMOVED_OPTIONS", "build_parser", "resolve", "recipe_file", "option_name", "check_output_path",
+           "parse_hyperparams"]
 
 
 class UsageError(Exception):
@@ -35,12 +42,25 @@ class UsageError(Exception):
 
 
 SEED_RULE = (f"0 <= seed and seed + n_envs <= {seeds.TRAINING.stop:_} "
-             f"(f3r_env.seeds.TRAINING; the first evaluation seed is {seeds.EVALUATION.start:_})")
+             f"(f3r_eval.seeds.TRAINING; the first evaluation seed is {seeds.EVALUATION.start:_})")
 """The one statement of the seed limit (the help's description, --seed's help, :func:`resolve`)."""
 
-MODEL_OPTIONS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef",
-                 "max_grad_norm", "net_arch", "activation", "log_std_init", "normalize_obs", "normalize_reward")
-"""PPO / network / normalization options a checkpoint carries: PPO.load ignores them, so --resume refuses them."""
+ALGORITHMS = ("ppo", "sac", "a2c", "td3", "ppo_lstm", "tqc")
+"""The rl-zoo3 algorithm names train.py trains (those :class:`agents.zoo.ZooAgent` loads too)."""
+
+REMOVED_OPTIONS = {
+    "--total-timesteps": "--n-timesteps", "--exp-name": None, "--n-steps": "n_steps", "--batch-size": "batch_size",
+    "--n-epochs": "n_epochs", "--learning-rate": "learning_rate", "--lr-schedule": "learning_rate (lin_3e-4)",
+    "--gamma": "gamma", "--gae-lambda": "gae_lambda", "--clip-range": "clip_range", "--ent-coef": "ent_coef",
+    "--vf-coef": "vf_coef", "--max-grad-norm": "max_grad_norm", "--net-arch": "policy_kwargs",
+    "--activation": "policy_kwargs", "--log-std-init": "policy_kwargs", "--action-mode": "the env id",
+    "--fine-scale": "the env id", "--rate-max": "the env id", "--normalize-obs": "normalize",
+    "--no-normalize-obs": "normalize", "--normalize-reward": "normalize", "--no-normalize-reward": "normalize",
+    "--env-kwargs": "env_kwargs", "--n-envs": "n_envs",
+}
+"""Options of the earlier train.py (its own hyperparameter table) -> where their value lives now: a
+recipe key (give it with ``--hyperparams key:value`` or in a copy of the recipe, ``--conf-file``),
+another option, or the env id (the interface is a registered env id, ``Floating3RCameraRate-v1``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,6 +96,8 @@ class Bounds:
             if not isinstance(value, numbers.Integral) and not (isinstance(value, float) and value.is_integer()):
                 raise ValueError(wanted)
             value = int(value)
+        elif not isinstance(value, numbers.Real):
+            raise ValueError(wanted)
         try:
             checks.scalar(name, value, low=self.low, high=self.high, low_inclusive=self.low_inclusive)
         except ValueError:
@@ -87,9 +109,30 @@ def _number(x: float) -> str:
     return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(x)
 
 
-def _option(help: str, default: Any = None, choices: tuple[str, ...] | None = None, bounds: Bounds | None = None):
-    """A :class:`Config` field with its ``--help`` line and its allowed values (``choices`` or ``bounds``)."""
-    metadata: dict[str, Any] = {"help": help}
+POSITIVE_INT = Bounds(integer=True, low=1)
+COUNT = Bounds(integer=True, low=0)
+UNIT = Bounds(integer=False, low=0, high=1)
+
+HYPERPARAMETER_BOUNDS: dict[str, Bounds] = {
+    "n_timesteps": POSITIVE_INT, "n_envs": Bounds(integer=True, low=1, high=1024), "n_steps": POSITIVE_INT,
+    "batch_size": Bounds(integer=True, low=2), "n_epochs": POSITIVE_INT, "gamma": UNIT, "gae_lambda": UNIT,
+    "clip_range": Bounds(integer=False, low=0, high=1, low_inclusive=False), "ent_coef": Bounds(integer=False, low=0),
+    "vf_coef": Bounds(integer=False, low=0, low_inclusive=False),
+    "max_grad_norm": Bounds(integer=False, low=0, low_inclusive=False),
+    "learning_rate": Bounds(integer=False, low=0, high=1, low_inclusive=False), "buffer_size": POSITIVE_INT,
+    "learning_starts": COUNT, "tau": UNIT, "train_freq": POSITIVE_INT, "gradient_steps": Bounds(integer=True, low=-1),
+    "frame_stack": POSITIVE_INT,
+}
+"""The recipe keys whose values are checked, from the file or ``--hyperparams`` alike (``UsageError``
+naming the key, the file and the range). A schedule ``lin_<value>`` is checked by its value; an
+ent_coef of ``auto`` (SAC) passes."""
+
+
+def _option(help: str, default: Any = None, choices: tuple[str, ...] | None = None, bounds: Bounds | None = None,
+            flags: tuple[str, ...] = ()):
+    """A :class:`Config` field with its ``--help`` line, its allowed values (``choices`` or ``bounds``)
+    and, in ``flags``, extra spellings of its option."""
+    metadata: dict[str, Any] = {"help": help, "flags": flags}
     if choices is not None:
         metadata["choices"] = choices
     if bounds is not None:
@@ -97,63 +140,63 @@ def _option(help: str, default: Any = None, choices: tuple[str, ...] | None = No
     return dataclasses.field(default=default, metadata=metadata)
 
 
-POSITIVE_INT = Bounds(integer=True, low=1)
-COUNT = Bounds(integer=True, low=0)
-
-
 @dataclasses.dataclass
 class Config:
-    """Every option of ``train.py``; None means "the value from agents/ppo_hyperparams.py"."""
+    """Every option of ``train.py``."""
 
-    env_id: str = _option("Gymnasium env id (key into the hyperparameter file)", default="Floating3R-v0")
-    exp_name: str = _option("experiment name, part of the run directory's name", default="ppo")
-    seed: int = _option("the one seed of the run (torch, numpy, random, env resets seed + i, PPO); " + SEED_RULE,
-                        default=1, bounds=Bounds(integer=True, low=0, high=seeds.TRAINING.stop - 1))
-    total_timesteps: int | None = _option("env steps to train for, in total (a resumed run counts its earlier steps, and must be given more than it has); rounded up to whole rollouts of n_steps x n_envs steps",
-                                             bounds=POSITIVE_INT)
-    n_envs: int | None = _option("parallel training envs", bounds=Bounds(integer=True, low=1, high=1024))
-    vec_env: str | None = _option("dummy (DummyVecEnv, one process) or subproc (SubprocVecEnv)", choices=("dummy", "subproc"))
-    torch_threads: int | None = _option("torch.set_num_threads for the optimizer and policy",
-                                           bounds=Bounds(integer=True, low=1, high=1024))
-    n_steps: int | None = _option("rollout steps per env per update (PPO n_steps)", bounds=POSITIVE_INT)
-    batch_size: int | None = _option("minibatch size, at most a rollout (n_steps x n_envs; the hyperparameter file's is cut to the rollout where --n-steps or --n-envs make it smaller)",
-                                        bounds=Bounds(integer=True, low=2))
-    n_epochs: int | None = _option("passes over each rollout", bounds=POSITIVE_INT)
-    learning_rate: float | None = _option("Adam learning rate (initial value if the schedule is linear)",
-                                             bounds=Bounds(integer=False, low=0, high=1, low_inclusive=False))
-    lr_schedule: str | None = _option("constant or linear (decays to 0 at total_timesteps)", choices=("constant", "linear"))
-    gamma: float | None = _option("discount factor", bounds=Bounds(integer=False, low=0, high=1))
-    gae_lambda: float | None = _option("GAE lambda", bounds=Bounds(integer=False, low=0, high=1))
-    clip_range: float | None = _option("PPO clip range", bounds=Bounds(integer=False, low=0, high=1, low_inclusive=False))
-    ent_coef: float | None = _option("entropy bonus coefficient", bounds=Bounds(integer=False, low=0))
-    vf_coef: float | None = _option("value loss coefficient", bounds=Bounds(integer=False, low=0, low_inclusive=False))
-    max_grad_norm: float | None = _option("gradient clipping norm", bounds=Bounds(integer=False, low=0, low_inclusive=False))
-    net_arch: str | None = _option("hidden layer sizes of both the policy and value MLPs, e.g. '128,128'")
-    activation: str | None = _option("tanh or relu", choices=("tanh", "relu"))
-    log_std_init: float | None = _option("initial log std of the Gaussian policy", bounds=Bounds(integer=False, low=-10, high=2))
-    action_mode: str | None = _option("torque (Floating3R-v0: the policy outputs the env's torques, sees the env's observation), rate (Floating3RJointRate-v0: joint-rate commands through the env's joint servo, plus magnified pointing-error features: agents.ppo.rate_mode) or camera_rate (Floating3RCameraRate-v0: the camera's angular velocity through the model-based CameraRateLayer, a centred policy: agents.ppo.camera_rate_mode)", choices=("torque", "rate", "camera_rate"))
-    fine_scale: float | None = _option("rate and camera_rate modes: scale of the magnified pointing-error features tanh(los_xy / fine_scale) (0: none)",
-                                          bounds=Bounds(integer=False, low=0))
-    rate_max: float | None = _option("rate mode: joint-rate command at |action| = 1 [rad/s]; camera_rate mode: the camera's angular velocity at |action| = 1 [rad/s]",
-                                        bounds=Bounds(integer=False, low=0, low_inclusive=False))
-    normalize_obs: bool | None = _option("VecNormalize the observations")
-    normalize_reward: bool | None = _option("VecNormalize the rewards (by the return's std)")
-    env_kwargs: str | None = _option("JSON dict of training env keywords (reward shaping), e.g. '{\"precision_weight\": 1.0}'")
-    eval_freq: int = _option("evaluate every this many env steps (0: never)", default=50_000, bounds=COUNT)
-    n_eval_episodes: int = _option(f"episodes per evaluation, seeds {seeds.EVALUATION.start:_} .. {seeds.EVALUATION.start:_} + n - 1, default task",
+    env_id: str = _option("Gymnasium env id: the recipe's key (an interface is an env id, e.g. Floating3RJointRate-v1)",
+                          default="Floating3RCameraRate-v1", flags=("--env",))
+    algo: str = _option("rl-zoo3 algorithm name", default="ppo", choices=ALGORITHMS)
+    conf_file: str | None = _option("the YAML recipe, rl-zoo3's format (default: hyperparams/<algo>.yml, shipped)")
+    hyperparams: dict[str, Any] | None = _option(
+        "recipe entries to override for this run, key:value with the value read as YAML "
+        "(e.g. --hyperparams n_steps:512 learning_rate:lin_1e-3), as rl-zoo3's option")
+    seed: int = _option("the one seed of the run (torch, numpy, random, env resets seed + i, the algorithm); "
+                        + SEED_RULE, default=1, bounds=Bounds(integer=True, low=0, high=seeds.TRAINING.stop - 1))
+    n_timesteps: int | None = _option(
+        "env steps to train for, in total (default: the recipe's n_timesteps; a resumed run counts its earlier "
+        "steps and must be given more than it has); PPO rounds it up to whole rollouts of n_steps x n_envs",
+        bounds=POSITIVE_INT)
+    vec_env: str = _option("dummy (DummyVecEnv, one process) or subproc (SubprocVecEnv)", default="dummy",
+                           choices=("dummy", "subproc"))
+    torch_threads: int = _option("torch.set_num_threads (one thread is the fastest on small networks)", default=1,
+                                 bounds=Bounds(integer=True, low=1, high=1024))
+    eval_freq: int = _option("evaluate the policy, loaded as a user loads it (agents.zoo.ZooAgent), every this many "
+                             "env steps (0: never)", default=50_000, bounds=COUNT)
+    n_eval_episodes: int = _option(f"episodes per evaluation, seeds {seeds.EVALUATION.start:_} .. "
+                                   f"{seeds.EVALUATION.start:_} + n - 1, the default task",
                                    default=20, bounds=Bounds(integer=True, low=1, high=len(seeds.EVALUATION)))
     checkpoint_freq: int = _option("checkpoint every this many env steps (0: never)", default=100_000, bounds=COUNT)
     runs_dir: str = _option("parent folder of the run directories", default="runs")
-    run_dir: str | None = _option("exact run directory (default: runs_dir/<env>__<exp>__<seed>__<time>)")
-    resume: str | None = _option("checkpoint .zip to continue from (its _vecnormalize.pkl beside it)")
-    progress_bar: bool = _option("show a progress bar (tqdm + rich; its total: the steps the run takes, in whole rollouts)", default=True)
+    run_dir: str | None = _option("exact run directory (default: runs_dir/<env>__<algo>__<seed>__<time>)")
+    resume: str | None = _option("a checkpoint's model .zip to continue from (a run folder of its own: "
+                                 "checkpoints/<steps>_steps/<env>.zip)")
+    progress_bar: bool = _option("show a progress bar (tqdm + rich; its total: the steps the run takes)", default=True)
     tensorboard: bool = _option("write TensorBoard logs to <run>/tb", default=True)
-    export: str | None = _option("also copy the final model (+ statistics) to this .zip path and merge run_info into the .json beside it")
+    export: str | None = _option("also copy the final run (model, <env>/ folder) to this folder and write its "
+                                 "record <folder>.json beside it (how the shipped policies are made)")
     verbose: int = _option("SB3 verbosity (0, 1, 2)", default=0, bounds=Bounds(integer=True, low=0, high=2))
 
 
+@dataclasses.dataclass(frozen=True)
+class Recipe:
+    """The resolved recipe of a run: ``entry`` is the YAML entry for the env id with the overrides
+    applied (rl-zoo3 processes it: schedules, wrappers, normalization), ``file`` where it was read."""
+
+    file: Path
+    entry: dict[str, Any]
+
+    @property
+    def n_envs(self) -> int:
+        return int(self.entry.get("n_envs", 1))
+
+    @property
+    def n_timesteps(self) -> int:
+        return int(float(self.entry["n_timesteps"]))
+
+
 def option_name(field: str) -> str:
-    """The command-line spelling of a :class:`Config` field: ``n_steps`` -> ``--n-steps``."""
+    """The command-line spelling of a :class:`Config` field: ``n_eval_episodes`` -> ``--n-eval-episodes``."""
     return "--" + field.replace("_", "-")
 
 
@@ -169,76 +212,121 @@ def _parse_bounded(bounds: Bounds):
     return parse
 
 
-_NOT_IN_HYPERPARAMETERS = ("run_dir", "resume", "export")
-"""Options whose None default means "not given" rather than "the hyperparameter file's value" (their
-help says what happens without them)."""
+def parse_hyperparams(items: typing.Sequence[str]) -> dict[str, Any]:
+    """``key:value`` items as a dict, each value read as YAML (``UsageError`` naming a bad item)."""
+    parsed: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition(":")
+        if not (key and sep):
+            raise UsageError(f"--hyperparams items are key:value, e.g. n_steps:512; got {item!r}")
+        try:
+            parsed[key] = yaml.safe_load(text)
+        except yaml.YAMLError as error:
+            raise UsageError(f"--hyperparams {item!r}: its value is not YAML ({' '.join(str(error).split())})") from None
+    return parsed
+
+
+class _StoreHyperparams(argparse.Action):
+    def __call__(self, parser, namespace, values, option_string=None):
+        try:
+            setattr(namespace, self.dest, parse_hyperparams(values))
+        except UsageError as error:
+            parser.error(str(error))
+
+
+class _Removed(argparse.Action):
+    """An option of the earlier train.py: refused with where its value lives now."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        moved = REMOVED_OPTIONS[option_string]
+        if moved is None:
+            where = "the run directory is named <env>__<algo>__<seed>__<time>, or give --run-dir"
+        elif moved.startswith("--"):
+            where = f"use {moved}"
+        elif moved == "the env id":
+            where = ("the interface is a registered env id now (--env Floating3RJointRate-v1, "
+                     "Floating3RCameraRate-v1, ...)")
+        else:
+            where = (f"hyperparameters live in the YAML recipe: give --hyperparams {moved.split()[0]}:<value>, "
+                     "or edit a copy of the recipe and pass it with --conf-file")
+        parser.error(f"{option_string} is gone ({where})")
 
 
 def build_parser(description: str = "", prog: str | None = None) -> argparse.ArgumentParser:
-    """argparse options made from the fields of :class:`Config`, with their help lines and ranges."""
+    """argparse options made from the fields of :class:`Config`, with their help lines and ranges,
+    and the earlier options (:data:`REMOVED_OPTIONS`) refused with a pointer to their new home."""
     parser = ArgumentParser(prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     hints = typing.get_type_hints(Config)
     for field in dataclasses.fields(Config):
         kind = hints[field.name]
         inner = [t for t in typing.get_args(kind) if t is not type(None)]
         base = inner[0] if inner else kind
-        default = field.default
         bounds = field.metadata.get("bounds")
         accepted = f"; {bounds.describe()}" if bounds is not None else ""
-        if field.name in _NOT_IN_HYPERPARAMETERS:
+        if field.default is None:
             help_text = field.metadata["help"] + (f" ({accepted[2:]})" if accepted else "")
         else:
-            default_text = "from the hyperparameter file" if default is None else default
-            help_text = f"{field.metadata['help']} (default: {default_text}{accepted})"
+            help_text = f"{field.metadata['help']} (default: {field.default}{accepted})"
+        flags = (option_name(field.name), *field.metadata["flags"])
         if base is bool:
-            parser.add_argument(option_name(field.name), dest=field.name, action=argparse.BooleanOptionalAction,
-                                default=default, help=help_text)
+            parser.add_argument(*flags, dest=field.name, action=argparse.BooleanOptionalAction,
+                                default=field.default, help=help_text)
+        elif field.name == "hyperparams":
+            parser.add_argument(*flags, dest=field.name, nargs="+", action=_StoreHyperparams, default=None,
+                                metavar="KEY:VALUE", help=help_text)
         else:
-            parse = _parse_bounded(bounds) if bounds is not None else base
-            parser.add_argument(option_name(field.name), dest=field.name, type=parse, default=default,
+            parse = _parse_bounded(bounds) if bounds is not None else str
+            parser.add_argument(*flags, dest=field.name, type=parse, default=field.default,
                                 help=help_text, choices=field.metadata.get("choices"))
+    for flag in REMOVED_OPTIONS:
+        parser.add_argument(flag, nargs="?", action=_Removed, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     return parser
 
 
-def _parse_net_arch(value: Any) -> list[int]:
-    if isinstance(value, (list, tuple)):
-        sizes = list(value)
-    else:
+def recipe_file(algo: str, conf_file: str | None = None) -> Path:
+    """``conf_file``, or the shipped ``hyperparams/<algo>.yml``: in the installed package (a wheel
+    maps ``hyperparams/`` to ``f3r_train/hyperparams``) or, on a clone or an editable install, in
+    the repository's ``hyperparams/``."""
+    if conf_file is not None:
+        return Path(conf_file)
+    package = Path(__file__).resolve().parent
+    candidates = (package / "hyperparams" / f"{algo}.yml", package.parent / "hyperparams" / f"{algo}.yml")
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise UsageError(f"--algo {algo}: no shipped recipe hyperparams/{algo}.yml; give --conf-file")
+
+
+def _read_recipe(path: Path, env_id: str) -> dict[str, Any]:
+    if not path.is_file():
+        raise UsageError(f"--conf-file {path}: no such file")
+    try:
+        recipes = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as error:
+        raise UsageError(f"--conf-file {path}: not a readable YAML recipe ({' '.join(str(error).split())})") from None
+    if not isinstance(recipes, dict):
+        raise UsageError(f"--conf-file {path}: not a recipe file (a mapping of env id -> hyperparameters)")
+    if env_id not in recipes:
+        raise UsageError(f"--env {env_id}: no entry in {path}; its env ids are {', '.join(sorted(map(str, recipes)))}")
+    entry = recipes[env_id]
+    if not isinstance(entry, dict):
+        raise UsageError(f"--conf-file {path}: the entry {env_id} is not a mapping of hyperparameters")
+    return dict(entry)
+
+
+def _check_entry(entry: dict[str, Any], where: str) -> None:
+    for key, bounds in HYPERPARAMETER_BOUNDS.items():
+        if key not in entry:
+            continue
+        value = entry[key]
+        if key == "ent_coef" and isinstance(value, str) and value.startswith("auto"):
+            continue
+        if isinstance(value, str) and value.startswith("lin_"):
+            value = value[len("lin_"):]
         try:
-            sizes = [int(x) for x in str(value).split(",") if x.strip()]
-        except ValueError:
-            sizes = []
-    if not sizes or not all(isinstance(s, int) and not isinstance(s, bool) and 1 <= s <= 65_536 for s in sizes):
-        raise UsageError(f"--net-arch must be comma-separated layer sizes from 1 to 65536, e.g. '128,128'; got {value!r}")
-    return sizes
-
-
-def _parse_env_kwargs(value: Any) -> dict[str, Any]:
-    if isinstance(value, dict):
-        return value
-    try:
-        kwargs = json.loads(value)
-    except (json.JSONDecodeError, TypeError) as error:
-        raise UsageError(f"--env-kwargs must be a JSON object, e.g. '{{\"precision_weight\": 1.0}}'; "
-                         f"got {value!r} ({error})") from None
-    if not isinstance(kwargs, dict):
-        raise UsageError(f"--env-kwargs must be a JSON object (a dict), got {value!r}")
-    return kwargs
-
-
-def _check_env(env_id: str, env_kwargs: dict[str, Any]) -> None:
-    """One env made with the training keywords: a keyword the env refuses is refused here, before
-    the run starts (the env's own ValueError names it)."""
-    import gymnasium
-
-    import f3r_env  # noqa: F401  (registers the env)
-
-    try:
-        env = gymnasium.make(env_id, **env_kwargs)
-    except (TypeError, ValueError) as error:
-        message = " ".join(str(error).split())
-        raise UsageError(f"--env-kwargs {json.dumps(env_kwargs)}: {message}") from None
-    env.close()
+            bounds.check(key, value)
+        except ValueError as error:
+            raise UsageError(f"{error} ({where})") from None
 
 
 def check_output_path(option: str, path: Path, folder: bool) -> None:
@@ -263,61 +351,40 @@ def check_output_path(option: str, path: Path, folder: bool) -> None:
         raise UsageError(f"{option} {path}: cannot write in {parent} ({error.strerror or error})") from None
 
 
-def resolve(config: Config) -> dict[str, Any]:
-    """The hyperparameter file's entry for the env, overridden by every option given, validated:
-    ``UsageError`` naming the option and what it accepts, before anything is written."""
+def resolve(config: Config) -> Recipe:
+    """The recipe entry for the env id with ``--hyperparams`` applied, validated with the options:
+    ``UsageError`` naming the option or recipe key and what it accepts, before anything is written."""
     for name, field in _FIELDS.items():
-        bounds = field.metadata.get("bounds")
         value = getattr(config, name)
+        bounds, choices = field.metadata.get("bounds"), field.metadata.get("choices")
         if bounds is not None and value is not None:
             try:
                 setattr(config, name, bounds.check(option_name(name), value))
             except ValueError as error:
                 raise UsageError(str(error)) from None
-    try:
-        params = hyperparams_for(config.env_id)
-    except KeyError as error:
-        raise UsageError(f"--env-id: {error.args[0]}") from None
-    for key in list(params):
-        value = getattr(config, key, None)
-        if value is not None:
-            params[key] = value
-    params["net_arch"] = _parse_net_arch(params["net_arch"])
-    params["env_kwargs"] = _parse_env_kwargs(params["env_kwargs"])
-    for name, field in _FIELDS.items():
-        if name not in params:
-            continue
-        choices, bounds = field.metadata.get("choices"), field.metadata.get("bounds")
-        if choices and params[name] not in choices:
-            raise UsageError(f"{option_name(name)} must be one of {', '.join(choices)}; got {params[name]!r}")
-        if bounds is not None:  # the file's values too
-            try:
-                params[name] = bounds.check(option_name(name), params[name])
-            except ValueError as error:
-                raise UsageError(f"{error} (agents/ppo_hyperparams.py, {config.env_id})") from None
-    n_envs = params["n_envs"]
-    if not (0 <= config.seed and config.seed + n_envs <= seeds.TRAINING.stop):
-        raise UsageError(f"--seed {config.seed} with {n_envs} envs breaks the seed rule: {SEED_RULE}")
-    rollout = params["n_steps"] * n_envs
-    if rollout < 2:
-        raise UsageError(f"--n-steps {params['n_steps']} x --n-envs {n_envs}: a rollout needs at least 2 steps")
-    if not config.resume and params["batch_size"] > rollout:  # a resumed run's batch is its checkpoint's: train()
-        if config.batch_size is not None:
-            raise UsageError(f"--batch-size {params['batch_size']} is larger than a rollout (--n-steps "
-                             f"{params['n_steps']} x --n-envs {n_envs} = {rollout} steps): give at most {rollout}, or a longer rollout")
-        params["batch_size"] = rollout  # the file's, for a rollout made smaller: the minibatch SB3 would make of it
-    if not config.exp_name or os.sep in config.exp_name or (os.altsep and os.altsep in config.exp_name):
-        raise UsageError(f"--exp-name must be a non-empty name without {os.sep!r}, got {config.exp_name!r}")
-    if not config.resume and params["action_mode"] == "camera_rate" and params["normalize_obs"]:
-        raise UsageError("--action-mode camera_rate needs --no-normalize-obs: its centred policy "
-                         "(agents.ppo_policy.CentredMlpPolicy) centres the raw observation")
+        if choices is not None and value not in choices:
+            raise UsageError(f"{option_name(name)} must be one of {', '.join(choices)}; got {value!r}")
+    if config.env_id not in gymnasium.registry:
+        known = ", ".join(sorted(k for k in gymnasium.registry if k.startswith("Floating3R")))
+        raise UsageError(f"--env {config.env_id}: not a registered env id; the Floating3R ids are {known}")
+    path = recipe_file(config.algo, config.conf_file)
+    entry = _read_recipe(path, config.env_id)
+    entry.update(config.hyperparams or {})
+    if config.n_timesteps is not None:
+        entry["n_timesteps"] = config.n_timesteps
+    if "n_timesteps" not in entry:
+        raise UsageError(f"{path}: the entry {config.env_id} has no n_timesteps; give --n-timesteps")
+    _check_entry(entry, f"{path}, {config.env_id}" + (", --hyperparams" if config.hyperparams else ""))
+    recipe = Recipe(file=path, entry=entry)
+    if not (0 <= config.seed and config.seed + recipe.n_envs <= seeds.TRAINING.stop):
+        raise UsageError(f"--seed {config.seed} with {recipe.n_envs} envs breaks the seed rule: {SEED_RULE}")
+    if "n_steps" in entry and "batch_size" in entry and int(entry["batch_size"]) > int(entry["n_steps"]) * recipe.n_envs:
+        raise UsageError(f"batch_size {entry['batch_size']} is larger than a rollout (n_steps {entry['n_steps']} x "
+                         f"n_envs {recipe.n_envs}) ({path}, {config.env_id})")
     if config.run_dir:
         check_output_path("--run-dir", Path(config.run_dir), folder=True)
     else:
         check_output_path("--runs-dir", Path(config.runs_dir), folder=True)
     if config.export:
-        if not str(config.export).endswith(".zip"):
-            raise UsageError(f"--export must name a .zip file (its statistics and JSON go beside it), got {config.export!r}")
-        check_output_path("--export", Path(config.export), folder=False)
-    _check_env(config.env_id, params["env_kwargs"])
-    return params
+        check_output_path("--export", Path(config.export), folder=True)
+    return recipe

@@ -1,19 +1,31 @@
 """One training run: :func:`train` turns a :class:`f3r_train.config.Config` into a run directory.
 
-Everything the user can get wrong (options, paths, the checkpoint to resume, the env keywords) is
-checked before the run directory is created; the directory is then claimed
-(:mod:`f3r_train.rundir`) for the run's lifetime, and every file the run writes goes through
-:mod:`f3r_eval.files` (the SB3 logger's ``progress.csv`` and TensorBoard's event files, which are
-appended to as the run goes, excepted). A run resumed into its own directory keeps what the
-earlier run wrote there: its ``progress.csv`` as ``progress-<k>.csv``, its ``run_info.json`` and
-``config.json`` under ``earlier_runs``, its evaluation history and its best model.
+The run is rl-baselines3-zoo's: its :class:`rl_zoo3.exp_manager.ExperimentManager` reads the
+recipe entry (:class:`f3r_train.config.Recipe`) and builds from it what ``python -m rl_zoo3.train``
+builds (the env id's vector env with the entry's ``env_wrapper``, ``normalize``, ``frame_stack``,
+``callback``; schedules such as ``lin_3e-4``; the algorithm and its policy), seeded as the zoo
+seeds (env ``i`` resets from seed + i). This module adds what a long run needs around it:
+
+- everything the user can get wrong is checked before the run directory is created, and the
+  directory is claimed (:mod:`f3r_train.rundir`) for the run's lifetime;
+- every model is kept as a run folder in the zoo's layout, written as one set
+  (:mod:`f3r_train.checkpoints`): ``final/``, periodic ``checkpoints/<steps>_steps/``, the best
+  evaluation's ``best/``, on Ctrl-C or SIGTERM ``interrupted/``; each loads with
+  :class:`agents.zoo.ZooAgent` and rl-zoo3's own tools;
+- ``--resume`` continues a checkpoint with its step count, normalization statistics and optimizer
+  state (the zoo's ``--trained-agent`` loading), the learning-rate schedule where it left off;
+- the periodic evaluation (:class:`f3r_train.callbacks.PointingEvalCallback`), the progress bar,
+  TensorBoard (``tb/``), SB3's ``progress.csv`` and ``run_info.json`` (command, versions, machine,
+  times). A run resumed into its own directory keeps the earlier ``progress.csv`` as
+  ``progress-<k>.csv`` and the earlier ``run_info.json`` under ``earlier_runs``.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import argparse
 import datetime as _dt
 import json
+import pickle
 import platform
 import shlex
 import signal
@@ -24,86 +36,36 @@ from typing import Any
 
 import numpy as np
 
-from agents.ppo import TORQUE_MODE, camera_rate_mode, make_training_env, rate_mode, training_env_id
-from f3r_eval.files import atomic_write_text
+from f3r_eval.files import atomic_write_text, replacing_folder
 from f3r_eval.machine import machine_info
-from f3r_train.checkpoints import (
-    check_resume_length,
-    check_resume_options,
-    check_spaces,
-    inspect_checkpoint,
-    load_statistics,
-    restore_model,
-    save_model,
-)
-from f3r_train.config import Config, UsageError, resolve
-from f3r_train.export import export_policy
+from f3r_train.checkpoints import check_resume, read_set, save_set
+from f3r_train.config import Config, Recipe, UsageError, resolve
 from f3r_train.rundir import RunDirClaim, is_empty
 
-__all__ = ["train", "run_directory"]
+__all__ = ["train", "run_directory", "MODEL_SETS"]
+
+MODEL_SETS = ("final", "best", "latest", "interrupted", "checkpoints")
+"""The run folders a run directory holds (``checkpoints`` holds one per checkpoint)."""
 
 
 def run_directory(config: Config, stamp: str | None = None) -> Path:
-    """``--run-dir``, or ``runs_dir/<env>__<exp>__<seed>__<time>``."""
+    """``--run-dir``, or ``runs_dir/<env>__<algo>__<seed>__<time>``."""
     if config.run_dir:
         return Path(config.run_dir)
     stamp = stamp or _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    return Path(config.runs_dir) / f"{config.env_id}__{config.exp_name}__{config.seed}__{stamp}"
-
-
-def _interface(params: dict[str, Any]) -> dict[str, Any]:
-    """The policy interface a fresh run trains through (agents.ppo's ``f3r_interface``)."""
-    if params["action_mode"] == "camera_rate":
-        return camera_rate_mode(rate_max=params["rate_max"], fine_scale=params["fine_scale"])
-    if params["action_mode"] == "rate":
-        return rate_mode(rate_max=[params["rate_max"]] * 3, fine_scale=params["fine_scale"])
-    return TORQUE_MODE
-
-
-def _probe_env(env_id: str, env_kwargs: dict[str, Any], interface: dict[str, Any]):
-    """One training env through the interface (its spaces are what the policy sees and does)."""
-    try:
-        return make_training_env(interface, env_id, **env_kwargs)
-    except ValueError as error:
-        raise UsageError(f"the training env of --action-mode {interface.get('mode', 'torque')}: {error}") from None
-
-
-def _loaded_params(model, interface: dict[str, Any]) -> dict[str, Any]:
-    """The values a loaded model actually trains with (they replace the file's in config.json)."""
-    kwargs = model.policy_kwargs or {}
-    arch = kwargs.get("net_arch")
-    if isinstance(arch, dict):
-        arch = arch.get("pi")
-    activation = kwargs.get("activation_fn")
-    actual = {"n_steps": model.n_steps, "batch_size": model.batch_size, "n_epochs": model.n_epochs,
-              "gamma": model.gamma, "gae_lambda": model.gae_lambda, "clip_range": float(model.clip_range(1.0)),
-              "ent_coef": model.ent_coef, "vf_coef": model.vf_coef, "max_grad_norm": model.max_grad_norm,
-              "net_arch": list(arch) if arch is not None else None,
-              "activation": getattr(activation, "__name__", str(activation)).lower() if activation else None,
-              "log_std_init": kwargs.get("log_std_init"), "ortho_init": kwargs.get("ortho_init"),
-              "action_mode": interface.get("mode", "torque")}
-    if interface.get("mode") == "rate":
-        actual["rate_max"] = interface["rate_max"][0] if len(set(interface["rate_max"])) == 1 else interface["rate_max"]
-    if interface.get("mode") in ("rate", "camera_rate"):
-        actual["fine_scale"] = interface.get("fine_scale")
-    if interface.get("mode") == "camera_rate":
-        actual["rate_max"] = interface["rate_max"]
-    norm = model.get_vec_normalize_env()
-    actual["normalize_obs"] = bool(norm is not None and norm.norm_obs)
-    actual["normalize_reward"] = bool(norm is not None and norm.norm_reward)
-    if norm is not None:
-        actual["clip_obs"] = norm.clip_obs
-    return actual
+    return Path(config.runs_dir) / f"{config.env_id}__{config.algo}__{config.seed}__{stamp}"
 
 
 def _versions() -> dict[str, str]:
     import gymnasium
     import mujoco
+    import rl_zoo3
     import stable_baselines3
     import torch
 
     return {"python": platform.python_version(), "mujoco": mujoco.__version__, "gymnasium": gymnasium.__version__,
-            "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__, "numpy": np.__version__}
+            "stable_baselines3": stable_baselines3.__version__, "rl_zoo3": rl_zoo3.__version__,
+            "torch": torch.__version__, "numpy": np.__version__}
 
 
 def _logger(run_dir: Path, formats: list[str]):
@@ -128,20 +90,14 @@ def _command() -> str:
 
 def _with_earlier(path: Path, record: dict[str, Any]) -> dict[str, Any]:
     """``record`` carrying the record an earlier run left at ``path`` (a resume into its directory)."""
-    if not path.exists():
-        return record
     try:
-        earlier = json.loads(path.read_text())
+        earlier = json.loads(path.read_text()) if path.exists() else None
     except (OSError, ValueError):
-        return record
+        earlier = None
     if not isinstance(earlier, dict):
         return record
     runs = earlier.pop("earlier_runs", [])
     return {**record, "earlier_runs": [*runs, earlier]}
-
-
-def _write_json(path: Path, data: Any) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
 
 
 def _keep_earlier_progress(run_dir: Path) -> None:
@@ -155,111 +111,126 @@ def _keep_earlier_progress(run_dir: Path) -> None:
 
 
 def _restore_interrupted_saves(run_dir: Path) -> None:
-    """Sets a killed save left half-moved in the run directory, put back (f3r_env.files)."""
-    for aside in [*run_dir.glob("*.zip.previous"), *run_dir.glob("checkpoints/*.zip.previous")]:
-        restore_model(aside.with_name(aside.name[: -len(".previous")]))
+    """Model sets a killed save left half-replaced in the run directory, put back (f3r_eval.files)."""
+    from f3r_eval.files import restore_folder
+
+    for name in MODEL_SETS[:-1]:
+        restore_folder(run_dir / name)
+    checkpoints = run_dir / "checkpoints"
+    for folder in {*checkpoints.glob("*.previous"), *checkpoints.glob(".*.tmp")}:
+        name = folder.name[: -len(".previous")] if folder.name.endswith(".previous") else folder.name[1:].split(".")[0]
+        restore_folder(checkpoints / name)
 
 
 def train(config: Config) -> Path:
     """Run one training; returns the run directory. ``UsageError`` (before anything is written)
-    for an invalid option, path or checkpoint; exits with SystemExit(130) after saving
-    ``interrupted_model.zip`` on Ctrl-C or SIGTERM."""
-    params = resolve(config)
+    for an invalid option, recipe, path or checkpoint; exits with SystemExit(130) after saving
+    ``interrupted/`` on Ctrl-C or SIGTERM."""
+    recipe = resolve(config)
     started = time.time()
     run_dir = run_directory(config)
-    statistics = None
+    resumed = None
     if config.resume:
-        data = inspect_checkpoint(config.resume)
-        interface = data["f3r_interface"]  # the checkpoint's, not the options' interface
-        check_resume_options(config, interface)
-        probe = _probe_env(config.env_id, params["env_kwargs"], interface)
-        check_spaces(config.resume, data, probe)
-        probe.close()
-        statistics = load_statistics(config.resume, data["observation_space"].shape)
-        if statistics is None and (params["normalize_obs"] or params["normalize_reward"]):
-            raise UsageError(f"--resume {config.resume}: its VecNormalize statistics "
-                             f"{Path(config.resume).name[:-4]}_vecnormalize.pkl are missing (the run normalizes "
-                             "with them; a checkpoint is saved with its statistics beside it)")
-        check_resume_length(config.resume, data, int(params["total_timesteps"]), int(params["n_envs"]))
-    else:
-        interface = _interface(params)
-        _probe_env(config.env_id, params["env_kwargs"], interface).close()  # the variant takes the keywords
-        if run_dir.is_dir() and not is_empty(run_dir):
-            raise UsageError(f"run directory {run_dir} is not empty (an earlier run's files would mix with this "
-                             "one's): give a new --run-dir, or --resume <checkpoint.zip> to continue a run in it")
+        resumed = read_set(config.resume)
+        check_resume(resumed, config.env_id, config.algo, recipe.entry)
+    elif run_dir.is_dir() and not is_empty(run_dir):
+        raise UsageError(f"run directory {run_dir} is not empty (an earlier run's files would mix with this "
+                         "one's): give a new --run-dir, or --resume <checkpoint .zip> to continue a run in it")
+    if config.eval_freq:
+        from agents.zoo import ACTS_FOR
 
+        if config.env_id not in ACTS_FOR:
+            raise UsageError(f"--eval-freq {config.eval_freq}: the evaluation loads the run as agents.zoo.ZooAgent, "
+                             f"which acts for runs of {', '.join(ACTS_FOR)}; give --eval-freq 0 for {config.env_id}")
     with RunDirClaim(run_dir):
         if not config.resume and not is_empty(run_dir):  # filled by a run that claimed it meanwhile
             raise UsageError(f"run directory {run_dir} is not empty: another run wrote to it")
         _restore_interrupted_saves(run_dir)
-        return _train_in(config, params, interface, statistics, run_dir, started)
+        return _train_in(config, recipe, resumed, run_dir, started)
 
 
-def _train_in(config: Config, params: dict[str, Any], interface: dict[str, Any], statistics,
-              run_dir: Path, started: float) -> Path:
-    # -- the one seeding block ------------------------------------------------------------------
+def _experiment(config: Config, recipe: Recipe, resumed: dict[str, Any] | None, run_dir: Path):
+    """rl-zoo3's ExperimentManager for this run, writing into ``run_dir`` (not its own logs/ tree)."""
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    args = argparse.Namespace(algo=config.algo, env=config.env_id, seed=config.seed, conf_file=str(recipe.file),
+                              hyperparams=config.hyperparams, n_timesteps=recipe.n_timesteps)
+    experiment = ExperimentManager(
+        args, config.algo, config.env_id, log_folder=str(run_dir), n_timesteps=recipe.n_timesteps,
+        eval_freq=-1, save_freq=-1, hyperparams=recipe.entry, trained_agent=str(resumed["model"]) if resumed else "",
+        seed=config.seed, verbose=config.verbose, vec_env_type=config.vec_env, device="cpu",
+        config=str(recipe.file), tensorboard_log="")
+    experiment.save_path = str(run_dir)  # Monitor's CSV files go to the run directory
+    experiment.params_path = str(run_dir / config.env_id)
+    if resumed is not None:  # a resume into its own directory appends to the episodes' CSV files
+        experiment.monitor_kwargs = {"override_existing": False}
+    return experiment
+
+
+def _build(experiment, config: Config):
+    """The zoo's steps of ``ExperimentManager.setup_experiment`` without its files (the run folders
+    are written as sets here): the processed hyperparameters, the vector env, the model."""
+    from rl_zoo3.utils import ALGOS
+
+    unprocessed, _ = experiment.read_hyperparameters()
+    hyperparams, experiment.env_wrapper, experiment.callbacks, experiment.vec_env_wrapper = \
+        experiment._preprocess_hyperparams(unprocessed)
+    env = experiment.create_envs(experiment.n_envs, no_log=False)
+    hyperparams = experiment._preprocess_action_noise(hyperparams, {}, env)
+    if experiment.continue_training:
+        return experiment._load_pretrained_agent(hyperparams, env)
+    return ALGOS[config.algo](env=env, seed=config.seed, verbose=config.verbose, device="cpu", **hyperparams)
+
+
+def _train_in(config: Config, recipe: Recipe, resumed: dict[str, Any] | None, run_dir: Path, started: float) -> Path:
+    import contextlib
+    import io
+
     import torch
     from stable_baselines3.common.utils import set_random_seed
 
-    torch.set_num_threads(int(params["torch_threads"]))
+    import f3r_env  # noqa: F401  (registers the env ids in this process)
+    from f3r_train.callbacks import (  # SB3 and torch come in with them, after every check
+        CheckpointCallback,
+        FirstActionsCallback,
+        PointingEvalCallback,
+        RolloutProgressBar,
+        evaluation_seeds,
+    )
+
+    torch.set_num_threads(config.torch_threads)
     set_random_seed(config.seed)  # random, numpy, torch
     torch.use_deterministic_algorithms(True, warn_only=True)
+    experiment = _experiment(config, recipe, resumed, run_dir)
+    chatter = io.StringIO()  # the zoo prints its hyperparameters; shown with --verbose
+    try:
+        with contextlib.redirect_stdout(sys.stdout if config.verbose else chatter):
+            model = _build(experiment, config)
+    except (ValueError, KeyError, AssertionError, pickle.UnpicklingError, EOFError, AttributeError) as error:
+        # what SB3 and pickle raise for a checkpoint that does not fit the env or cannot be read
+        if resumed is None:
+            raise
+        raise UsageError(f"--resume {resumed['model']}: cannot be loaded for {config.env_id} "
+                         f"({type(error).__name__}: {' '.join(str(error).split())})") from None
+    normalize = bool(experiment.normalize)
+    args = {"env": config.env_id, "algo": config.algo, "seed": config.seed, "conf_file": str(recipe.file),
+            "hyperparams": config.hyperparams, "n_timesteps": recipe.n_timesteps}
 
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    def save(model_, folder: Path) -> Path:
+        return save_set(model_, folder, config.env_id, recipe.entry, args, normalize)
 
-    import f3r_env  # noqa: F401
-    from f3r_train.callbacks import make_callbacks
-
-    vec_cls = SubprocVecEnv if params["vec_env"] == "subproc" else DummyVecEnv
-    venv = make_vec_env(make_training_env, n_envs=int(params["n_envs"]), seed=config.seed, vec_env_cls=vec_cls,
-                        env_kwargs={"interface": interface, "env_id": config.env_id, **params["env_kwargs"]})
-    if statistics is not None:
-        statistics.set_venv(venv)
-        statistics.training = True
-        venv = statistics
-    elif not config.resume and (params["normalize_obs"] or params["normalize_reward"]):
-        venv = VecNormalize(venv, norm_obs=params["normalize_obs"], norm_reward=params["normalize_reward"],
-                            clip_obs=params["clip_obs"], gamma=params["gamma"])
-
-    total = int(params["total_timesteps"])
-    lr = float(params["learning_rate"])
-    learning_rate = (lambda progress: progress * lr) if params["lr_schedule"] == "linear" else lr
-    if config.resume:
-        try:
-            model = PPO.load(config.resume, env=venv, device="cpu")
-        except (ValueError, KeyError) as error:  # what SB3 raises for a model that does not fit the env
-            raise UsageError(f"--resume {config.resume}: {' '.join(str(error).split())}") from None
-        model.learning_rate = learning_rate
-        model._setup_lr_schedule()
-        model.set_random_seed(config.seed)
-        params.update(_loaded_params(model, interface))  # what the loaded model trains with
-    else:
-        activation = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[params["activation"]]
-        policy_kwargs = {"net_arch": {"pi": list(params["net_arch"]), "vf": list(params["net_arch"])},
-                         "activation_fn": activation, "log_std_init": float(params["log_std_init"]),
-                         "ortho_init": bool(params["ortho_init"])}
-        policy = "MlpPolicy"
-        if interface["mode"] == "camera_rate":
-            from agents.ppo_policy import CentredMlpPolicy
-
-            policy = CentredMlpPolicy
-            policy_kwargs["centre"] = {int(i): v for i, v in interface["centre"].items()}
-        model = PPO(policy, venv, n_steps=int(params["n_steps"]), batch_size=int(params["batch_size"]),
-                    n_epochs=int(params["n_epochs"]), learning_rate=learning_rate, gamma=float(params["gamma"]),
-                    gae_lambda=float(params["gae_lambda"]), clip_range=float(params["clip_range"]),
-                    ent_coef=float(params["ent_coef"]), vf_coef=float(params["vf_coef"]),
-                    max_grad_norm=float(params["max_grad_norm"]), policy_kwargs=policy_kwargs,
-                    seed=config.seed, device="cpu", verbose=config.verbose)
-    model.f3r_interface = interface  # saved in the zip; PPOAgent reads it back
-    _write_json(run_dir / "config.json", _with_earlier(run_dir / "config.json",
-                                                       {"config": dataclasses.asdict(config), "resolved": params}))
     _keep_earlier_progress(run_dir)
     formats = ["csv"] + (["tensorboard"] if config.tensorboard else []) + (["stdout"] if config.verbose else [])
     model.set_logger(_logger(run_dir, formats))
+    callbacks = [*experiment.callbacks, CheckpointCallback(run_dir, config.checkpoint_freq, save),
+                 FirstActionsCallback(run_dir, resumed=resumed is not None)]
+    if config.eval_freq:
+        callbacks.append(PointingEvalCallback(run_dir, config.env_id, config.eval_freq,
+                                              evaluation_seeds(config.n_eval_episodes), save))
+    if config.progress_bar:
+        callbacks.append(RolloutProgressBar())  # last, as SB3 places its own
     start_steps = model.num_timesteps
-    remaining = max(total - start_steps, 0)
+    remaining = max(recipe.n_timesteps - start_steps, 0)
 
     def on_signal(signum, frame):
         raise KeyboardInterrupt
@@ -269,8 +240,7 @@ def _train_in(config: Config, params: dict[str, Any], interface: dict[str, Any],
     interrupted = False
     learn_start = time.time()
     try:
-        model.learn(total_timesteps=remaining, callback=make_callbacks(config, run_dir),
-                    reset_num_timesteps=False)  # the progress bar is among the callbacks
+        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=False)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -280,21 +250,21 @@ def _train_in(config: Config, params: dict[str, Any], interface: dict[str, Any],
         learn_seconds = time.time() - learn_start
         model.logger.dump(model.num_timesteps)  # the last update's losses (SB3 dumps at the next rollout)
         model.logger.close()
-        name = "interrupted_model.zip" if interrupted else "final_model.zip"
-        save_model(model, run_dir / name)
+        name = "interrupted" if interrupted else "final"
+        saved = save(model, run_dir / name)
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     steps_done = model.num_timesteps - start_steps
     info = {
-        "command": _command(),
-        "seed": config.seed, "env_id": config.env_id, "training_env_id": training_env_id(interface, config.env_id)[0],
-        "resumed_from": config.resume,
+        "command": _command(), "env_id": config.env_id, "algo": config.algo, "seed": config.seed,
+        "recipe": str(recipe.file), "hyperparams": config.hyperparams,
+        "resumed_from": str(resumed["model"]) if resumed else None,
         "start_timesteps": start_steps, "num_timesteps": model.num_timesteps, "interrupted": interrupted,
         "wall_time_s": round(time.time() - started, 1), "learn_time_s": round(learn_seconds, 1),
         "steps_per_s": round(steps_done / learn_seconds, 1) if learn_seconds > 0 else None,
         "date": _dt.datetime.now().isoformat(timespec="seconds"), "versions": _versions(), "machine": machine_info(),
-        "hyperparameters": params, "model": name,
+        "torch_threads": config.torch_threads, "model": str(saved.relative_to(run_dir)),
     }
     evals = run_dir / "evaluations.npz"
     if evals.exists():
@@ -302,14 +272,23 @@ def _train_in(config: Config, params: dict[str, Any], interface: dict[str, Any],
             info["last_eval"] = {"timesteps": int(data["timesteps"][-1]),
                                  "success_rate": float(data["success_rate"][-1]),
                                  "median_error_deg": float(data["median_error_deg"][-1])}
-    _write_json(run_dir / "run_info.json", _with_earlier(run_dir / "run_info.json", info))
+    atomic_write_text(run_dir / "run_info.json",
+                      json.dumps(_with_earlier(run_dir / "run_info.json", info), indent=2) + "\n")
     if config.export and not interrupted:
-        kept = export_policy(run_dir / name, info, Path(config.export))
-        if kept:
-            print(f"exported to {config.export}; kept {', '.join(kept)} in {Path(config.export).with_suffix('.json')}: "
-                  "they describe the previous policy until 'python -m agents.ppo --document' is rerun")
+        export(run_dir / "final", Path(config.export), info)
+        print(f"exported to {config.export} (record: {Path(config.export).with_suffix('.json')})")
     print(f"{'interrupted' if interrupted else 'finished'}: {model.num_timesteps} steps, "
-          f"{info['steps_per_s']} steps/s, {info['wall_time_s']} s; run directory {run_dir}")
+          f"{info['steps_per_s']} steps/s, {info['wall_time_s']} s; model {saved}")
     if interrupted:
         raise SystemExit(130)
     return run_dir
+
+
+def export(final: Path, folder: Path, info: dict[str, Any]) -> None:
+    """The run folder ``final`` copied to ``folder`` (a shipped policy's folder) as one set, and
+    its record ``<folder>.json`` (the run's ``run_info``) written beside it."""
+    import shutil
+
+    with replacing_folder(folder) as tmp:
+        shutil.copytree(final, tmp, dirs_exist_ok=True)
+    atomic_write_text(folder.with_suffix(".json"), json.dumps(info, indent=2) + "\n")

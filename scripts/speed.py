@@ -246,11 +246,10 @@ def agent_costs(steps: int) -> dict[str, float]:
 
     factories = {"seed-pd": SeedPD, "pointing": PointingController}
     try:
-        from agents.ppo import DEFAULT_POLICY, PPOAgent
+        from agents.zoo import ppo_v0_agent  # the earlier default PPO (agents/policies/ppo_v0) through ZooAgent
 
-        if Path(DEFAULT_POLICY).exists():
-            factories["ppo"] = PPOAgent
-    except Exception as error:  # noqa: BLE001 - a missing policy is reported, not fatal
+        factories["ppo"] = ppo_v0_agent
+    except Exception as error:  # noqa: BLE001 - a missing learning stack is reported, not fatal
         print(f"PPO agent skipped: {error}", file=sys.stderr)
     return {name: float(np.median(measure(factory(), steps, clock=clock)[0])) for name, factory in factories.items()}
 

@@ -41,23 +41,6 @@ def test_the_proportional_law_drops_its_last_command_at_an_episode_start():
     _check_fresh_start(agent, ProportionalPointing(), observation, state)
 
 
-def test_the_ppo_agent_drops_its_last_command_at_an_episode_start_single_and_batched():
-    from agents.ppo import PPOAgent
-
-    agent = PPOAgent()
-    assert agent.interface["mode"] == "camera_rate"  # the stateful interface
-    observation, state = _carried(agent)
-    assert state.shape == (3,) and np.isfinite(state).all()
-    _check_fresh_start(agent, PPOAgent(), observation, state)
-    batch, states = np.stack([observation, observation]), np.stack([state, state])
-    actions, new_state = agent.predict(batch, states, np.array([True, False]))
-    # a batch's forward pass may round apart from a single one's (float32): compared to 1e-6
-    np.testing.assert_allclose(actions[0], agent.predict(observation, None)[0], atol=1e-6)  # row 0 afresh
-    np.testing.assert_allclose(actions[1], agent.predict(observation, state, False)[0], atol=1e-6)  # row 1 carried
-    assert not np.allclose(actions[0], actions[1], atol=1e-4)
-    np.testing.assert_array_equal(states[0], state)  # the caller's state is not written
-
-
 @pytest.fixture(scope="module")
 def realistic():
     from agents.zoo import realistic_agent

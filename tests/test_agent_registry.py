@@ -49,7 +49,7 @@ def test_every_factory_is_importable(name):
 
 
 @pytest.mark.parametrize("old, new", [("agents.search:searching_pd", "agents.pd:searching_pd"),
-                                      ("agents.search:searching_ppo", "agents.ppo:searching_ppo"),
+                                      ("agents.search:searching_ppo", "agents.zoo:searching_ppo_v0"),
                                       ("agents.search:searching_zoo_torque", "agents.zoo:searching_zoo_torque"),
                                       ("agents.search:searching_zoo_joint_rate", "agents.zoo:searching_zoo_joint_rate")])
 def test_the_factories_moved_out_of_agents_search_keep_their_old_import_path(old, new):
@@ -67,7 +67,7 @@ def test_the_factories_moved_out_of_agents_search_keep_their_old_import_path(old
 def test_agents_search_imports_no_agent_module():
     """The search is imported by the agents; it imports none of them (no pd <-> search cycle)."""
     code = ("import sys, agents.search; print(sorted(m for m in sys.modules if m in "
-            "('agents.pd', 'agents.ppo', 'agents.zoo', 'agents.proportional', 'agents.predictive', 'agents.registry')))")
+            "('agents.pd', 'agents.zoo', 'agents.proportional', 'agents.predictive', 'agents.registry')))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "[]"
 
@@ -82,11 +82,12 @@ def test_the_classical_named_agents_are_built_and_marked(name, privileged, learn
 
 
 def test_the_learned_agents_are_marked_learned_and_observation_only():
-    from agents.ppo import PPOAgent
+    import agents
     from agents.zoo import ZooAgent
 
-    for cls in (PPOAgent, ZooAgent):
-        assert cls.learned is True and cls.privileged is False
+    assert ZooAgent.learned is True and ZooAgent.privileged is False
+    with pytest.raises(AttributeError, match="PPOAgent was removed: every learned agent is agents.ZooAgent"):
+        agents.PPOAgent  # noqa: B018  (how to move, not a bare AttributeError)
     ppo = registry.make("ppo")  # the wrapper carries the wrapped agent's marks
     assert ppo.learned is True and ppo.privileged is False and ppo.batched is True
 
@@ -148,3 +149,11 @@ def test_agents_import_at_module_top_but_the_optional_dependencies():
                     continue
                 local += [f"{path.name}:{node.lineno} {m}" for m in modules if m.partition(".")[0] not in optional]
     assert local == []
+
+
+def test_the_removed_ppo_module_says_where_its_parts_went():
+    with pytest.raises(ImportError, match=r"PPOAgent was removed: .*agents\.zoo\.ppo_v0_agent\(\)"):
+        from agents.ppo import PPOAgent  # noqa: F401
+    result = subprocess.run([sys.executable, "-m", "agents.ppo", "--evaluate"], capture_output=True, text=True)
+    assert result.returncode == 1 and "python benchmark.py --agents ppo-v0" in result.stderr, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1

@@ -246,3 +246,24 @@ def test_a_lock_is_refused_while_held_naming_its_holder_and_free_after_release(t
     again = files.take_lock(path, "pid 2")
     assert path.read_text() == "pid 2\n"
     files.release_lock(path, again)
+
+
+def test_replacing_folder_swaps_a_whole_folder_or_leaves_the_old_one(tmp_path):
+    from f3r_eval.files import previous_folder, replacing_folder
+
+    target = tmp_path / "set"
+    with replacing_folder(target) as tmp:
+        (tmp / "a").write_text("old a")
+        (tmp / "sub").mkdir()
+        (tmp / "sub" / "b").write_text("old b")
+    assert (target / "a").read_text() == "old a" and (target / "sub" / "b").read_text() == "old b"
+    with pytest.raises(RuntimeError), replacing_folder(target) as tmp:
+        (tmp / "a").write_text("new a")
+        raise RuntimeError("disk full")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["set"]  # no temporary folder left
+    assert (target / "a").read_text() == "old a" and (target / "sub" / "b").exists()
+    with replacing_folder(target) as tmp:
+        (tmp / "a").write_text("new a")
+    assert sorted(p.name for p in target.iterdir()) == ["a"] and (target / "a").read_text() == "new a"
+    assert not previous_folder(target).exists()
+    assert target.stat().st_mode & 0o777 == 0o777 & ~files._umask()  # a new folder's, not mkdtemp's 0o700

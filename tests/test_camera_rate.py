@@ -16,7 +16,6 @@ import f3r_env
 from agents.base import Agent
 from agents.evaluation import run_episodes
 from agents.pointing import CameraRateLayer, PointingController
-from agents.ppo import CAMERA_RATE_INPUTS, camera_rate_mode, make_training_env, policy_observation, to_env_action
 from f3r_eval.seeds import HELD_OUT
 
 
@@ -89,38 +88,11 @@ def test_the_observed_law_on_the_layer_points_as_precisely_as_the_privileged_con
     np.testing.assert_allclose(observed, privileged, rtol=0.05, atol=1e-7)
 
 
-def test_camera_rate_actions_batched_equal_single_and_carry_their_state():
-    mode = camera_rate_mode()
-    states = list(_tumbling_states(3))
-    observations = np.stack([obs for _, obs in states])
-    commands = np.array([[0.3, -0.2], [0.0, 0.0], [-1.0, 1.0]])
-    batch, batch_state = to_env_action(commands, observations, mode)
-    assert batch.shape == (3, 3) and batch.dtype == np.float32 and batch_state.shape == (3, 3)
-    for i in range(3):
-        single, single_state = to_env_action(commands[i], observations[i], mode)
-        np.testing.assert_array_equal(single, batch[i])
-        np.testing.assert_array_equal(single_state, batch_state[i])
-    # the state feeds the acceleration feed-forward; a NaN row starts that episode afresh
-    moved = batch_state + 1.0
-    with_state, _ = to_env_action(commands, observations, mode, moved)
-    assert not np.allclose(with_state, batch)
-    restarted = moved.copy()
-    restarted[1] = np.nan
-    partly, _ = to_env_action(commands, observations, mode, restarted)
-    np.testing.assert_array_equal(partly[1], batch[1])
-    np.testing.assert_array_equal(partly[[0, 2]], with_state[[0, 2]])
-    # out-of-range commands are clipped like the other interfaces' actions
-    np.testing.assert_array_equal(to_env_action(commands * 5, observations, mode)[0],
-                                  to_env_action(np.clip(commands * 5, -1, 1), observations, mode)[0])
-
-
 def test_the_layer_refuses_a_broken_command_or_observation_and_outer_loop_settings():
     layer = CameraRateLayer()
     (env, obs), = _tumbling_states(1)
     with pytest.raises(ValueError, match=r"camera_rate\[1\] must be finite"):
         layer.action(obs, [0.0, np.nan])
-    with pytest.raises(ValueError, match=r"camera_rate\[1\] must be finite"):  # through the PPO interface
-        to_env_action(np.array([0.1, np.nan]), obs, camera_rate_mode())
     with pytest.raises(ValueError, match=r"observation must have shape \(18,\)"):
         layer.action(obs[:11], [0.0, 0.0])
     with pytest.raises(ValueError, match="k_p"):
@@ -129,24 +101,9 @@ def test_the_layer_refuses_a_broken_command_or_observation_and_outer_loop_settin
         CameraRateLayer(ctrl_dt=0.0)
 
 
-def test_the_training_env_gives_the_policy_two_commands_and_eleven_values():
-    mode = camera_rate_mode()
-    env = make_training_env(mode)
-    assert env.action_space.shape == (2,) and env.observation_space.shape == (11,)
-    obs, _ = env.reset(seed=1)
-    raw = env.unwrapped._observation
-    np.testing.assert_array_equal(obs, policy_observation(raw, mode))
-    np.testing.assert_array_equal(obs[:9], raw[list(CAMERA_RATE_INPUTS)])  # line of sight, sin, cos
-    np.testing.assert_allclose(obs[9:], np.tanh(raw[:2] / mode["fine_scale"]), rtol=1e-6)
-    assert env.observation_space.contains(obs)
-    servo = env.env
-    while not hasattr(servo, "_last_joint_rate_command"):
-        servo = servo.env
-    assert servo._last_joint_rate_command is None
-    env.step(np.array([0.1, 0.1], np.float32))
-    assert servo._last_joint_rate_command.shape == (3,)
-    env.reset(seed=2)
-    assert servo._last_joint_rate_command is None  # a new episode starts without the last one's command
+V0_CENTRE = {0: 0.0, 1: 0.0, 2: 1.0, 9: 0.0, 10: 0.0}
+"""The centre of the shipped v0 PPO's policy (agents/policies/ppo_v0): the line of sight on the
+optical axis and its two fine-sight entries zero, in its 11-value observation."""
 
 
 def _policy(centre=None, **kwargs):
@@ -155,7 +112,7 @@ def _policy(centre=None, **kwargs):
 
     obs_space = gymnasium.spaces.Box(-np.inf, np.inf, (11,), np.float32)
     act_space = gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32)
-    centre = {int(i): v for i, v in camera_rate_mode()["centre"].items()} if centre is None else centre
+    centre = V0_CENTRE if centre is None else centre
     return CentredMlpPolicy(obs_space, act_space, lambda _: 3e-4, centre=centre, net_arch=[16, 16], **kwargs)
 
 

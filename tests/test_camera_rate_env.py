@@ -66,10 +66,12 @@ def test_registered_with_the_base_envs_time_limit_spaces_and_keywords():
                                   [0.125, -0.25])
 
 
-def test_the_defaults_are_the_shipped_ppo_policys_interface():
-    from agents.ppo import camera_rate_mode
+def test_the_defaults_are_the_shipped_v0_ppo_policys_interface():
+    pytest.importorskip("stable_baselines3")
+    from agents.zoo import ppo_v0_agent
 
-    assert MAX_CAMERA_RATE == camera_rate_mode()["rate_max"]
+    servo = ppo_v0_agent().camera_rate_servo
+    assert MAX_CAMERA_RATE == servo.max_camera_rate and servo.sight_feedforward
 
 
 def _step_response(seed: int):
@@ -164,55 +166,6 @@ def test_bit_identical_to_the_agent_side_layer_driving_the_torque_env(kwargs, no
             np.testing.assert_array_equal(variant.unwrapped.data.ctrl, torque_env.unwrapped.data.ctrl)
             np.testing.assert_array_equal(obs_v, obs_t)
             assert (r_v, term_v, trunc_v) == (r_t, term_t, trunc_t)
-
-
-@pytest.mark.parametrize("kwargs", [{"target_motion": "linear"}, {"params": LIGHT_ARM}])
-def test_train_pys_env_is_the_variant_and_the_ppo_agents_interface_is_bit_identical(kwargs):
-    """train.py's camera_rate env (agents.ppo.make_training_env) is this variant seen through the
-    policy's observation; the PPO agent's own interface on the torque env (to_env_action, what it
-    acts with in the benchmark), given the same commands, gives the same simulation, observations
-    and rewards (also on a mismatched robot: both act through the nominal model)."""
-    from agents.ppo import PolicyObservation, camera_rate_mode, make_training_env, policy_observation, to_env_action
-
-    mode = camera_rate_mode()
-    training = make_training_env(mode, **kwargs)
-    assert isinstance(training, PolicyObservation) and training.spec.id == CAMERA_RATE_ID
-    assert _servo(training).max_camera_rate == mode["rate_max"]
-    agent_env = gymnasium.make(f3r_env.ENV_ID, **kwargs)
-    for episode in range(2):
-        seen, _ = training.reset(seed=20 + episode)
-        obs, _ = agent_env.reset(seed=20 + episode)
-        np.testing.assert_array_equal(seen, policy_observation(obs, mode))
-        state = None
-        for action in _actions(10 + episode, 150):
-            torque, state = to_env_action(action, obs, mode, state)
-            seen, r_train, *end_train = training.step(action)
-            obs, r_agent, *end_agent = agent_env.step(torque)
-            np.testing.assert_array_equal(training.unwrapped.data.qvel, agent_env.unwrapped.data.qvel)
-            np.testing.assert_array_equal(seen, policy_observation(obs, mode))
-            assert r_train == r_agent and end_train[:2] == end_agent[:2]
-
-
-@pytest.mark.slow
-def test_the_shipped_ppo_policy_through_the_variant_is_the_ppo_agent():
-    """The shipped policy's commands through Floating3RCameraRate-v0 give the PPOAgent's episode."""
-    pytest.importorskip("stable_baselines3")
-    from agents.ppo import PPOAgent, normalized_observation
-
-    agent = PPOAgent()
-    agent_env, variant = gymnasium.make(f3r_env.ENV_ID), gymnasium.make(CAMERA_RATE_ID)
-    obs_a, _ = agent_env.reset(seed=900_000)
-    obs_v, _ = variant.reset(seed=900_000)
-    state = None
-    for _ in range(150):
-        torque, state = agent.predict(obs_a, state)
-        command, _ = agent.model.policy.predict(normalized_observation(obs_v, agent.obs_normalizer, agent.interface),
-                                                deterministic=True)
-        obs_a, r_a, *_ = agent_env.step(torque)
-        obs_v, r_v, *_ = variant.step(command)
-        np.testing.assert_array_equal(obs_a, obs_v)
-        assert r_a == r_v
-    assert np.degrees(np.arccos(np.clip(obs_v[2], -1, 1))) < 5.0  # the policy pointed: a real episode
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [

@@ -10,6 +10,7 @@ import f3r_env  # noqa: F401  (registers the envs)
 from agents.cost import measure
 from agents.evaluation import make_env, record_episode, rollout, run_lockstep
 from agents.pd import SeedPD, run_seed_example
+from f3r_eval.seeds import HELD_OUT
 
 SEEDS = [11, 12, 13]
 
@@ -96,3 +97,99 @@ def test_the_seed_example_runs_through_the_driver():
 def test_the_cost_table_times_exactly_the_steps_asked_across_episodes():
     predict_us, step_us = measure(SeedPD(), steps=503)  # one 500-step episode and 3 steps of the next
     assert predict_us.shape == step_us.shape == (503,) and np.all(predict_us >= 0) and np.all(step_us >= 0)
+
+
+def test_an_agents_episodes_are_the_batched_rollouts():
+    pytest.importorskip("stable_baselines3")
+    import gymnasium
+
+    import agents
+    import agents.zoo
+    import f3r_env  # noqa: F401
+    from agents.evaluation import evaluate_agent
+
+    agent = agents.zoo.ppo_v0_agent()  # a learned agent with memory: the camera-rate layer's feed-forward
+    one = evaluate_agent(agent, [HELD_OUT.start])
+    batched = rollout(agent.predict, [HELD_OUT.start])
+    np.testing.assert_allclose(one.final_error_deg, batched.final_error_deg, rtol=1e-5, atol=1e-6)
+    np.testing.assert_array_equal(one.held, batched.held)
+    np.testing.assert_allclose(one.settle_time_s, batched.settle_time_s, rtol=1e-9)
+    env = gymnasium.make("Floating3R-v0")
+    obs, _ = env.reset(seed=0)
+    action, state = agent.predict(obs)
+    assert env.action_space.contains(action) and state is not None
+
+
+def _episode(t, angle_deg, status="ok"):
+    from agents.evaluation import EpisodeResult
+
+    return EpisodeResult(seed=0, time=np.asarray(t, float), angle=np.radians(angle_deg), status=status)
+
+
+def test_evaluation_summary_and_metrics_agree_on_one_trace():
+    """The evaluations' summary (agents.evaluation.summarize_episodes) is f3r_env.metrics: the same
+    50-sample hold window, settling time and 5 s RMS on a synthetic trace, and on one recorded
+    episode of the one recorder; a diverged episode counts as a failure at 180 deg."""
+    import math
+
+    from agents import SeedPD
+    from agents.evaluation import evaluate_agent, run_episodes, summarize_episodes
+    from f3r_eval import metrics
+
+    t = np.round(np.arange(501) * 0.02, 10)
+    for bad_time, held in ((9.0, True), (9.02, False)):  # above 0.5 deg only at t_end - 1 s / the next sample
+        angle_deg = np.where(np.isclose(t, bad_time), 2.0, 0.1)
+        summary = summarize_episodes([_episode(t, angle_deg)])
+        assert bool(summary.held[0]) is held is metrics.success(t, angle_deg=angle_deg)
+        assert summary.settle_time_s[0] == pytest.approx(metrics.settling_time(t, angle_deg=angle_deg))
+        assert summary.steady_error_deg[0] == pytest.approx(metrics.rms_over_window(t, angle_deg))
+    diverged = summarize_episodes([_episode([0.0], [0.1], status="diverged")])
+    assert math.isinf(diverged.settle_time_s[0]) and diverged.final_error_deg[0] == 180.0
+    assert not diverged.held[0] and diverged.diverged[0]
+    with pytest.raises(ValueError, match="no episodes"):
+        summarize_episodes([])
+
+    seed = HELD_OUT.start
+    episode = run_episodes(SeedPD(), [seed])[0]
+    assert episode.time[0] == 0.0 and episode.time.size == 501 and episode.steps == 500
+    summary = evaluate_agent(SeedPD(), [seed])
+    deg = episode.angle_deg
+    assert bool(summary.held[0]) == metrics.success(episode.time, angle_deg=deg)
+    assert summary.settle_time_s[0] == metrics.settling_time(episode.time, angle_deg=deg)
+    assert summary.steady_error_deg[0] == metrics.rms_over_window(episode.time, deg)
+    assert summary.final_error_deg[0] == metrics.final_value(deg)
+    assert set(summary.as_dict()) >= {"success_rate", "median_final_error_deg", "p90_settle_time_s", "diverged"}
+
+
+def test_the_recorder_options_record_what_the_benchmark_needs():
+    """Torques (the actuator forces applied), the base's rate, the seed's errors and the agent's
+    time are options of the one recorder; the plain recording is the same episode."""
+    from agents import SeedPD
+    from agents.evaluation import make_env, record_episode
+
+    env = make_env()
+    plain = record_episode(SeedPD(), env, 7)
+    full = record_episode(SeedPD(), env, 7, torques=True, base_rate=True, seed_errors=True, timed=True)
+    np.testing.assert_array_equal(plain.angle, full.angle)
+    assert plain.torque is None and plain.base_omega is None and np.isnan(plain.agent_seconds)
+    assert full.torque.shape == (500, 3) and full.base_omega.shape == (501, 3) and full.error1.shape == (501,)
+    assert np.abs(full.torque).max() <= max(env.unwrapped.params.torque_limits) + 1e-12
+    assert full.agent_seconds > 0 and full.ctrl_dt == env.unwrapped.ctrl_dt
+    env.close()
+
+
+def test_a_failing_agent_is_recorded_with_catch_and_raised_without():
+    from agents.base import Agent
+    from agents.evaluation import make_env, record_episode
+
+    class Raises(Agent):
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            raise RuntimeError("broken policy")
+
+    env = make_env()
+    with pytest.raises(RuntimeError, match="broken policy"):
+        record_episode(Raises(), env, 3)
+    failed = record_episode(Raises(), env, 3, catch=True)
+    assert failed.status == "failed" and failed.stage == "episode" and "broken policy" in failed.error
+    assert failed.time.size == 1  # the reset's sample only
+    env.close()

@@ -20,7 +20,7 @@ def wheel(tmp_path_factory):
     source = tmp_path_factory.mktemp("source")
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, source / name)
-    for name in ("f3r_env", "f3r_eval", "f3r_validate", "agents", "assets", "f3r_bench", "f3r_train"):  # without the editable install's in-place build
+    for name in ("f3r_env", "f3r_eval", "f3r_validate", "agents", "assets", "f3r_bench", "f3r_train", "hyperparams"):  # without the editable install's in-place build
         shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.pyd"))
     dist = tmp_path_factory.mktemp("dist")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
@@ -87,8 +87,9 @@ def test_wheel_in_a_fresh_venv_makes_and_steps_the_env_from_outside_the_repo(whe
 @pytest.mark.slow
 def test_wheel_carries_the_training_command_line_that_runs_outside_the_repo(wheel, tmp_path):
     names = set(zipfile.ZipFile(wheel).namelist())
-    for module in ("__init__", "__main__", "cli", "config", "run", "rundir", "checkpoints", "callbacks", "export"):
+    for module in ("__init__", "__main__", "cli", "config", "run", "rundir", "checkpoints", "callbacks"):
         assert f"f3r_train/{module}.py" in names, module
+    assert {"f3r_train/hyperparams/ppo.yml", "f3r_train/hyperparams/sac.yml"} <= names  # the shipped recipes
     assert "f3r_eval/files.py" in names
     python, site = _fresh_venv_with(wheel, tmp_path)
     code = textwrap.dedent(f"""
@@ -102,10 +103,12 @@ def test_wheel_carries_the_training_command_line_that_runs_outside_the_repo(whee
     env = {"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin"}
     shown = subprocess.run([str(python), "-c", code, "--help"], capture_output=True, text=True, cwd=tmp_path, env=env)
     assert shown.returncode == 0, shown.stderr
-    assert "--total-timesteps" in shown.stdout and "agents/ppo_hyperparams.py" in shown.stdout
-    refused = subprocess.run([str(python), "-c", code, "--gamma", "5"], capture_output=True, text=True,
-                             cwd=tmp_path, env=env)
-    assert refused.returncode == 2 and "--gamma" in refused.stderr and "[0, 1]" in refused.stderr, refused.stderr
+    assert "--n-timesteps" in shown.stdout and "hyperparams/<algo>.yml" in shown.stdout
+    refused = subprocess.run([str(python), "-c", code, "--run-dir", str(tmp_path / "r"), "--hyperparams", "gamma:5"],
+                             capture_output=True, text=True, cwd=tmp_path, env=env)
+    assert refused.returncode == 2 and "gamma" in refused.stderr and "[0, 1]" in refused.stderr, refused.stderr
+    # the recipe the installed command read: the wheel's own copy, not the repository's
+    assert "site-packages/f3r_train/hyperparams/ppo.yml" in refused.stderr, refused.stderr
 
 
 def test_importing_the_packages_does_not_import_torch():
@@ -116,7 +119,7 @@ def test_importing_the_packages_does_not_import_torch():
 
 def test_importing_the_training_package_does_not_import_torch():
     """train.py's options are checked (and refused) before torch is imported."""
-    code = ("import sys, f3r_train, f3r_train.cli, f3r_train.run, f3r_train.checkpoints, f3r_train.export; "
+    code = ("import sys, f3r_train, f3r_train.cli, f3r_train.run, f3r_train.checkpoints; "
             "assert 'torch' not in sys.modules, 'torch imported'")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert result.returncode == 0, result.stderr

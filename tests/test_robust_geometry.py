@@ -13,7 +13,6 @@ import pytest
 
 import f3r_env  # noqa: F401
 from agents import PointingController, SeedPD
-from agents.ppo import DEFAULT_POLICY
 
 REST = np.zeros(18)  # seed state: base at the origin, level, joints at 0, at rest
 
@@ -135,10 +134,13 @@ def test_target_at_1_mm_and_at_1e6_m(env, distance, angle_deg):
 
 def _agents():
     agents = [("seed-pd", SeedPD), ("pointing", PointingController)]
-    if DEFAULT_POLICY.exists():
-        from agents.ppo import PPOAgent
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:  # the learned agents need it
+        return agents
+    from agents.zoo import camera_rate_agent, ppo_v0_agent
 
-        agents.append(("ppo", lambda: PPOAgent(DEFAULT_POLICY)))
+    agents += [("ppo-v0", ppo_v0_agent), ("ppo", camera_rate_agent)]
     return agents
 
 
@@ -154,10 +156,10 @@ EDGE_TARGETS = {
 }
 
 
-def test_the_ppo_policy_is_included_when_it_ships():
+def test_the_learned_policies_are_included_when_their_stack_is_installed():
+    pytest.importorskip("stable_baselines3")
     names = [name for name, _ in _agents()]
-    assert names[:2] == ["seed-pd", "pointing"]
-    assert DEFAULT_POLICY.exists() and "ppo" in names  # the policy ships: its edge cases must run
+    assert names == ["seed-pd", "pointing", "ppo-v0", "ppo"]  # the policies ship: their edge cases must run
 
 
 @pytest.mark.parametrize("target", list(EDGE_TARGETS))

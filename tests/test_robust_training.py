@@ -5,7 +5,7 @@ directory is claimed by one run at a time; every numeric option out of its range
 foreign checkpoint and an error while writing are refused or reported in one line with exit
 status 2, with nothing written before lost or left half-written.
 
-(tests/test_ppo_train.py checks the ordinary runs; tests/test_atomic_files.py the writer itself.)"""
+(tests/test_train.py checks the ordinary runs; tests/test_atomic_files.py the writer itself.)"""
 
 from __future__ import annotations
 
@@ -36,21 +36,23 @@ from f3r_train.config import Config, option_name  # noqa: E402
 from f3r_train.rundir import LOCK_NAME, RunDirClaim, RunDirInUse  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-MODEL = ["--n-steps", "64", "--batch-size", "128", "--n-epochs", "1", "--net-arch", "16,16"]  # refused with --resume
-TINY = ["--n-envs", "2", "--no-progress-bar", "--no-tensorboard", "--eval-freq", "0"]
+ENV_ID = "Floating3RCameraRate-v1"  # train.py's default env id (its recipe normalizes observations and rewards)
+MODEL = ["--hyperparams", "n_envs:2", "n_steps:64", "batch_size:128", "n_epochs:1",
+         "policy_kwargs:dict(net_arch=[16, 16])"]  # a resumed run must give the same (it keeps its recipe)
+TINY = ["--no-progress-bar", "--no-tensorboard", "--eval-freq", "0"]
 ENV = {**os.environ, "PYTHONHASHSEED": "0", "OMP_NUM_THREADS": "1"}
 
 
 def _train(run_dir: Path, *args: str, timeout: float = HANG_GUARD) -> subprocess.CompletedProcess:
-    """train.py with the tiny settings (the PPO ones only for a fresh run: --resume refuses them)."""
-    model = [] if "--resume" in args else MODEL
-    return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *model, *args],
+    """train.py with the tiny settings."""
+    return subprocess.run([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run_dir), *TINY, *MODEL, *args],
                           cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=timeout)
 
 
 def _checkpoints(run: Path) -> list[Path]:
-    found = sorted((run / "checkpoints").glob("ppo_*_steps.zip"), key=lambda p: int(p.name.split("_")[1]))
-    return [p for p in found if p.name.count(".") == 1]
+    """The checkpoints' model files, by step count (only whole sets: a folder being written is hidden)."""
+    found = [p / f"{ENV_ID}.zip" for p in (run / "checkpoints").glob("*_steps")]
+    return sorted((p for p in found if p.exists()), key=lambda p: int(p.parent.name.split("_")[0]))
 
 
 def _interrupt(run: Path, signum: int, checkpoints: int = 2) -> tuple[subprocess.CompletedProcess, subprocess.CompletedProcess]:
@@ -58,7 +60,7 @@ def _interrupt(run: Path, signum: int, checkpoints: int = 2) -> tuple[subprocess
     run directory (``--resume`` its first checkpoint: it must be refused), then send ``signum``
     to the first. Returns both results."""
     proc = subprocess.Popen([sys.executable, str(ROOT / "train.py"), "--run-dir", str(run), *TINY, *MODEL,
-                             "--total-timesteps", "10000000", "--checkpoint-freq", "256"],
+                             "--n-timesteps", "10000000", "--checkpoint-freq", "256"],
                             cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + HANG_GUARD
@@ -66,7 +68,7 @@ def _interrupt(run: Path, signum: int, checkpoints: int = 2) -> tuple[subprocess
             time.sleep(0.1)
         assert proc.poll() is None, proc.stderr.read()[-2000:]
         assert len(_checkpoints(run)) >= checkpoints, f"no {checkpoints} checkpoints in {HANG_GUARD} s: hung"
-        second = _train(run, "--total-timesteps", "100000", "--resume", str(_checkpoints(run)[0]))
+        second = _train(run, "--n-timesteps", "100000", "--resume", str(_checkpoints(run)[0]))
         assert proc.poll() is None, "the first run stopped while the second was refused"
         proc.send_signal(signum)
         stdout, stderr = proc.communicate(timeout=HANG_GUARD)
@@ -80,13 +82,11 @@ def _interrupt(run: Path, signum: int, checkpoints: int = 2) -> tuple[subprocess
 
 
 def _load(model_path: Path):
-    """The model and its statistics, loaded the way PPOAgent and --resume load them."""
+    """The model and its statistics (``<env id>/vecnormalize.pkl`` beside it), as rl-zoo3 loads them."""
     from stable_baselines3 import PPO
 
-    from agents.ppo import vecnormalize_path
-
     model = PPO.load(model_path, device="cpu")
-    with open(vecnormalize_path(model_path), "rb") as f:
+    with open(model_path.with_suffix("") / "vecnormalize.pkl", "rb") as f:
         stats = pickle.load(f)
     return model, stats
 
@@ -95,18 +95,19 @@ def _assert_intact(model_path: Path) -> int:
     model, stats = _load(model_path)
     assert zipfile.is_zipfile(model_path) and zipfile.ZipFile(model_path).testzip() is None
     assert model.num_timesteps > 0
-    # the default interface (camera_rate) normalizes the reward only: its running return statistics
-    assert stats.norm_reward and stats.ret_rms.count > 1
-    assert np.isfinite(stats.ret_rms.var).all() and np.all(stats.ret_rms.var > 0)
-    assert not stats.norm_obs
+    assert stats.norm_reward and stats.norm_obs and stats.obs_rms.count > 1 and stats.ret_rms.count > 1
+    assert np.isfinite(stats.obs_rms.var).all() and np.isfinite(stats.ret_rms.var).all()
     obs = np.zeros(model.observation_space.shape, dtype=np.float32)
     action, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
     assert np.isfinite(action).all()
+    from agents.zoo import ZooAgent
+
+    assert ZooAgent(model_path).env_id == ENV_ID  # every kept model loads as a user loads it
     return model.num_timesteps
 
 
 def _assert_no_half_written_files(run: Path) -> None:
-    leftovers = [p for p in run.rglob("*") if ".tmp" in p.name]
+    leftovers = [p for p in run.rglob("*") if ".tmp" in p.name or p.name.endswith(".previous")]
     assert not leftovers, leftovers
     for path in run.rglob("*.zip"):  # every .zip a loader could pick up is a whole model
         assert zipfile.is_zipfile(path) and zipfile.ZipFile(path).testzip() is None, path
@@ -134,11 +135,12 @@ def test_a_signal_mid_run_leaves_the_checkpoints_and_statistics_intact(interrupt
     assert len(checkpoints) >= 2
     steps = [_assert_intact(p) for p in checkpoints]
     assert steps == sorted(steps) and steps[0] == 256  # a checkpoint every 256 steps, in order
-    final_steps = _assert_intact(run / "interrupted_model.zip")
+    final_steps = _assert_intact(run / "interrupted" / f"{ENV_ID}.zip")
     assert final_steps >= steps[-1]
     info = json.loads((run / "run_info.json").read_text())
-    assert info["interrupted"] and info["num_timesteps"] == final_steps and info["model"] == "interrupted_model.zip"
-    assert not (run / "final_model.zip").exists()
+    assert info["interrupted"] and info["num_timesteps"] == final_steps
+    assert info["model"] == f"interrupted/{ENV_ID}.zip"
+    assert not (run / "final").exists()
     assert not (run / LOCK_NAME).exists()  # the claim is given up
     _assert_no_half_written_files(run)
 
@@ -166,12 +168,12 @@ def test_a_killed_run_loses_no_more_than_its_last_checkpoint(interrupted):
     checkpoints = _checkpoints(run)
     steps = [_assert_intact(p) for p in checkpoints]
     assert len(steps) >= 2 and steps == list(range(256, 256 * len(steps) + 1, 256))
-    assert not (run / "interrupted_model.zip").exists() and not (run / "run_info.json").exists()
+    assert not (run / "interrupted").exists() and not (run / "run_info.json").exists()
     for path in run.rglob("*.zip"):  # a killed writer may leave a hidden temporary file, never a half model
         assert zipfile.is_zipfile(path) and zipfile.ZipFile(path).testzip() is None, path
     assert (run / LOCK_NAME).exists()  # left by the killed run: its lock died with it
     earlier_progress = (run / "progress.csv").read_bytes()
-    resumed = _train(run, "--total-timesteps", str(steps[-1] + 256), "--checkpoint-freq", "0",
+    resumed = _train(run, "--n-timesteps", str(steps[-1] + 256), "--checkpoint-freq", "0",
                      "--resume", str(checkpoints[-1]))
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     info = json.loads((run / "run_info.json").read_text())
@@ -180,7 +182,7 @@ def test_a_killed_run_loses_no_more_than_its_last_checkpoint(interrupted):
     with open(run / "progress.csv") as f:
         logged = [int(float(r["time/total_timesteps"])) for r in csv.DictReader(f) if r.get("time/total_timesteps")]
     assert logged and min(logged) > steps[-1]
-    _assert_intact(run / "final_model.zip")
+    _assert_intact(run / "final" / f"{ENV_ID}.zip")
     assert not (run / LOCK_NAME).exists()
 
 
@@ -190,19 +192,19 @@ def test_a_killed_run_loses_no_more_than_its_last_checkpoint(interrupted):
                          ids=["SIGINT-interrupted-model", "SIGTERM-last-checkpoint"])
 def test_resume_continues_from_what_the_interrupted_run_left(interrupted, signum, source, tmp_path):
     run, _, _ = interrupted[signum]
-    start = run / "interrupted_model.zip" if source == "interrupted" else _checkpoints(run)[-1]
+    start = run / "interrupted" / f"{ENV_ID}.zip" if source == "interrupted" else _checkpoints(run)[-1]
     start_steps, start_stats = _load(start)[0].num_timesteps, _load(start)[1]
     target = start_steps + 256
     resumed = tmp_path / "resumed"
-    result = _train(resumed, "--total-timesteps", str(target), "--checkpoint-freq", "0", "--resume", str(start))
+    result = _train(resumed, "--n-timesteps", str(target), "--checkpoint-freq", "0", "--resume", str(start))
     assert result.returncode == 0, result.stderr[-2000:]
     info = json.loads((resumed / "run_info.json").read_text())
     assert info["start_timesteps"] == start_steps and info["num_timesteps"] >= target
     assert not info["interrupted"] and info["resumed_from"] == str(start)
-    _, stats = _load(resumed / "final_model.zip")
+    _, stats = _load(resumed / "final" / f"{ENV_ID}.zip")
     # the statistics carried on: more samples on top of the loaded ones, not a fresh start
-    assert stats.ret_rms.count > start_stats.ret_rms.count
-    _assert_intact(resumed / "final_model.zip")
+    assert stats.ret_rms.count > start_stats.ret_rms.count and stats.obs_rms.count > start_stats.obs_rms.count
+    _assert_intact(resumed / "final" / f"{ENV_ID}.zip")
     _assert_no_half_written_files(resumed)
 
 
@@ -231,21 +233,30 @@ class _InterruptedWhileSaving:
         return Stats()
 
 
-# Guards: a model or statistics write interrupted half-way leaves the directory as it was (no
-# temporary file, no .zip a loader could pick up, no model without its statistics, the old file intact).
-@pytest.mark.parametrize("fail_on", ["model", "stats"])
-@pytest.mark.parametrize("previous", [False, True], ids=["fresh", "over-a-previous-file"])
-def test_an_interrupted_checkpoint_write_leaves_the_directory_as_it_was(tmp_path, fail_on, previous):
-    from f3r_train.checkpoints import save_model
+def _save(model, folder: Path) -> Path:
+    from f3r_train.checkpoints import save_set
 
-    path = tmp_path / "checkpoints" / "ppo_512_steps.zip"
-    path.parent.mkdir()
+    return save_set(model, folder, ENV_ID, {"normalize": True, "n_timesteps": 256}, {"env": ENV_ID, "algo": "ppo"},
+                    normalize=True)
+
+
+def _contents(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+# Guards: a model or statistics write interrupted half-way leaves the run directory as it was (no
+# temporary folder, no .zip a loader could pick up, no model without its statistics, the old set intact).
+@pytest.mark.parametrize("fail_on", ["model", "stats"])
+@pytest.mark.parametrize("previous", [False, True], ids=["fresh", "over-a-previous-set"])
+def test_an_interrupted_checkpoint_write_leaves_the_directory_as_it_was(tmp_path, fail_on, previous):
+    folder = tmp_path / "checkpoints" / "512_steps"
     if previous:
-        path.write_bytes(b"the good old model")
-    before = {p.name: p.read_bytes() for p in path.parent.iterdir()}
+        _save(_TaggedModel("old"), folder)
+    before = _contents(tmp_path)
     with pytest.raises(KeyboardInterrupt):
-        save_model(_InterruptedWhileSaving(fail_on), path)
-    assert {p.name: p.read_bytes() for p in path.parent.iterdir()} == before
+        _save(_InterruptedWhileSaving(fail_on), folder)
+    assert _contents(tmp_path) == before
+    assert sorted(p.name for p in folder.parent.iterdir()) == (["512_steps"] if previous else [])
 
 
 # Guards: --resume refuses a model without its statistics instead of training on raw observations.
@@ -254,10 +265,11 @@ def test_resume_refuses_a_checkpoint_whose_statistics_are_missing(interrupted, t
     import shutil
 
     run, _, _ = interrupted[signal.SIGINT]
-    lonely = tmp_path / "ppo_lonely.zip"
-    shutil.copyfile(_checkpoints(run)[-1], lonely)  # the model without its statistics
-    result = _train(tmp_path / "resumed", "--total-timesteps", str(_load(_checkpoints(run)[-1])[0].num_timesteps + 256),
-                    "--checkpoint-freq", "0", "--resume", str(lonely))
+    lonely = tmp_path / "lonely"
+    shutil.copytree(_checkpoints(run)[-1].parent, lonely)
+    (lonely / ENV_ID / "vecnormalize.pkl").unlink()  # the model without its statistics
+    result = _train(tmp_path / "resumed", "--n-timesteps", str(_load(_checkpoints(run)[-1])[0].num_timesteps + 256),
+                    "--checkpoint-freq", "0", "--resume", str(lonely / f"{ENV_ID}.zip"))
     assert result.returncode == 2 and "vecnormalize" in result.stderr.lower()
     assert "are missing" in result.stderr and "Traceback" not in result.stderr  # a clear refusal, not a crash
 
@@ -275,7 +287,7 @@ def test_no_tensorboard_writes_no_tensorboard_files(interrupted, tmp_path):
 
 # -- the run directory's claim ---------------------------------------------------------------------
 
-FAST = ["--n-envs", "2", "--no-progress-bar", "--no-tensorboard", "--total-timesteps", "256"]
+FAST = ["--hyperparams", "n_envs:2", "--no-progress-bar", "--no-tensorboard", "--n-timesteps", "256"]
 
 
 # Guards: the claim is exclusive, so a fresh run into an empty folder another run has claimed (the
@@ -320,13 +332,13 @@ def test_a_claim_is_released_when_the_run_fails(tmp_path, capsys, monkeypatch):
     claim is given up and the folder the run made, empty, removed."""
     import f3r_train.run as run_module
 
-    def full_disk(config, params, interface, statistics, run_dir, started):
+    def full_disk(config, recipe, resumed, run_dir, started):
         assert (run_dir / LOCK_NAME).exists()
-        raise OSError(28, "No space left on device", str(run_dir / "checkpoints" / "ppo_256_steps.zip"))
+        raise OSError(28, "No space left on device", str(run_dir / "checkpoints" / "256_steps"))
 
     monkeypatch.setattr(run_module, "_train_in", full_disk)
     run = tmp_path / "run"
-    refused_in_process(capsys, ["--run-dir", str(run), *FAST], "No space left on device", "ppo_256_steps.zip")
+    refused_in_process(capsys, ["--run-dir", str(run), *FAST], "No space left on device", "256_steps")
     assert not run.exists()
     with RunDirClaim(run):  # free again
         pass
@@ -348,9 +360,9 @@ def _bad_values(bounds) -> list[str]:
 
 
 BOUNDED = [field for field in dataclasses.fields(Config) if "bounds" in field.metadata]
-NAMED_IN_THE_ISSUE = [("total_timesteps", "0"), ("total_timesteps", "-100"), ("clip_range", "-0.2"),
-                      ("eval_freq", "-5"), ("gamma", "5"), ("gamma", "nan"), ("n_steps", "0"),
-                      ("learning_rate", "-1"), ("torch_threads", "0")]
+NAMED_IN_THE_ISSUE = [("n_timesteps", "0"), ("n_timesteps", "-100"), ("eval_freq", "-5"), ("torch_threads", "0")]
+RECIPE_VALUES = [("clip_range", "-0.2"), ("gamma", "5"), ("gamma", ".nan"), ("n_steps", "0"), ("learning_rate", "-1"),
+                 ("learning_rate", "lin_-1"), ("n_envs", "0"), ("batch_size", "1"), ("ent_coef", "-1")]
 
 
 def test_every_numeric_option_has_a_range():
@@ -383,13 +395,27 @@ def test_the_numeric_ranges_accept_their_edges():
             assert bounds.check(field.name, bounds.high) == bounds.high
 
 
+# The recipe's values are checked as the options are, whether they come from --hyperparams or the file.
+@pytest.mark.parametrize("key, value", RECIPE_VALUES)
+def test_a_recipe_value_out_of_its_range_is_refused_naming_it(tmp_path, capsys, key, value):
+    from f3r_train.config import HYPERPARAMETER_BOUNDS
+
+    run = tmp_path / "run"
+    refused_in_process(capsys, ["--run-dir", str(run), "--hyperparams", f"{key}:{value}"],
+                       key, HYPERPARAMETER_BOUNDS[key].describe(), "--hyperparams")
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(f"{ENV_ID}:\n  n_timesteps: 1000\n  {key}: {value}\n")
+    refused_in_process(capsys, ["--run-dir", str(run), "--conf-file", str(conf)], key, str(conf))
+    assert not run.exists()
+
+
 # -- --resume a file that is not a checkpoint ------------------------------------------------------
 
 @pytest.fixture(scope="module")
 def checkpoints(tmp_path_factory):
-    """Small model zips, saved without training: a PPO model of this env (with VecNormalize
-    statistics beside it), one with an unknown interface, one of another env, one of another
-    algorithm."""
+    """Small model sets saved without training: a PPO model of the default env id with its
+    VecNormalize statistics (``good/``), one of another env's spaces under the same run files, one of
+    another algorithm."""
     import gymnasium
     from stable_baselines3 import A2C, PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -397,23 +423,23 @@ def checkpoints(tmp_path_factory):
     import f3r_env  # noqa: F401
 
     folder = tmp_path_factory.mktemp("checkpoints")
-    venv = VecNormalize(DummyVecEnv([lambda: gymnasium.make("Floating3R-v0")]), norm_obs=False)
+    venv = VecNormalize(DummyVecEnv([lambda: gymnasium.make(ENV_ID)]))
     small = {"n_steps": 64, "batch_size": 64, "policy_kwargs": {"net_arch": [8]}, "device": "cpu"}
-    good = PPO("MlpPolicy", venv, **small)
-    good.save(folder / "good.zip")
-    venv.save(folder / "good_vecnormalize.pkl")
-    good.f3r_interface = {"mode": "warp"}
-    good.save(folder / "unknown_interface.zip")
-    PPO("MlpPolicy", "Pendulum-v1", **small).save(folder / "other_env.zip")
-    A2C("MlpPolicy", venv, n_steps=8, policy_kwargs={"net_arch": [8]}, device="cpu").save(folder / "a2c.zip")
-    for name in ("unknown_interface", "other_env", "a2c"):
-        venv.save(folder / f"{name}_vecnormalize.pkl")
+    _save(PPO("MlpPolicy", venv, **small), folder / "good")
+    _save(PPO("MlpPolicy", VecNormalize(DummyVecEnv([lambda: gymnasium.make("Pendulum-v1")])), **small),
+          folder / "other_env")
+    _save(A2C("MlpPolicy", venv, n_steps=8, policy_kwargs={"net_arch": [8]}, device="cpu"), folder / "a2c")
     return folder
 
 
-def _damaged(folder: Path, kind: str) -> Path:
-    good = (folder / "good.zip").read_bytes()
-    path = folder / f"{kind}.zip"
+def _damaged(folder: Path, kind: str, tmp_path: Path) -> Path:
+    """A copy of the good set with its model replaced by a damaged file of ``kind``."""
+    import shutil
+
+    good = (folder / "good" / f"{ENV_ID}.zip").read_bytes()
+    copy = tmp_path / kind
+    shutil.copytree(folder / "good", copy)
+    path = copy / f"{ENV_ID}.zip"
     if kind == "garbage":
         path.write_bytes(b"this is not a model at all\n" * 10)
     elif kind == "truncated":
@@ -421,68 +447,65 @@ def _damaged(folder: Path, kind: str) -> Path:
     elif kind == "empty":
         path.write_bytes(b"")
     elif kind == "crc":  # one byte of policy.pth's compressed data flipped
-        with zipfile.ZipFile(folder / "good.zip") as archive:
+        with zipfile.ZipFile(folder / "good" / f"{ENV_ID}.zip") as archive:
             info = archive.getinfo("policy.pth")
         start = info.header_offset + 30 + len(info.filename) + len(info.extra) + 20
         data = bytearray(good)
         data[start] ^= 0xFF
         path.write_bytes(bytes(data))
     elif kind == "foreign_zip":
+        path.unlink()
         with zipfile.ZipFile(path, "w") as archive:
             archive.writestr("holiday.txt", "photos")
     elif kind == "bad_data":
+        path.unlink()
         with zipfile.ZipFile(path, "w") as archive:
             archive.writestr("data", "{not json")
             archive.writestr("policy.pth", b"")
+    elif kind == "no_run_files":
+        shutil.rmtree(copy / ENV_ID)
+    elif kind == "missing":
+        path.unlink()
     return path
 
 
 # Guards: a checkpoint train.py cannot continue from is refused by a message naming the file and
-# what is wrong with it, before anything is written (it used to be an SB3 traceback, or a
-# refusal for the wrong reason).
+# what is wrong with it, in one line (never an SB3 or pickle traceback).
 @pytest.mark.parametrize("kind, words", [
     ("garbage", ["not a zip file"]),
     ("empty", ["not a zip file"]),
-    ("truncated", ["damaged zip", "truncated"]),
+    ("truncated", ["not a zip file, or a damaged one"]),
     ("crc", ["damaged zip"]),
     ("foreign_zip", ["not a Stable-Baselines3 model", "data"]),
-    ("bad_data", ["model data cannot be read"]),
-    ("unknown_interface", ["unknown interface mode", "warp"]),
-    ("other_env", ["trained on another env", "(3,)"]),
-    ("a2c", ["not a PPO model"]),
+    ("bad_data", ["no step count"]),
+    ("no_run_files", ["no run files beside it", "config.yml"]),
     ("missing", ["no such file"]),
+    ("other_env", ["cannot be loaded for", ENV_ID]),
+    ("a2c", ["cannot be loaded for"]),
 ], ids=lambda x: x if isinstance(x, str) else None)
 def test_resume_from_a_file_that_is_no_checkpoint_is_refused_naming_it(checkpoints, tmp_path, capsys, kind, words):
-    path = (checkpoints / f"{kind}.zip") if kind in ("unknown_interface", "other_env", "a2c", "missing") \
-        else _damaged(checkpoints, kind)
+    if kind in ("other_env", "a2c"):
+        path = checkpoints / kind / f"{ENV_ID}.zip"
+    else:
+        path = _damaged(checkpoints, kind, tmp_path)
     run = tmp_path / "run"
-    refused_in_process(capsys, ["--run-dir", str(run), *FAST, "--resume", str(path)], f"--resume {path}", *words)
-    assert not run.exists()
-
-
-@pytest.mark.parametrize("statistics, words", [
-    (b"\x80\x04garbage", ["statistics", "cannot be read"]),
-    (pickle.dumps({"a": "dict"}), ["statistics", "not VecNormalize statistics"]),
-], ids=["garbage", "not-vecnormalize"])
-def test_resume_with_damaged_statistics_is_refused_naming_them(checkpoints, tmp_path, capsys, statistics, words):
-    import shutil
-
-    model = tmp_path / "ckpt.zip"
-    shutil.copyfile(checkpoints / "good.zip", model)
-    (tmp_path / "ckpt_vecnormalize.pkl").write_bytes(statistics)
-    run = tmp_path / "run"
-    refused_in_process(capsys, ["--run-dir", str(run), *FAST, "--resume", str(model)],
-                        "ckpt_vecnormalize.pkl", *words)
-    assert not run.exists()
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(f"{ENV_ID}:\n  normalize: true\n  n_timesteps: 256\n")  # the fixture's sets' recipe
+    recipe = ["--conf-file", str(conf)]
+    refused_in_process(capsys, ["--run-dir", str(run), *TINY, *recipe, "--n-timesteps", "512", "--resume", str(path)],
+                       f"--resume {path}", *words)
+    if kind not in ("other_env", "a2c"):  # refused before the claim; those two once the zoo tries to load them
+        assert not run.exists()
 
 
 def test_the_good_checkpoint_is_accepted_by_the_checks(checkpoints):
-    """Control for the refusals above: the undamaged zip passes every check."""
-    from f3r_train.checkpoints import inspect_checkpoint, load_statistics
+    """Control for the refusals above: the undamaged set passes every check."""
+    from f3r_train.checkpoints import check_resume, read_set
 
-    data = inspect_checkpoint(checkpoints / "good.zip")
-    assert data["f3r_interface"]["mode"] == "torque"
-    assert load_statistics(checkpoints / "good.zip", data["observation_space"].shape).norm_reward
+    found = read_set(checkpoints / "good" / f"{ENV_ID}.zip")
+    assert (found["env_id"], found["algo"], found["num_timesteps"]) == (ENV_ID, "ppo", 0)
+    check_resume(found, ENV_ID, "ppo", {"normalize": True, "n_timesteps": 512})
+    assert read_set(checkpoints / "good")["model"] == checkpoints / "good" / f"{ENV_ID}.zip"  # the folder names it too
 
 
 # -- a checkpoint save killed at the worst moment --------------------------------------------------
@@ -506,50 +529,51 @@ class _TaggedModel:
         return Stats()
 
 
-# Guards: the model moves into place after its statistics (the old pair aside first): a save of
-# best_model.zip killed before any of its moves leaves best_model.zip with its own statistics, the
-# old pair or the new one; the next save (or run) restores the old pair if the kill left none.
+# Guards: a model set replaces the old one as a whole: a save of best/ killed before any of its
+# moves leaves best/ with the old set or the new one, never a model beside another's statistics;
+# the next save (or run) finishes what the kill left.
 def test_a_model_save_killed_at_any_move_never_pairs_a_model_with_other_statistics(tmp_path):
-    from agents.ppo import vecnormalize_path
-    from f3r_train.checkpoints import restore_model, save_model
+    from f3r_eval.files import restore_folder
 
-    def visible(path):
-        model = path.read_text().split()[1] if path.exists() else None
-        stats = vecnormalize_path(path).read_text().split()[1] if vecnormalize_path(path).exists() else None
-        return model, stats
+    def visible(folder):
+        model = folder / f"{ENV_ID}.zip"
+        stats = folder / ENV_ID / "vecnormalize.pkl"
+        return (model.read_text().split()[1] if model.exists() else None,
+                stats.read_text().split()[1] if stats.exists() else None)
 
     seen = []
-    for k in range(1, 12):
-        path = tmp_path / f"crash{k}" / "best_model.zip"
-        save_model(_TaggedModel("old"), path)
-        killed_at_move(k, lambda path=path: save_model(_TaggedModel("new"), path))
-        seen.append(visible(path))
-        assert seen[-1] in (("old", "old"), ("new", "new")) or seen[-1][0] is None, (k, seen[-1])
-        restore_model(path)
-        assert visible(path) in (("old", "old"), ("new", "new")), k
-        if seen[-1] == ("new", "new") and not list(path.parent.glob(".*.tmp")):
-            break
-    assert ("new", "new") in seen and len(seen) >= 3
+    for k in range(1, 6):
+        folder = tmp_path / f"crash{k}" / "best"
+        _save(_TaggedModel("old"), folder)
+        killed_at_move(k, lambda folder=folder: _save(_TaggedModel("new"), folder))
+        seen.append(visible(folder))
+        assert seen[-1] in (("old", "old"), ("new", "new"), (None, None)), (k, seen[-1])
+        restore_folder(folder)
+        assert visible(folder) in (("old", "old"), ("new", "new")), k
+        assert not [p for p in folder.parent.iterdir() if p.name != "best"], k
+    assert ("new", "new") in seen and ("old", "old") in seen
 
 
 def test_a_run_starting_in_a_folder_with_a_killed_save_restores_it_first(tmp_path):
-    """What a save killed between its moves left (no best_model.zip, the old pair aside) is put
-    back when the next run claims the folder, before it writes anything."""
-    from agents.ppo import vecnormalize_path
+    """What a save killed between its moves left (no best/, the old set aside) is put back when
+    the next run claims the folder, before it writes anything."""
     from f3r_eval.files import previous_folder
-    from f3r_train.checkpoints import save_model
     from f3r_train.run import _restore_interrupted_saves
 
-    for name in ("best_model.zip", "checkpoints/ppo_256_steps.zip"):
-        path = tmp_path / name
-        save_model(_TaggedModel("old"), path)
-        killed_at_move(3, lambda path=path: save_model(_TaggedModel("new"), path))  # after the old pair went aside
-        assert not path.exists() and previous_folder(path).is_dir()
+    for name in ("best", "checkpoints/256_steps"):
+        folder = tmp_path / name
+        _save(_TaggedModel("old"), folder)
+        killed_at_move(2, lambda folder=folder: _save(_TaggedModel("new"), folder))  # after the old set went aside
+        assert not folder.exists() and previous_folder(folder).is_dir()
+    killed_at_move(1, lambda: _save(_TaggedModel("new"), tmp_path / "checkpoints" / "512_steps"))  # a first save
+    assert [p.name.startswith(".512_steps.") for p in (tmp_path / "checkpoints").iterdir()].count(True) == 1
     _restore_interrupted_saves(tmp_path)
-    for name in ("best_model.zip", "checkpoints/ppo_256_steps.zip"):
-        path = tmp_path / name
-        assert path.read_text() == "model old" and vecnormalize_path(path).read_text() == "stats old"
-        assert not previous_folder(path).exists()
+    assert sorted(p.name for p in (tmp_path / "checkpoints").iterdir()) == ["256_steps"]  # its temporary folder gone
+    for name in ("best", "checkpoints/256_steps"):
+        folder = tmp_path / name
+        assert (folder / f"{ENV_ID}.zip").read_text() == "model old"
+        assert (folder / ENV_ID / "vecnormalize.pkl").read_text() == "stats old"
+        assert not previous_folder(folder).exists()
 
 
 def test_ctrl_c_before_the_training_loop_is_one_line_with_status_130(tmp_path, capsys, monkeypatch):

@@ -9,9 +9,9 @@ camera-rate run's commands become torques through the env's own CameraRateServo,
 agent on the torque env and the policy inside Floating3RCameraRate-v1 give the same trajectory, bit
 for bit; each v1 policy's record holds its held-out row of results/outside_clients.json and its
 per-seed outcomes, which a re-evaluation of a few held-out seeds reproduces. The earlier default
-PPO (f3r_train's ppo_floating3r.zip), converted to the zoo's layout (agents/policies/ppo_v0, by
-scripts/convert_ppo_v0.py: FineSight then KeepObservation), acts through ZooAgent as through
-agents.ppo.PPOAgent, bit for bit, plain and through the search on the camera."""
+PPO (the earlier f3r_train's ppo_floating3r.zip), converted to the zoo's layout (agents/policies/ppo_v0:
+FineSight then KeepObservation), acts through ZooAgent as the removed agents.ppo.PPOAgent did (its
+recorded actions, tests/ppo_v0_reference.npz), bit for bit, plain and through the search on the camera."""
 
 from __future__ import annotations
 
@@ -496,7 +496,7 @@ def test_the_searching_camera_rate_factory():
 
 V0_INPUTS = [0, 1, 2, 6, 7, 8, 9, 10, 11, 18, 19]
 """What the converted run's KeepObservation keeps of FineSight(scale=0.1) of the v0 observation:
-agents.ppo.CAMERA_RATE_INPUTS, then the two fine-sight entries."""
+the line of sight and the joint angles' sin and cos, then the two fine-sight entries."""
 
 
 @pytest.fixture(scope="module")
@@ -517,43 +517,31 @@ def test_the_converted_ppo_v0_loads_as_a_zoo_run(ppo_v0):
     assert "f3r_interface" not in json.loads(zipfile.ZipFile(agent.path).read("data"))
 
 
-def test_the_converted_ppo_v0_is_the_v0_policy_and_its_record_says_how_it_was_made():
-    """The same weights (every member of the zip but ``data`` byte for byte), the record's hashes
-    are the files', and scripts/convert_ppo_v0.py --check regenerates the same bytes."""
-    import subprocess
-    import sys
-
-    source, converted = zipfile.ZipFile(POLICIES / "ppo_floating3r.zip"), zipfile.ZipFile(DEFAULT_PPO_V0_POLICY)
-    assert source.namelist() == converted.namelist()
-    for member in source.namelist():
-        if member != "data":
-            assert source.read(member) == converted.read(member), member
-    data, theirs = json.loads(converted.read("data")), json.loads(source.read("data"))
-    assert {**data, "f3r_interface": theirs["f3r_interface"]} == theirs
-    record, old = _record(DEFAULT_PPO_V0_POLICY), json.loads((POLICIES / "ppo_floating3r.json").read_text())
+def test_the_converted_ppo_v0_record_says_how_it_was_made():
+    """The record's hashes are the committed files' (the conversion from the earlier
+    ``ppo_floating3r.zip``, by a script of commit 2750817, is described in it)."""
+    record = _record(DEFAULT_PPO_V0_POLICY)
     assert record["policy"] == str(DEFAULT_PPO_V0_POLICY.relative_to(ROOT)) and record["privileged"] is False
-    assert record["training_seed"] == old["seed"] == 1 and record["agent"] == "agents.zoo:ppo_v0_agent"
-    assert {key: old[key] for key in record["training"]} == record["training"]
-    assert record["held_out"] == old["held_out"] and record["check"] == old["check"]
+    assert record["training_seed"] == record["training"]["seed"] == 1 and record["agent"] == "agents.zoo:ppo_v0_agent"
     made = record["converted_from"]
-    assert made["by"] == "python scripts/convert_ppo_v0.py"
-    assert made["sha256"] == hashlib.sha256((POLICIES / "ppo_floating3r.zip").read_bytes()).hexdigest()
     for name, digest in made["sha256_written"].items():
         assert hashlib.sha256((ROOT / name).read_bytes()).hexdigest() == digest, name
-    result = subprocess.run([sys.executable, "scripts/convert_ppo_v0.py", "--check"], capture_output=True,
-                            text=True, cwd=ROOT)
-    assert result.returncode == 0 and "up to date" in result.stdout, result.stdout + result.stderr[-2000:]
+
+
+def _v0_observation(observation: np.ndarray) -> np.ndarray:
+    """What the v0 policy saw (the earlier agents.ppo.policy_observation of its camera-rate
+    interface): the line of sight and the joint angles' sin and cos, then tanh(los_xy / 0.1)."""
+    observation = np.asarray(observation, dtype=np.float32)
+    fine = np.tanh(observation[..., 0:2].astype(np.float64) / 0.1).astype(np.float32)
+    return np.concatenate([observation[..., V0_INPUTS[:9]], fine], axis=-1)
 
 
 def test_the_converted_run_builds_the_v0_observation_the_zoos_way(ppo_v0):
     """rl-zoo3's own reading of the run's env_wrapper (rl_zoo3.utils.get_wrapper_class) on
     gymnasium.make("Floating3RCameraRate-v0", **env_kwargs) gives, step by step, the observation the
-    v0 policy saw (agents.ppo.policy_observation of its interface), bit for bit."""
+    v0 policy saw, bit for bit."""
     utils = pytest.importorskip("rl_zoo3.utils", reason="rl-zoo3 is not installed")
-    from agents.ppo import PPOAgent, policy_observation
-
     config = dict(yaml.load((ppo_v0.run_dir / "config.yml").read_text(), Loader=yaml.UnsafeLoader))  # noqa: S506
-    interface = PPOAgent().interface
     env = utils.get_wrapper_class(config)(gymnasium.make("Floating3RCameraRate-v0", **config["env_kwargs"]))
     assert env.observation_space.shape == (11,) and isinstance(env, KeepObservation)
     seen, _ = env.reset(seed=HELD_OUT[10])
@@ -561,72 +549,60 @@ def test_the_converted_run_builds_the_v0_observation_the_zoos_way(ppo_v0):
     observation, _ = plain.reset(seed=HELD_OUT[10])
     rng = np.random.default_rng(4)
     for _ in range(60):
-        np.testing.assert_array_equal(seen, policy_observation(observation, interface))
+        np.testing.assert_array_equal(seen, _v0_observation(observation))
         action = rng.uniform(-1, 1, 2).astype(np.float32)
         seen, *_ = env.step(action)
         observation, *_ = plain.step(action)
 
 
-def _lockstep(first, second, env_id: str, seeds_: list[int], steps: int, options=None) -> tuple[int, int]:
-    """Both agents on the same batch of episodes in lockstep (one batched predict per step each,
-    ``first``'s actions stepping the envs); asserts their actions equal bit for bit at every step.
-    Returns the steps run and, on the camera, the (row, step) pairs where the target was in view."""
-    envs = [gymnasium.make(env_id) for _ in seeds_]
-    batch = np.stack([env.reset(seed=seed, options=None if options is None else options[i])[0]
-                      for i, (env, seed) in enumerate(zip(envs, seeds_))])
-    first.reset(envs[0])
-    second.reset(envs[0])
-    mine = theirs = None
-    start, seen = np.ones(len(envs), dtype=bool), 0
-    for step in range(steps):
-        if batch.shape[1] == 17:
-            seen += int((batch[:, 0] > 0.5).sum())
-        actions, mine = first.predict(batch, mine, start)
-        expected, theirs = second.predict(batch, theirs, start)
-        np.testing.assert_array_equal(actions, expected, err_msg=f"step {step}")
+V0_REFERENCE = Path(__file__).resolve().parent / "ppo_v0_reference.npz"
+"""The actions of the earlier agents.ppo.PPOAgent (ppo_floating3r.zip) and agents.ppo.searching_ppo,
+recorded at commit 2750817 before they were removed: three 500-step Floating3R-v0 episodes, single
+predicts and the same three in lockstep (batched predicts, which differ from single ones in the
+last bits of a matrix product), and three 300-step Floating3RCamera-v0 episodes in lockstep."""
+
+
+def test_the_converted_ppo_v0_acts_as_the_ppo_agent_did_bit_for_bit(ppo_v0):
+    """ZooAgent of agents/policies/ppo_v0 on Floating3R-v0: the recorded PPOAgent's actions at every
+    step, np.array_equal, one episode at a time and the same three in lockstep (batched)."""
+    reference = np.load(V0_REFERENCE)
+    for seed, expected in zip(reference["ideal_seeds"], reference["ideal_actions"]):
+        env = gymnasium.make("Floating3R-v0")
+        observation, _ = env.reset(seed=int(seed))
+        state = None
+        for step in range(500):
+            action, state = ppo_v0.predict(observation, state, step == 0)
+            np.testing.assert_array_equal(action, expected[step], err_msg=f"seed {seed}, step {step}")
+            observation, _, terminated, truncated, _ = env.step(action)
+        assert truncated and not terminated
+    envs = [gymnasium.make("Floating3R-v0") for _ in reference["ideal_seeds"]]
+    batch = np.stack([env.reset(seed=int(seed))[0] for env, seed in zip(envs, reference["ideal_seeds"])])
+    state, start = None, np.ones(len(envs), dtype=bool)
+    for step in range(500):
+        actions, state = ppo_v0.predict(batch, state, start)
+        np.testing.assert_array_equal(actions, reference["ideal_batched_actions"][step], err_msg=f"step {step}")
         start = np.zeros(len(envs), dtype=bool)
         batch = np.stack([env.step(action)[0] for env, action in zip(envs, actions)])
-    return steps, seen
 
 
-def test_the_converted_ppo_v0_acts_as_the_ppo_agent_bit_for_bit(ppo_v0):
-    """ZooAgent of agents/policies/ppo_v0 and agents.ppo.PPOAgent of ppo_floating3r.zip on
-    Floating3R-v0: three whole episodes one by one (single predicts, the state passed back) and the
-    same three in lockstep (batched predicts): the same actions at every step, np.array_equal."""
-    from agents.ppo import PPOAgent
-
-    old = PPOAgent()
-    for seed in HELD_OUT[11:14]:
-        env = gymnasium.make("Floating3R-v0")
-        observation, _ = env.reset(seed=seed)
-        mine = theirs = None
-        for step in range(500):
-            action, mine = ppo_v0.predict(observation, mine, step == 0)
-            expected, theirs = old.predict(observation, theirs, step == 0)
-            np.testing.assert_array_equal(action, expected, err_msg=f"seed {seed}, step {step}")
-            np.testing.assert_array_equal(mine["camera_rate"][0], theirs)  # the same feed-forward memory
-            observation, _, terminated, truncated, _ = env.step(action)
-            if terminated or truncated:
-                break
-        assert step == 499 and truncated
-    assert _lockstep(ppo_v0, old, "Floating3R-v0", HELD_OUT[11:14], 500)[0] == 500
-
-
-def test_the_searching_ppo_v0_acts_as_searching_ppo_bit_for_bit_on_the_camera():
-    """agents.zoo:searching_ppo_v0 (the registry's ppo-v0) and agents.ppo:searching_ppo on
-    Floating3RCamera-v0, three episodes in lockstep (two targets starting in view, one outside it:
-    the search, then the policy on the converted observation): the same actions at every step."""
-    from agents.ppo import searching_ppo
-
-    new, old = searching_ppo_v0(), searching_ppo()
-    assert (new.converts, new.batched, new.fixed_sight) == (old.converts, old.batched, old.fixed_sight) == (True,) * 3
-    assert (new.name, new.reads, new.uses_model, new.learned, new.privileged) == \
-        (old.name, old.reads, old.uses_model, old.learned, old.privileged)
-    env = gymnasium.make("Floating3RCamera-v0")
-    seeds_ = HELD_OUT[14:17]
-    options = [{"target": _in_view_target(env, seeds_[0])}, {"target": _in_view_target(env, seeds_[1])},
-               {"target": outside_view_target(env, seeds_[2])}]
-    steps, seen = _lockstep(new, old, "Floating3RCamera-v0", seeds_, 300, options)
+def test_the_searching_ppo_v0_acts_as_searching_ppo_did_bit_for_bit_on_the_camera():
+    """agents.zoo:searching_ppo_v0 (the registry's ppo-v0) on Floating3RCamera-v0, three episodes in
+    lockstep (two targets starting in view, one outside it: the search, then the policy): the
+    recorded searching_ppo's actions at every step."""
+    reference = np.load(V0_REFERENCE)
+    agent = searching_ppo_v0()
+    assert (agent.converts, agent.batched, agent.fixed_sight) == (True,) * 3
+    envs = [gymnasium.make("Floating3RCamera-v0") for _ in reference["camera_seeds"]]
+    batch = np.stack([env.reset(seed=int(seed), options={"target": tuple(target)})[0]
+                      for env, seed, target in zip(envs, reference["camera_seeds"], reference["camera_targets"])])
+    agent.reset(envs[0])
+    state, start, seen = None, np.ones(len(envs), dtype=bool), 0
+    for step in range(300):
+        seen += int((batch[:, 0] > 0.5).sum())
+        actions, state = agent.predict(batch, state, start)
+        np.testing.assert_array_equal(actions, reference["camera_actions"][step], err_msg=f"step {step}")
+        start = np.zeros(len(envs), dtype=bool)
+        batch = np.stack([env.step(action)[0] for env, action in zip(envs, actions)])
     assert seen >= 400  # the policy acted (at least two rows tracking for most of the episode)
 
 
