@@ -130,7 +130,7 @@ def _into_shared(page: Path) -> list[str]:
 
 def test_every_page_exists():
     names = {path.name for path in DOCS.glob("*.md")}
-    assert {"model.md", "environment.md", "validation.md", "agents.md", "ppo.md", "benchmark.md",
+    assert {"model.md", "environment.md", "validation.md", "agents.md", "training.md", "benchmark.md",
             "speed.md", "reliability.md"} <= names
     assert (ROOT / "CHANGELOG.md").is_file()
 
@@ -242,13 +242,15 @@ def test_classical_cost_table_is_the_committed_output():
     assert committed and all(row in page_rows for row in committed)
 
 
-def test_ppo_results_table_is_the_shipped_policys_record():
-    record = json.loads((ROOT / "agents" / "policies" / "ppo_floating3r.json").read_text())["held_out"]
-    page = (DOCS / "ppo.md").read_text()
+def test_ppo_v0_results_table_is_its_record():
+    """The v0 PPO report's held-out table is the converted policy's record (its ``held_out``, copied
+    from the record of the earlier trainer's policy)."""
+    record = json.loads((ROOT / "agents" / "policies" / "ppo_v0.json").read_text())["held_out"]
+    page = (DOCS / "reports" / "ppo.md").read_text()
     keys = {("static (default)", "PPO"): "ppo_static", ("static (default)", "classical"): "classical_static",
             ("linear, 0.1 rad/s", "PPO"): "ppo_linear", ("linear, 0.1 rad/s", "classical"): "classical_linear"}
     found = set()
-    for row in _table_rows(_section(page, "## Results of the shipped policy")):
+    for row in _table_rows(_section(page, "## Results of the v0 policy")):
         key = keys.get(tuple(row[:2]))
         if key is None:
             continue
@@ -268,7 +270,8 @@ def test_ppo_throughput_table_is_the_committed_run():
     runs = json.loads(_committed_text("results/ppo/throughput.json"))
     assert runs
     rows = [[cell.replace("**", "").split(" ")[0] for cell in row]
-            for row in _table_rows(_section((DOCS / "ppo.md").read_text(), "## Throughput and the vec-env choice"))]
+            for row in _table_rows(_section((DOCS / "reports" / "ppo.md").read_text(),
+                                            "## Throughput and the vec-env choice"))]
     for run in runs:
         expected = [str(run["n_envs"]), run["vec_env"].capitalize(), str(run["torch_threads"]),
                     str(run["n_steps"]), str(run["batch_size"]),
@@ -468,7 +471,6 @@ RANGED_COMMANDS = {
     "python -m f3r_validate": "f3r_validate.run:main",
     "python -m agents.pointing": "agents.pointing:main",
     "python -m agents.cost": "agents.cost:main",
-    "python -m agents.ppo": "agents.ppo:main",
     "train.py": "f3r_train.cli:main",
 }
 _RANGE = re.compile(r"(integer|number) (?:in ([\[(])(\S+), (\S+)\]|(>=|>) (\S+))")
@@ -569,6 +571,19 @@ def test_training_ranges_are_its_configs_bounds():
                 .replace("an integer", "integer").replace("a finite number", "number")
                 for field in dataclasses.fields(Config) if "bounds" in field.metadata}
     assert {option: accepts for command, option, accepts in _range_table() if command == "train.py"} == expected
+
+
+def test_recipe_ranges_are_its_hyperparameter_bounds():
+    """The recipe-key table of docs/reliability.md is f3r_train.config.HYPERPARAMETER_BOUNDS, word for word."""
+    from f3r_train.config import HYPERPARAMETER_BOUNDS
+
+    text = (DOCS / "reliability.md").read_text()
+    block = text.split("<!-- recipe-ranges:start -->")[1].split("<!-- recipe-ranges:end -->")[0]
+    documented = {row[0].strip("`"): row[1] for row in _table_rows(block)[2:]}
+    assert documented == {key: bounds.describe().replace("an integer", "integer").replace("a finite number", "number")
+                          for key, bounds in HYPERPARAMETER_BOUNDS.items()}
+    for accepts in documented.values():
+        _edges(accepts)  # in the forms the option table uses
 
 
 def test_range_edges_read_the_documented_forms():
