@@ -12,6 +12,7 @@ Each subcommand prints one table; none trains anything. Seeds come from ``f3r_en
     python scripts/learnability.py servo [--gain 1,1,0.2]   # the joint-rate servo's step response
     python scripts/learnability.py all
     python scripts/learnability.py evaluate logs/ppo/Floating3R-v0_1 [--seeds held-out]   # a zoo run
+    python scripts/learnability.py evaluate runs/<run>/final                            # a train.py run
 
 The camera's field of view is the eye camera's ``fovy`` (assets/floating3r.xml), a square image,
 so a target is "in view" when both |error1| and |error2| are below tan(fovy / 2).
@@ -165,7 +166,9 @@ def noise(n: int = 50) -> None:
 
 
 def evaluate(run: str, episodes: int = 100, seeds: str = "evaluation", env_kwargs: dict | None = None) -> dict:
-    """The final model of an rl-zoo3 run folder (``<log folder>/<algo>/<env id>_<n>``) on the default
+    """The final model of an rl-zoo3 run folder (``<log folder>/<algo>/<env id>_<n>``) or of a
+    ``train.py`` model folder (``runs/<run>/final``; both name the algorithm and env id in their
+    ``<env id>/args.yml``) on the default
     task (``env_kwargs`` None: shaping is for training only; the interface's own settings, the
     servo's ``max_joint_rate`` and ``servo_gain``, and the run's ``env_wrapper`` are the policy's and
     kept), deterministic actions, one episode per seed from ``seeds.EVALUATION`` (for choices) or
@@ -179,7 +182,12 @@ def evaluate(run: str, episodes: int = 100, seeds: str = "evaluation", env_kwarg
 
     register_variants()
     folder = Path(run)
-    algo, env_id = folder.parent.name, folder.name.rsplit("_", 1)[0]
+    recorded = sorted(folder.glob("*/args.yml"))  # the run's own record: a zoo run's and a train.py model folder's
+    if recorded:
+        args = _saved_hyperparams(recorded[0])
+        algo, env_id = args["algo"], args["env"]
+    else:
+        algo, env_id = folder.parent.name, folder.name.rsplit("_", 1)[0]
     model = {"ppo": PPO, "sac": SAC}[algo].load(folder / f"{env_id}.zip", device="cpu")
     stats = folder / env_id / "vecnormalize.pkl"
     normalizer = None
@@ -315,7 +323,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("what", choices=("starts", "reward", "slew", "random", "noise", "predictable", "all",
                                            "evaluate", "servo"))
-    parser.add_argument("run", nargs="?", help="evaluate: an rl-zoo3 run folder")
+    parser.add_argument("run", nargs="?", help="evaluate: an rl-zoo3 run folder or a train.py model folder (runs/<run>/final)")
     parser.add_argument("--episodes", type=int, default=None,
                         help="episodes per row (random: 100, noise: 50, evaluate: 100)")
     parser.add_argument("--seeds", choices=("evaluation", "held-out"), default="evaluation",

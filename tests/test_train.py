@@ -369,3 +369,15 @@ def test_a_resume_into_the_same_directory_keeps_the_best_so_far(tmp_path):
         assert ("best" in saved) == best, steps
     assert list(np.load(tmp_path / "evaluations.npz")["timesteps"]) == [100, 200, 300, 400]
     evaluation._on_training_end()
+
+
+@pytest.mark.slow
+def test_the_learnability_evaluation_reads_a_train_py_model_folder(tiny_run):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("learnability", ROOT / "scripts" / "learnability.py")
+    learnability = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learnability)
+    result = learnability.evaluate(str(tiny_run / "final"), episodes=2)
+    assert result["run"] == str(tiny_run / "final") and 0.0 <= result["success"] <= 1.0
+    assert result["seeds"] == f"evaluation {seeds.EVALUATION.start}..{seeds.EVALUATION.start + 1}"
