@@ -81,6 +81,7 @@ from f3r_env.interfaces import (
     V1_IDS,
     CameraRateServo,
     FineSight,
+    JointRateServo,
     KeepObservation,
     joint_servo_torque,
     servo_parameters,
@@ -279,6 +280,16 @@ def _sensed_run(env_id: str | None, env_kwargs: dict[str, Any] | None) -> bool:
     return kwargs.get("sensing") is not None
 
 
+def _interface_of(env: Any) -> gymnasium.Wrapper | None:
+    """The action interface ``env`` realises itself: the :class:`f3r_env.interfaces.JointRateServo` or
+    :class:`~f3r_env.interfaces.CameraRateServo` in its wrapper chain, None for a torque env."""
+    while env is not None:
+        if isinstance(env, (JointRateServo, CameraRateServo)):
+            return env
+        env = getattr(env, "env", None)
+    return None
+
+
 def _run_folder(model_path: Path) -> Path | None:
     """The zoo's folder of the run's files (``config.yml``) for a model zip: ``<dir>/<stem>/`` or,
     for ``best_model.zip`` and the like, the one folder beside it that holds a ``config.yml``."""
@@ -371,7 +382,9 @@ class ZooAgent(Agent):
     :class:`f3r_env.interfaces.KeepObservation`, or None), ``observation_wrappers`` (those applied, in
     the run's order), ``observation_size``
     (values per observation the agent reads: 18 ideal, 17 sensed), ``env_id`` and ``env_kwargs`` of
-    training (None if not recorded), ``interface``, ``reads`` and ``uses_model`` (labels for reports).
+    training (None if not recorded), ``interface``, ``reads`` and ``uses_model`` (labels for reports),
+    ``acts_raw`` (set by :meth:`reset` given the env: the env realises the interface, the actions are
+    the policy's own; otherwise they are the torque env's, the interface realised here).
 
     Raises:
         FileNotFoundError: ``path`` does not exist, or ``config.yml`` asks for observation
@@ -521,10 +534,30 @@ class ZooAgent(Agent):
         self.reads = "observation only: " + layout + (f" ({'; '.join(seen)})" if seen else "")
         self.uses_model = CAMERA_RATE_MODEL if self.camera_rate_env else MODEL_FREE
         self._state: dict[str, Any] | None = None
+        self.acts_raw = False
 
     def reset(self, env: Any = None) -> None:
-        """Forget the memory (frame stack, LSTM state): the next step starts an episode."""
+        """Forget the memory (frame stack, LSTM state): the next step starts an episode. Given the
+        env, check that the agent can act on it (:meth:`acts_on`) and set :attr:`acts_raw`."""
         self._state = None
+        if env is not None:
+            self.acts_raw = self.acts_on(env)
+
+    def acts_on(self, env: Any) -> bool:
+        """Whether on ``env`` the agent's actions are the policy's own: True for the env id the run
+        was trained on where that env realises the interface itself (its joint-rate or camera-rate
+        servo), False for a torque env (``Floating3R-v0/-v1``, the camera envs: the agent realises the
+        interface, as in the benchmark); ``ValueError`` in one line naming what it needs for an env
+        with another interface (acting there would feed it actions of the wrong kind)."""
+        own = _interface_of(env)
+        if own is None:
+            return False
+        env_id = getattr(getattr(env, "spec", None), "id", None)
+        if self.env_id is not None and env_id == self.env_id:
+            return True
+        raise ValueError(f"{self.path}: a {self.env_id} run acts on {self.env_id} (its own action) or on a torque "
+                         f"env (Floating3R-v0/-v1, Floating3RCamera-v0/-v1: its interface realised agent-side), "
+                         f"not on {env_id} (an env whose action is {type(own).__name__}'s)")
 
     def policy_observation(self, observation: np.ndarray, state: dict[str, Any] | None,
                            episode_start: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
@@ -563,8 +596,10 @@ class ZooAgent(Agent):
         if self.fine_sight is not None and batch.ndim == 2 and batch.shape[1] == self.observation_size + 2:
             batch = batch[:, :self.observation_size]  # a v1 env's observation: its fine entries are recomputed
         if batch.ndim != 2 or batch.shape[1] != self.observation_size:
+            hint = (" (the camera sensor's: wrap the agent in agents.search.Searching, as the searching_* factories do)"
+                    if batch.ndim == 2 and batch.shape[1] == SENSED_SIZE else "")
             raise ValueError(f"observation must have shape ({self.observation_size},) or (n, {self.observation_size}), "
-                             f"got {obs.shape}")
+                             f"got {obs.shape}{hint}")
         if state is None:
             state = self._state
         if episode_start is None:
@@ -579,7 +614,10 @@ class ZooAgent(Agent):
         else:
             action, _ = self.model.predict(seen, deterministic=deterministic)
         action = np.asarray(action, dtype=np.float32).reshape(len(batch), -1)
-        if self.camera_rate_servo is not None:
+        if self.acts_raw:  # the env realises the interface: the policy's action, as in training
+            space = self.model.action_space
+            action = np.clip(action, space.low, space.high).astype(np.float32)
+        elif self.camera_rate_servo is not None:
             servo_input = batch
             if not self.round_servo_input:  # the observation as given, at its own precision
                 servo_input = np.asarray(given, dtype=np.float64).reshape(batch.shape[0], -1)[:, :batch.shape[1]]

@@ -683,3 +683,34 @@ def test_zoo_agent_refuses_a_keep_observation_it_cannot_apply(tmp_path):
         ZooAgent(model)
     config_path.write_text(yaml.safe_dump(config))
     assert ZooAgent(model).keep.indices == tuple(V0_INPUTS)  # the plain copy still loads
+
+
+def test_a_zoo_agent_acts_on_its_own_env_id_with_the_policys_action_and_refuses_another_interface():
+    """Given the env it was trained on (reset(env)), a joint-rate run's agent gives the policy's own
+    joint-rate command, which that env's servo realises; given a torque env, the torques of the same
+    servo law, agent-side; given an env with another interface, a one-line refusal naming both."""
+    from agents.evaluation import run_lockstep, summarize_episodes
+
+    joint_rate = joint_rate_agent()  # its own: reset(env) sets how it acts
+
+    own = gymnasium.make("Floating3RJointRate-v0")
+    observation, _ = own.reset(seed=HELD_OUT[3])
+    joint_rate.reset(own)
+    assert joint_rate.acts_raw
+    action, _ = joint_rate.predict(observation)
+    seen, _ = joint_rate.policy_observation(observation[None].astype(np.float32), None, np.ones(1, bool))
+    expected, _ = joint_rate.model.predict(seen, deterministic=True)
+    np.testing.assert_array_equal(action, np.clip(expected[0], -1, 1))
+    torque_env = gymnasium.make("Floating3R-v0")
+    joint_rate.reset(torque_env)
+    assert not joint_rate.acts_raw
+    torque_env.reset(seed=HELD_OUT[3])
+    np.testing.assert_array_equal(joint_rate.predict(observation)[0],
+                                  servo_torque(np.clip(expected[0], -1, 1), observation[None], **joint_rate.servo)[0])
+    with pytest.raises(ValueError, match=r"a Floating3RJointRate-v0 run acts on Floating3RJointRate-v0 .* not on "
+                                         r"Floating3RCameraRate-v0 \(an env whose action is CameraRateServo's\)"):
+        joint_rate.reset(gymnasium.make("Floating3RCameraRate-v0"))
+    # the episodes on its own env succeed as on the torque env (the same servo law, env-side)
+    envs = [gymnasium.make("Floating3RJointRate-v0") for _ in range(3)]
+    on_own = summarize_episodes(run_lockstep(joint_rate, envs, HELD_OUT[20:23], batch=True))
+    assert on_own.success_rate == 1.0 and joint_rate.acts_raw
