@@ -52,10 +52,13 @@ class Args:
     ent_coef: float = 0.0
     vf_coef: float = 0.5
     max_grad_norm: float = 0.5
+    norm_reward: bool = True
+    """CleanRL's ``NormalizeReward`` (and its reward clip); False is this project's ablation of it."""
 
 
-def make_env(env_id: str, gamma: float):
-    """CleanRL's wrapper stack for continuous control."""
+def make_env(env_id: str, gamma: float, norm_reward: bool = True):
+    """CleanRL's wrapper stack for continuous control (``norm_reward`` False: without its
+    ``NormalizeReward`` and reward clip)."""
 
     def thunk():
         env = gym.make(env_id)
@@ -64,8 +67,9 @@ def make_env(env_id: str, gamma: float):
         env = gym.wrappers.ClipAction(env)
         env = gym.wrappers.NormalizeObservation(env)
         env = gym.wrappers.TransformObservation(env, lambda obs: np.clip(obs, -10, 10), env.observation_space)
-        env = gym.wrappers.NormalizeReward(env, gamma=gamma)
-        env = gym.wrappers.TransformReward(env, lambda reward: np.clip(reward, -10, 10))
+        if norm_reward:
+            env = gym.wrappers.NormalizeReward(env, gamma=gamma)
+            env = gym.wrappers.TransformReward(env, lambda reward: np.clip(reward, -10, 10))
         return env
 
     return thunk
@@ -140,7 +144,7 @@ def train(args: Args, log=print, timings: dict[str, float] | None = None) -> Tra
     num_iterations = max(1, args.total_timesteps // batch_size)
     # SAME_STEP: an ended episode's env is reset within that step, as in the gym versions CleanRL's
     # file was written for (Gymnasium 1.x's default, NEXT_STEP, adds one step of reward 0 per episode).
-    envs = gym.vector.SyncVectorEnv([make_env(args.env_id, args.gamma) for _ in range(args.num_envs)],
+    envs = gym.vector.SyncVectorEnv([make_env(args.env_id, args.gamma, args.norm_reward) for _ in range(args.num_envs)],
                                     autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
     obs_size = int(np.prod(envs.single_observation_space.shape))
     action_size = int(np.prod(envs.single_action_space.shape))

@@ -4,14 +4,11 @@ Each client is trained with nothing set but what its library needs, on one env i
 on held-out seeds (``f3r_env.seeds.HELD_OUT``, never trained on) with the project's success metric
 (the pointing angle below 0.5 degrees over the final 1 s, ``agents.evaluation.rollout``):
 
-============  ===================================================================================
-client        what is set
-============  ===================================================================================
-``sb3-ppo``   ``PPO("MlpPolicy", make_vec_env(env_id, n_envs=8, seed=seed), seed=seed)``
-``sb3-sac``   ``SAC("MlpPolicy", gymnasium.make(env_id), seed=seed)``
-``cleanrl``   ``scripts/cleanrl_ppo.py``: CleanRL's continuous PPO and its standard settings
-``zoo-ppo``   ``python -m rl_zoo3.train --algo ppo --conf-file hyperparams/ppo.yml``: the shipped recipe
-============  ===================================================================================
+- ``sb3-ppo``: ``PPO("MlpPolicy", make_vec_env(env_id, n_envs=8, seed=seed), seed=seed)``;
+- ``sb3-sac``: ``SAC("MlpPolicy", gymnasium.make(env_id), seed=seed)``;
+- ``cleanrl``: ``scripts/cleanrl_ppo.py``, CleanRL's continuous PPO and its standard settings;
+- ``zoo-ppo``: ``python -m rl_zoo3.train --algo ppo --conf-file hyperparams/ppo.yml``, the shipped recipe;
+- ``cleanrl-no-reward-norm``: ``cleanrl`` without CleanRL's ``NormalizeReward`` (an ablation, not a client).
 
     python scripts/outside_clients.py --clients sb3-ppo --envs Floating3RCameraRate-v1 --steps 1000000 --seeds 1,2,3
     python scripts/outside_clients.py --clients sb3-sac --envs Floating3RJointRate-v1 --steps 100000 --seeds 1
@@ -42,7 +39,7 @@ from f3r_eval.machine import machine_info
 
 ROOT = Path(__file__).resolve().parent.parent
 
-CLIENTS = ("sb3-ppo", "sb3-sac", "cleanrl", "zoo-ppo")
+CLIENTS = ("sb3-ppo", "sb3-sac", "cleanrl", "zoo-ppo", "cleanrl-no-reward-norm")
 DEFAULT_ENVS = tuple(env_id for env_id in f3r_env.V1_IDS if env_id != "Floating3RCamera-v1")
 DEFAULT_OUT = ROOT / "results"
 Policy = Callable[..., tuple[np.ndarray, object]]
@@ -84,10 +81,10 @@ def train(client: str, env_id: str, steps: int, seed: int, timer: Timer | None =
         model = SAC("MlpPolicy", gymnasium.make(env_id), seed=seed, verbose=0)
     elif client == "zoo-ppo":
         return _zoo(env_id, steps, seed, keep)
-    elif client == "cleanrl":
+    elif client in ("cleanrl", "cleanrl-no-reward-norm"):
         cleanrl_ppo = _cleanrl()
-        trained = cleanrl_ppo.train(cleanrl_ppo.Args(env_id=env_id, seed=seed, total_timesteps=steps), log=lambda _: None,
-                                    timings=None if timer is None else timer.seconds)
+        settings = cleanrl_ppo.Args(env_id=env_id, seed=seed, total_timesteps=steps, norm_reward=client == "cleanrl")
+        trained = cleanrl_ppo.train(settings, log=lambda _: None, timings=None if timer is None else timer.seconds)
         return trained.predict, trained.steps
     else:
         raise ValueError(f"client must be one of {CLIENTS}, got {client!r}")
@@ -231,7 +228,8 @@ def _names(text: str, valid: Sequence[str], what: str) -> list[str]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="outside_clients.py", description=__doc__.split("\n")[0])
-    parser.add_argument("--clients", default=",".join(CLIENTS), help="comma-separated, from " + ", ".join(CLIENTS))
+    parser.add_argument("--clients", default=",".join(CLIENTS[:4]),
+                        help="comma-separated, from " + ", ".join(CLIENTS) + " (default: all but the ablation)")
     parser.add_argument("--envs", default=",".join(DEFAULT_ENVS), help="comma-separated env ids")
     parser.add_argument("--steps", type=int, default=1_000_000, help="training steps per run (>= 1)")
     parser.add_argument("--seeds", default="1,2,3", help="training seeds, comma-separated")

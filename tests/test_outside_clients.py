@@ -28,11 +28,11 @@ def _run(*args, cwd=ROOT):
 
 @pytest.mark.slow
 def test_every_client_trains_evaluates_and_is_tabled(tmp_path):
-    done = _run("--clients", "sb3-ppo,sb3-sac,cleanrl,zoo-ppo", "--envs", "Floating3RJointRate-v1", "--steps", "300",
+    done = _run("--clients", "sb3-ppo,sb3-sac,cleanrl,zoo-ppo,cleanrl-no-reward-norm", "--envs", "Floating3RJointRate-v1", "--steps", "300",
                 "--seeds", "1", "--episodes", "2", "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr[-2000:]
     rows = json.loads((tmp_path / "outside_clients.json").read_text())
-    assert sorted(row["client"] for row in rows) == ["cleanrl", "sb3-ppo", "sb3-sac", "zoo-ppo"]
+    assert sorted(row["client"] for row in rows) == ["cleanrl", "cleanrl-no-reward-norm", "sb3-ppo", "sb3-sac", "zoo-ppo"]
     for row in rows:
         assert row["env_id"] == "Floating3RJointRate-v1" and row["episodes"] == 2 and row["steps"] == 300
         assert row["steps_run"] >= 300 and row["train_wall_s"] > 0 and row["steps_per_s"] > 0
@@ -46,7 +46,7 @@ def test_every_client_trains_evaluates_and_is_tabled(tmp_path):
     assert next(r for r in rows if r["client"] == "sb3-ppo")["steps_run"] == 8 * 2048  # SB3's one rollout
     assert next(r for r in rows if r["client"] == "zoo-ppo")["steps_run"] == 8 * 256  # the recipe's rollout
     table = (tmp_path / "outside_clients.md").read_text()
-    assert table.count("| Floating3RJointRate-v1 |") == 4 and "HELD_OUT" in table
+    assert table.count("| Floating3RJointRate-v1 |") == 5 and "HELD_OUT" in table
 
 
 def test_rows_merge_across_runs_and_a_rerun_replaces_its_own_row(tmp_path):
@@ -74,7 +74,7 @@ def test_the_wilson_interval_is_scipys():
 
 def test_an_unknown_client_or_env_is_refused_naming_the_valid_ones(tmp_path):
     done = _run("--clients", "sb3-td3", "--out", str(tmp_path))
-    assert done.returncode != 0 and "--clients must be names from sb3-ppo, sb3-sac, cleanrl, zoo-ppo" in done.stderr
+    assert done.returncode != 0 and "--clients must be names from sb3-ppo, sb3-sac, cleanrl, zoo-ppo, cleanrl-no-reward-norm" in done.stderr
     done = _run("--envs", "Nope-v0", "--out", str(tmp_path))
     assert done.returncode != 0 and "--envs must be names from" in done.stderr
     assert not (tmp_path / "outside_clients.json").exists()
@@ -94,3 +94,24 @@ def test_keep_runs_is_refused_for_clients_that_are_not_the_zoo(tmp_path):
     done = _run("--clients", "sb3-ppo", "--keep-runs", str(tmp_path), "--out", str(tmp_path))
     assert done.returncode == 2 and "--keep-runs is for --clients zoo-ppo only" in done.stderr
     assert not (tmp_path / "outside_clients.json").exists()
+
+
+def test_the_reward_normalisation_ablation_differs_from_cleanrl_only_there():
+    cleanrl_ppo = importlib.util.module_from_spec(importlib.util.spec_from_file_location(
+        "cleanrl_ppo", ROOT / "scripts" / "cleanrl_ppo.py"))
+    import sys
+
+    sys.modules["cleanrl_ppo"] = cleanrl_ppo
+    cleanrl_ppo.__spec__.loader.exec_module(cleanrl_ppo)
+
+    def chain(norm_reward):
+        env = cleanrl_ppo.make_env("Floating3R-v1", 0.99, norm_reward)()
+        names = []
+        while hasattr(env, "env"):
+            names.append(type(env).__name__)
+            env = env.env
+        return names
+
+    assert "NormalizeReward" in chain(True) and "NormalizeReward" not in chain(False)
+    assert [n for n in chain(True) if n not in ("NormalizeReward", "TransformReward")] == chain(False)
+    assert cleanrl_ppo.Args().norm_reward is True  # CleanRL's own setting is the client's
