@@ -11,6 +11,7 @@ loses more than what it trained since its last checkpoint. ``--resume`` takes su
 
 from __future__ import annotations
 
+import json
 import zipfile
 import zlib
 from collections import OrderedDict
@@ -97,8 +98,6 @@ def read_set(path: str | Path) -> dict[str, Any]:
         raise UsageError(f"{label}: its run files cannot be read ({_one_line(error)})") from None
     if not isinstance(config, dict) or not isinstance(args, dict) or "env" not in args or "algo" not in args:
         raise UsageError(f"{label}: its run files are not a run's ({files}/args.yml names no env and algo)")
-    import json
-
     try:
         steps = int(json.loads(data)["num_timesteps"])
     except (ValueError, KeyError, TypeError):

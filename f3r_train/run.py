@@ -23,20 +23,26 @@ seeds (env ``i`` resets from seed + i). This module adds what a long run needs a
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as _dt
+import io
 import json
 import pickle
 import platform
 import shlex
+import shutil
 import signal
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium
+import mujoco
 import numpy as np
 
-from f3r_eval.files import atomic_write_text, replacing_folder
+from agents.zoo import ACTS_FOR
+from f3r_eval.files import atomic_write_text, replacing_folder, restore_folder
 from f3r_eval.machine import machine_info
 from f3r_train.checkpoints import check_resume, read_set, save_set
 from f3r_train.config import Config, Recipe, UsageError, resolve
@@ -57,8 +63,6 @@ def run_directory(config: Config, stamp: str | None = None) -> Path:
 
 
 def _versions() -> dict[str, str]:
-    import gymnasium
-    import mujoco
     import rl_zoo3
     import stable_baselines3
     import torch
@@ -112,8 +116,6 @@ def _keep_earlier_progress(run_dir: Path) -> None:
 
 def _restore_interrupted_saves(run_dir: Path) -> None:
     """Model sets a killed save left half-replaced in the run directory, put back (f3r_eval.files)."""
-    from f3r_eval.files import restore_folder
-
     for name in MODEL_SETS[:-1]:
         restore_folder(run_dir / name)
     checkpoints = run_dir / "checkpoints"
@@ -136,12 +138,9 @@ def train(config: Config) -> Path:
     elif run_dir.is_dir() and not is_empty(run_dir):
         raise UsageError(f"run directory {run_dir} is not empty (an earlier run's files would mix with this "
                          "one's): give a new --run-dir, or --resume <checkpoint .zip> to continue a run in it")
-    if config.eval_freq:
-        from agents.zoo import ACTS_FOR
-
-        if config.env_id not in ACTS_FOR:
-            raise UsageError(f"--eval-freq {config.eval_freq}: the evaluation loads the run as agents.zoo.ZooAgent, "
-                             f"which acts for runs of {', '.join(ACTS_FOR)}; give --eval-freq 0 for {config.env_id}")
+    if config.eval_freq and config.env_id not in ACTS_FOR:
+        raise UsageError(f"--eval-freq {config.eval_freq}: the evaluation loads the run as agents.zoo.ZooAgent, "
+                         f"which acts for runs of {', '.join(ACTS_FOR)}; give --eval-freq 0 for {config.env_id}")
     with RunDirClaim(run_dir):
         if not config.resume and not is_empty(run_dir):  # filled by a run that claimed it meanwhile
             raise UsageError(f"run directory {run_dir} is not empty: another run wrote to it")
@@ -183,13 +182,9 @@ def _build(experiment, config: Config):
 
 
 def _train_in(config: Config, recipe: Recipe, resumed: dict[str, Any] | None, run_dir: Path, started: float) -> Path:
-    import contextlib
-    import io
-
     import torch
     from stable_baselines3.common.utils import set_random_seed
 
-    import f3r_env  # noqa: F401  (registers the env ids in this process)
     from f3r_train.callbacks import (  # SB3 and torch come in with them, after every check
         CheckpointCallback,
         FirstActionsCallback,
@@ -287,8 +282,6 @@ def _train_in(config: Config, recipe: Recipe, resumed: dict[str, Any] | None, ru
 def export(final: Path, folder: Path, info: dict[str, Any]) -> None:
     """The run folder ``final`` copied to ``folder`` (a shipped policy's folder) as one set, and
     its record ``<folder>.json`` (the run's ``run_info``) written beside it."""
-    import shutil
-
     with replacing_folder(folder) as tmp:
         shutil.copytree(final, tmp, dirs_exist_ok=True)
     atomic_write_text(folder.with_suffix(".json"), json.dumps(info, indent=2) + "\n")
