@@ -231,7 +231,7 @@ def test_validation_table_is_the_committed_run():
 
 
 def test_speed_block_is_the_committed_file_verbatim():
-    page = (DOCS / "speed.md").read_text()
+    page = (DOCS / "reports" / "speed.md").read_text()
     block = page.split("<!-- speed-table:start -->")[1].split("<!-- speed-table:end -->")[0]
     assert block.strip() == _committed_text("results/speed.md").strip()
 
@@ -369,11 +369,11 @@ def test_readme_environment_table_matches_the_code():
 
 
 def test_speed_prose_quotes_the_committed_run():
-    """The figures docs/speed.md quotes outside the verbatim block (the goal's verdict) are the
+    """The figures docs/reports/speed.md quotes outside the verbatim block (the goal's verdict) are the
     committed results/speed.json's."""
     figures = json.loads(_committed_text("results/speed.json"))
     step, parts = figures["step"], figures["step_attribution_us"]
-    page = (DOCS / "speed.md").read_text().split("<!-- speed-table:end -->")[1]
+    page = (DOCS / "reports" / "speed.md").read_text().split("<!-- speed-table:end -->")[1]
     ratio = step["overhead_ratio_vs_reacher"]
     assert f"{ratio:.2f}× Reacher-v5's in the committed run" in page
     assert f"({step['Floating3R-v0']['overhead_us']:.2f} µs against {step['Reacher-v5']['overhead_us']:.2f} µs)" in page

@@ -121,7 +121,7 @@ def test_speed_script_defaults_to_runs_and_refuses_two_destinations():
 
 
 def test_the_docs_interfaces_block_is_the_committed_file_verbatim():
-    page = (ROOT / "docs" / "speed.md").read_text()
+    page = (ROOT / "docs" / "reports" / "speed.md").read_text()
     block = page.split("<!-- speed-interfaces:start -->")[1].split("<!-- speed-interfaces:end -->")[0]
     committed = subprocess.run(["git", "show", "HEAD:results/speed_interfaces.md"], cwd=ROOT, capture_output=True,
                                text=True)
