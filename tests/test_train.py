@@ -202,8 +202,9 @@ def test_a_tiny_runs_model_folders_load_and_act_as_a_user_loads_them(tiny_run):
         agent = ZooAgent(folder / f"{ENV_ID}.zip")
         assert agent.env_id == ENV_ID and agent.normalizer is not None and agent.camera_rate_env
         env = make_env("Floating3R-v1")
-        episode = run_lockstep(agent, [env], [seeds.EVALUATION.start], max_steps=20)[0]
-        assert episode.steps == 20 and np.isfinite(episode.torques if hasattr(episode, "torques") else 0).all()
+        episode = run_lockstep(agent, [env], [seeds.EVALUATION.start], max_steps=20, torques=True)[0]
+        assert episode.steps == 20 and episode.torque.shape == (20, 3) and np.isfinite(episode.torque).all()
+        assert np.abs(episode.torque).max() > 0  # the policy acted through its camera-rate layer
         env.close()
     evaluations = np.load(run / "evaluations.npz")
     assert list(evaluations["timesteps"]) == [256, 512] and evaluations["errors_deg"].shape == (2, 2)
